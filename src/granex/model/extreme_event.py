@@ -1,4 +1,9 @@
-"""The extreme-event model: :class:`ExtremeEventModel` (see :mod:`granex.model`)."""
+"""The extreme-event model: :class:`ExtremeEventModel` (see :mod:`granex.model`).
+
+The class orchestrates; its parameter checks are in :mod:`granex.model._parameters`, its
+fracture probability by method in :mod:`granex.model.fracture`, its closed form and effective VFT
+law in :mod:`granex.model.vft` and its crossover in :mod:`granex.model.crossover`.
+"""
 
 from __future__ import annotations
 
@@ -14,35 +19,29 @@ from granex import evt
 from granex._validation import (
     check_choice,
     check_positive,
-    check_scalar,
     scalar_or_array,
 )
-from granex.errors import AsymptoticValidityWarning, FluidRegimeWarning
-from granex.evt.parents import check_parent
+from granex.errors import FluidRegimeWarning
+from granex.model._parameters import COUPLINGS, Coupling, check_parameters
 from granex.model.crossover import crossover as _crossover
+from granex.model.fracture import (
+    ASYMPTOTIC_MAX_DECADES,
+    ASYMPTOTIC_Z_MIN,
+    METHODS,
+    Method,
+    log_fracture,
+)
 from granex.model.results import Crossover, EffectiveVFT, VFTParameters
 from granex.model.vft import effective_vft as _effective_vft
 from granex.model.vft import from_vft_parameters as _from_vft_parameters
 from granex.model.vft import norming_kind_of
+from granex.model.vft import vft_parameters as _vft_parameters
 from granex.units import G
 
 __all__ = ["ExtremeEventModel", "METHODS", "COUPLINGS", "ASYMPTOTIC_Z_MIN",
            "ASYMPTOTIC_MAX_DECADES"]
 
-Method = Literal["exact", "gumbel", "paper"]
-Coupling = Literal["fixed", "walk", "rate"]
 Regime = Literal["elastic", "extreme", "fluid"]
-
-METHODS: tuple[str, ...] = ("exact", "gumbel", "paper")
-COUPLINGS: tuple[str, ...] = ("fixed", "walk", "rate")
-
-#: The asymptotic methods are trusted where the reduced threshold ``z = (x_f - c_n)/d_n``
-#: exceeds this (the paper's ``z >> 1``, as in :func:`granex.evt.asymptotic_diagnostic`): there
-#: the Gumbel and exponential-tail forms agree to better than 2.5 % (``1 - exp(-e^-z)`` vs
-#: ``e^-z``).
-ASYMPTOTIC_Z_MIN: float = 3.0
-#: ... and where they agree with the exact ``1 - F^n`` to within this many decades.
-ASYMPTOTIC_MAX_DECADES: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -73,6 +72,10 @@ class ExtremeEventModel:
     rate : float or None
         Fluctuations per second [1/s], > 0; required for coupling ``"rate"`` (which needs
         attempt ``"cycle"``), None otherwise.
+    gamma_f : float
+        Fluidisation limit of ``Gamma`` (default 1), > 0.
+    g : float
+        Gravitational acceleration [m/s^2].
 
     Notes
     -----
@@ -88,11 +91,6 @@ class ExtremeEventModel:
       ``S ~ (rate/f_s) sf(x_f)``, so ``tau ~ 1/(rate sf(x_f))`` does not depend on ``f_s``
       (kappa -> 0 for rare events), while near saturation (``S -> 1``) ``tau -> 1/f_s``
       (kappa -> 1): the frequency dependence grows as tau approaches one cycle.
-    gamma_f : float
-        Fluidisation limit of ``Gamma`` (default 1), > 0.
-    g : float
-        Gravitational acceleration [m/s^2].
-
 
     All methods are vectorised over ``a_s`` [m] and ``f_s`` [Hz], which broadcast together; a
     Python float (a ``str`` for :meth:`regime`) comes back when every input was a scalar.
@@ -118,46 +116,7 @@ class ExtremeEventModel:
     rate: float | None = None
 
     def __post_init__(self) -> None:
-        set_ = object.__setattr__
-        set_(self, "a0", check_scalar("a0", self.a0, positive=True))
-        set_(self, "theta_el", check_scalar("theta_el", self.theta_el, positive=True))
-        set_(self, "theta_f", check_scalar("theta_f", self.theta_f, positive=True))
-        check_choice("coupling", self.coupling, COUPLINGS)
-        if self.coupling == "fixed":
-            if self.n is None:
-                raise ValueError("n (fluctuations per cycle) is required for coupling 'fixed'")
-            set_(self, "n", check_scalar("n", self.n, minimum=1.0))
-        elif self.n is not None:
-            sets = ("the walk sets N = (a_s - a0)/a0" if self.coupling == "walk"
-                    else "the rate sets n = rate/f_s")
-            raise ValueError(
-                f"n must be None for coupling {self.coupling!r} ({sets}), got n={self.n!r}"
-            )
-        if self.coupling == "rate":
-            if self.rate is None:
-                raise ValueError("rate (fluctuations per second) is required for coupling "
-                                 "'rate'")
-            set_(self, "rate", check_scalar("rate", self.rate, positive=True))
-            if self.attempt != "cycle":
-                raise ValueError("coupling 'rate' counts fluctuations per cycle and needs "
-                                 f"attempt 'cycle', got attempt={self.attempt!r}")
-        elif self.rate is not None:
-            raise ValueError(f"rate is only used by coupling 'rate', got rate={self.rate!r} "
-                             f"with coupling {self.coupling!r}")
-        check_parent(self.parent)
-        if isinstance(self.attempt, str):
-            if self.attempt != "cycle":
-                raise ValueError(
-                    f"attempt must be 'cycle' or a positive number of seconds, "
-                    f"got {self.attempt!r}"
-                )
-        elif isinstance(self.attempt, bool):
-            raise ValueError(f"attempt must be 'cycle' or a positive number of seconds, "
-                             f"got {self.attempt!r}")
-        else:
-            set_(self, "attempt", check_scalar("attempt", self.attempt, positive=True))
-        set_(self, "gamma_f", check_scalar("gamma_f", self.gamma_f, positive=True))
-        set_(self, "g", check_scalar("g", self.g, positive=True))
+        check_parameters(self)
 
     # ------------------------------------------------------------------ inputs
 
@@ -305,70 +264,9 @@ class ExtremeEventModel:
 
     # ------------------------------------------------------------------ fracture probability
 
-    def _log_s(self, x: NDArray, n: NDArray, method: str) -> NDArray[np.float64]:
-        """``ln S_n(x)`` (``-inf`` at ``x = +inf``); ``n >= 1``, and ``n > 1`` when asymptotic."""
-        if method == "exact":
-            return np.asarray(evt.log_exceedance(x, n, self.parent), dtype=np.float64)
-        if np.any(n <= 1.0):
-            raise ValueError(
-                f"method {method!r} needs more than one fluctuation per cycle (its norming "
-                f"constants diverge at n = 1); n = 1 at {int(np.sum(n <= 1.0))} point(s): "
-                "use method 'exact'"
-            )
-        if method == "gumbel":
-            fn = evt.log_gumbel_exceedance
-        else:
-            fn = evt.log_exponential_tail_exceedance
-        return np.asarray(fn(x, n, self.parent, kind=self.norming_kind), dtype=np.float64)
-
-    def _check_asymptotics(self, x: NDArray, n: NDArray, method: str, stacklevel: int) -> None:
-        if method == "exact" or x.size == 0:
-            return
-        diag = evt.asymptotic_diagnostic(x, n, self.parent, kind=self.norming_kind,
-                                         validity_threshold=ASYMPTOTIC_Z_MIN,
-                                         tolerance_decades=ASYMPTOTIC_MAX_DECADES)
-        z = np.atleast_1d(diag.reduced)
-        err = (diag.gumbel_error_decades if method == "gumbel"
-               else diag.exponential_tail_error_decades)
-        decades = np.abs(np.atleast_1d(err))
-        low_z = ~np.atleast_1d(diag.valid)
-        off = decades > ASYMPTOTIC_MAX_DECADES
-        if low_z.any() or off.any():
-            parts = []
-            if low_z.any():
-                parts.append(
-                    f"{int(low_z.sum())} point(s) have (x_f - c_n)/d_n <= {ASYMPTOTIC_Z_MIN:g} "
-                    f"(min {float(z.min()):.3g})"
-                )
-            if off.any():
-                parts.append(
-                    f"{int(off.sum())} point(s) differ from the exact 1 - F^n by more than "
-                    f"{ASYMPTOTIC_MAX_DECADES:g} decade(s) (up to {float(decades.max()):.3g})"
-                )
-            warnings.warn(
-                f"method {method!r} is outside its validity: {'; '.join(parts)}",
-                AsymptoticValidityWarning,
-                stacklevel=stacklevel,
-            )
-
     def _log_fracture(self, a: NDArray, method: str, stacklevel: int,
                       f: NDArray | None = None) -> NDArray[np.float64]:
-        # Elastic points have x_f = +inf, for which every method gives ln S = -inf; n is
-        # clipped to 1 there for coupling "walk" (N = 0), which does not change that -inf.
-        if self.coupling == "rate" and f is not None:
-            a = self._broadcast(a, f)[0]
-        x = self._threshold(a)
-        n = self.n if self.coupling == "fixed" else np.maximum(self._n(a, f), 1.0)
-        if method == "exact":
-            return np.asarray(self._log_s(x, n, method), dtype=np.float64)
-        plastic = a > self.a0
-        if not plastic.any():
-            return np.full(a.shape, -np.inf)
-        n_plastic = np.broadcast_to(n, a.shape)[plastic]
-        out = np.asarray(self._log_s(x, np.where(plastic, n, 2.0), method), dtype=np.float64)
-        out = np.where(plastic, out, -np.inf)
-        self._check_asymptotics(x[plastic], n_plastic, method, stacklevel + 1)
-        return out
+        return log_fracture(self, a, method, stacklevel + 1, f)
 
     def log_fracture_probability(self, a_s: ArrayLike, method: Method = "exact",
                                  f_s: ArrayLike | None = None) -> NDArray[np.float64] | float:
@@ -542,10 +440,6 @@ class ExtremeEventModel:
 
     # ------------------------------------------------------------------ closed form
 
-    def _norming(self, n: float) -> tuple[float, float]:
-        c_n, d_n = evt.norming_constants(n, self.parent, kind=self.norming_kind)
-        return float(c_n), float(d_n)
-
     def vft_parameters(self, f_s: ArrayLike | None = None) -> VFTParameters:
         """``(A, B, Upsilon0)`` of the closed form ``tau = A exp[B/sqrt(Upsilon^2 - Upsilon0^2)]``.
 
@@ -578,23 +472,7 @@ class ExtremeEventModel:
         ValueError
             For coupling ``"walk"`` (``n`` depends on ``a_s``: no closed form) or ``n <= 1``.
         """
-        if self.coupling != "fixed":
-            raise ValueError(
-                f"vft_parameters needs coupling 'fixed': with {self.coupling!r} n varies with "
-                "the shaking and tau has no closed form"
-            )
-        if self.n <= 1.0:
-            raise ValueError(f"vft_parameters needs n > 1 (the norming constants diverge at "
-                             f"n = 1), got n={self.n}")
-        f = None if f_s is None else self._frequency(f_s)
-        per_cycle = f is None and self.attempt == "cycle"
-        log_tau0 = 0.0 if per_cycle else self._log_tau0(f)
-        c_n, d_n = self._norming(self.n)
-        A = np.exp(log_tau0 - c_n / d_n)
-        B = (self.theta_f / self.theta_el) * self.upsilon0 / d_n
-        A_out = float(A) if f_s is None else scalar_or_array(A, f_s)
-        return VFTParameters(A=A_out, B=float(B), upsilon0=self.upsilon0,
-                             time_unit="cycle" if per_cycle else "s")
+        return _vft_parameters(self, f_s)
 
     def effective_vft(self, upsilon_range: tuple[float, float], f_s: float,
                       method: Method = "exact", n_points: int = 200,

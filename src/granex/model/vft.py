@@ -1,8 +1,8 @@
 """The closed form of the extreme-event model and the VFT laws fitted to its exact curve.
 
-The material behind a closed form (:meth:`ExtremeEventModel.from_vft_parameters`) and the
-effective VFT-p law of the exact curve (:meth:`ExtremeEventModel.effective_vft`); the class
-methods delegate here.
+The closed form's parameters (:meth:`ExtremeEventModel.vft_parameters`), the material behind a
+closed form (:meth:`ExtremeEventModel.from_vft_parameters`) and the effective VFT-p law of the
+exact curve (:meth:`ExtremeEventModel.effective_vft`); the class methods delegate here.
 """
 
 from __future__ import annotations
@@ -14,17 +14,43 @@ import numpy as np
 from scipy import optimize
 
 from granex import evt
-from granex._validation import as_float_array, check_scalar
+from granex._validation import as_float_array, check_scalar, scalar_or_array
 from granex.evt.parents import check_parent
-from granex.model.results import EffectiveVFT
+from granex.model.results import EffectiveVFT, VFTParameters
 from granex.units import G
 
-__all__ = ["norming_kind_of", "from_vft_parameters", "effective_vft"]
+__all__ = ["norming_kind_of", "vft_parameters", "from_vft_parameters", "effective_vft"]
 
 
 def norming_kind_of(parent: evt.Parent) -> Literal["galambos", "quantile"]:
     """Galambos' closed forms for the Gaussian parent (the paper's), else the quantile ones."""
     return "galambos" if isinstance(parent, evt.Gaussian) else "quantile"
+
+
+def vft_parameters(model: Any, f_s: Any = None) -> VFTParameters:
+    """:meth:`granex.model.ExtremeEventModel.vft_parameters` (see there)."""
+    if model.coupling != "fixed":
+        raise ValueError(
+            f"vft_parameters needs coupling 'fixed': with {model.coupling!r} n varies with "
+            "the shaking and tau has no closed form"
+        )
+    if model.n <= 1.0:
+        raise ValueError(f"vft_parameters needs n > 1 (the norming constants diverge at "
+                         f"n = 1), got n={model.n}")
+    f = None if f_s is None else model._frequency(f_s)
+    per_cycle = f is None and model.attempt == "cycle"
+    log_tau0 = 0.0 if per_cycle else model._log_tau0(f)
+    c_n, d_n = _norming(model, model.n)
+    A = np.exp(log_tau0 - c_n / d_n)
+    B = (model.theta_f / model.theta_el) * model.upsilon0 / d_n
+    A_out = float(A) if f_s is None else scalar_or_array(A, f_s)
+    return VFTParameters(A=A_out, B=float(B), upsilon0=model.upsilon0,
+                         time_unit="cycle" if per_cycle else "s")
+
+
+def _norming(model: Any, n: float) -> tuple[float, float]:
+    c_n, d_n = evt.norming_constants(n, model.parent, kind=model.norming_kind)
+    return float(c_n), float(d_n)
 
 
 def from_vft_parameters(cls: Any, A: float, B: float, upsilon0: float, n: float | None = None,
