@@ -64,7 +64,7 @@ import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from granex._validation import as_float_array, check_choice, check_scalar, scalar_or_array
-from granex.instrument import langevin
+from granex.instrument import langevin, statespace
 
 __all__ = [
     "MEDIA",
@@ -424,14 +424,14 @@ class TorsionOscillator:
         """theta(t) [rad/(N m)] after a unit torque switched on at t = 0 from rest.
 
         ``R(t) = e_theta^T A^-1 (e^{At} - 1) b`` for the linear system of
-        :func:`granex.instrument.langevin.state_space`; ``R(inf) = chi(0)``. The
+        :func:`granex.instrument.statespace.state_space`; ``R(inf) = chi(0)``. The
         time-domain FDT reads ``R(t) = [C(0) - C(t)] / T`` with C the autocovariance of theta
         in equilibrium at T.
         """
         ta = as_float_array("t", t)
         if (ta < 0).any():
             raise ValueError("t must be >= 0 s")
-        ss = langevin.state_space(self, thermal=True)
+        ss = statespace.state_space(self, thermal=True)
         lam, V = np.linalg.eig(ss.A)
         Vi = np.linalg.inv(V)
         # A^-1 (e^{At} - 1) b in the eigenbasis: (e^{lam t} - 1) / lam per mode
