@@ -1,10 +1,14 @@
-"""The blind analysis of a measured theta(t): the input of ``granex analyze``."""
+"""The blind analysis of a measured theta(t): the input of ``granex analyze``.
+
+:func:`summarize` runs it; what it returns, :class:`AnalysisSummary`, is in
+:mod:`granex.analysis.summary_record`, and its fixed band rules (:func:`default_band`,
+:func:`auto_band`) in :mod:`granex.analysis.band_rules`.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import warnings
-from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
@@ -18,20 +22,17 @@ from granex.analysis._input import (
     resolve_sample_rate,
     resolve_units,
 )
+from granex.analysis.band_rules import auto_band, default_band
 from granex.analysis.bands import (
-    LineSet,
-    Resonance,
     choose_band,
     choose_lag_window,
     detect_lines,
     detect_resonance,
 )
 from granex.analysis.checks import cross_checks, warning
-from granex.analysis.jumps import JumpStatistics, jump_statistics, position_variance
+from granex.analysis.jumps import jump_statistics, position_variance
 from granex.analysis.powerlaw import (
     NoiseLevel,
-    PowerLawFit,
-    WalkFloorFit,
     fit_power_law,
     fit_walk_floor,
 )
@@ -43,300 +44,16 @@ from granex.analysis.relaxation import (
     calibration_from_jump,
     relaxation_time,
 )
-from granex.analysis.spectrum import Method, Spectrum, power_spectrum
+from granex.analysis.spectrum import Method, power_spectrum
 from granex.analysis.structure import (
-    DiffusionResult,
     _check_max_lag,
     diffusion_coefficient,
     structure_factor,
 )
+from granex.analysis.summary_record import AnalysisSummary
 from granex.errors import AnalysisWarning
 
 __all__ = ["AnalysisSummary", "summarize", "default_band", "auto_band"]
-
-_UNTAPERED = ("boxcar", "rect", "rectangular", "ones")
-
-
-def default_band(spectrum: Spectrum) -> tuple[float, float]:
-    """The fixed low-frequency decade [Hz]: ``band="decade"`` of :func:`summarize`.
-
-    :func:`auto_band` (the default of :func:`summarize`) starts from it and ends it earlier
-    where the spectrum meets its high-frequency floor.
-
-    Bins 8 to 80 of a tapered estimate (its lowest bins are biased by the taper's main lobe on
-    a steep spectrum), bins 1 to 80 of an untapered one; capped at sample_rate/10 (where the
-    sampled walk's spectrum starts to bend away from 1/f^2) and at the highest resolved
-    frequency, keeping at least 3 ordinates.
-    """
-    f = spectrum.f
-    k0 = 1 if spectrum.window in _UNTAPERED else 8
-    k0 = min(k0, max(f.size - 3, 1))
-    k1 = min(80, f.size)
-    lo = float(f[k0 - 1])
-    hi = float(min(f[k1 - 1], max(spectrum.sample_rate / 10.0, f[k0 + 1])))
-    return lo, hi
-
-
-def auto_band(spectrum: Spectrum, *, max_frequency: float | None = None,
-              floor_factor: float = 30.0) -> tuple[float, float]:
-    """The low-frequency band of the 1/f^2 part, its upper end read from the data [Hz].
-
-    A torsion-oscillator spectrum is ``K/f^2`` (the fracture walk) down to a high-frequency
-    floor (the plastic fluctuations, sensor noise), which it meets near ``1/tau_x``: for a
-    short ``tau_x`` the upper end of :func:`default_band` lies on the knee, and the fit there
-    biases the level low. Default material at 113 Hz, 1000 fractures, C from the jump at
-    the band centre, ``ln(tau/tau_true)`` (mean of 4 seeds, +/- its error) with
-    :func:`default_band` / with ``summarize(band="auto")``: tau_x = 7.9 s (sampled at
-    11.3 Hz) +0.03 / +0.03 (+/- 0.03); 2.2 s, +0.03 / +0.03 (0.03); 0.72 s (11.3 Hz), -0.15
-    (0.03) / +0.06 (0.06); 0.32 s, -0.05 / +0.04 (0.04); 0.11 s, -0.39 (0.03) / +0.04 (0.06);
-    0.046 s, -0.42 (0.04) / +0.09 (0.10). tests/analysis/test_auto_band.py checks the
-    0.046 s case on 8 seeds.
-
-    The band starts where :func:`default_band` starts and ends at the first ordinate past
-    that where the PSD is no longer above ``floor_factor`` times the floor, the median PSD
-    between a quarter and a half of the Nyquist frequency; at most at ``max_frequency``
-    (default: the upper end of :func:`default_band`), and at least 3 ordinates wide. A
-    series without a floor (a pure walk) keeps the band of :func:`default_band` wherever that
-    lies below about ``0.03 sample_rate``, where a sampled walk comes within 30 x its own floor.
-
-    Parameters
-    ----------
-    spectrum : Spectrum
-        From :func:`power_spectrum` with ``full_output=True``.
-    max_frequency : float, optional
-        Largest upper end [Hz], > 0.
-    floor_factor : float
-        How far above the floor the band must stay, > 1.
-
-    Returns
-    -------
-    (fmin, fmax) : tuple of float
-        [Hz].
-    """
-    floor_factor = check_scalar("floor_factor", floor_factor, minimum=1.0, exclusive=True)
-    lo, hi = default_band(spectrum)
-    if max_frequency is not None:
-        hi = check_scalar("max_frequency", max_frequency, positive=True)
-    f, psd = spectrum.f, spectrum.psd
-    nyq = spectrum.sample_rate / 2.0
-    top = (f >= nyq / 4) & (f <= nyq / 2)
-    floor = float(np.median(psd[top])) if top.any() else 0.0
-    if floor > 0:
-        # the first ordinate past `lo` where the spectrum drops to floor_factor x the floor
-        below = np.flatnonzero((psd <= floor_factor * floor) & (f > lo))
-        if below.size:
-            hi = min(hi, float(f[below[0]]))
-    k_lo = int(np.searchsorted(f, lo))
-    min_hi = float(f[min(k_lo + 2, f.size - 1)])
-    return lo, max(hi, min_hi)
-
-
-@dataclass(frozen=True, eq=False)
-class AnalysisSummary:
-    """Everything :func:`summarize` measured. All angles in rad, times in s, frequencies in Hz.
-
-    Attributes
-    ----------
-    sample_rate : float
-        [Hz].
-    n_samples : int
-    units : str
-        Unit of the input series (the results are in rad whatever it was).
-    spectrum : Spectrum
-        One-sided PSD [rad^2/Hz] with its ordinate statistics.
-    fit : PowerLawFit
-        The free fit K f^-alpha over ``fit.band`` (lines masked): the slope check, over the
-        part of the band where the floor is negligible.
-    band : (fmin, fmax)
-        Band of the level's fit [Hz].
-    walk_fit : WalkFloorFit
-        The level's fit ``K2/f^2 + W`` over ``band`` (W held at 0 for the older band rules).
-    amplitude, amplitude_stderr : float
-        The 1/f^2 law's amplitude ``K2 = f^2 |theta(f)|^2`` [rad^2 Hz^-1 Hz^2 = rad^2/s],
-        fitted with the slope held at 2, and its error (spectral and finite-jump terms).
-    noise : NoiseLevel
-        ``K2 / f_ref^2`` at the reference frequency ``noise.frequency`` [rad^2/Hz]: the level
-        used for tau_x; its stderr includes the finite-jump term.
-    tau_x, tau_x_stderr : float
-        1 / (C |theta(f_ref)|^2) [s] and its error from the level's (C taken as exact).
-    C : float
-    C_units : str
-    calibration : str
-        Where C came from: "argument", "jump attribute (rms jump ... rad)" or "paper".
-    lags : ndarray, shape (max_lag + 1,)
-        [s].
-    structure : ndarray, shape (max_lag + 1,)
-        S at those lags [rad^2].
-    diffusion : DiffusionResult
-        D [rad^2/s] over the blind lag window; its stderr is the larger of the batch-means
-        error and ``D / sqrt(n_eff)`` (the finite-jump floor no estimator escapes).
-    D_spectrum, D_spectrum_stderr : float
-        ``pi^2 K2`` [rad^2/s] and its spectral error (the cross-check of D).
-    jumps : JumpStatistics
-        Estimated number of jumps, N_eff, kurtosis.
-    lines : LineSet
-        Lines found (or declared by ``shaking_frequency``) and masked.
-    resonance : Resonance or None
-        The oscillator's resonance, when the spectrum shows one.
-    band_limit : str
-        What ended the band (:class:`granex.analysis.bands.BandChoice`).
-    lag_window_reason : str
-        What started the lag window.
-    n_missing : int
-        NaN samples (gaps) in the input.
-    warnings : tuple of AnalysisWarning
-        The failed cross-checks (:mod:`granex.analysis.checks`), also emitted as warnings.
-    """
-
-    sample_rate: float
-    n_samples: int
-    units: str
-    spectrum: Spectrum
-    fit: PowerLawFit
-    noise: NoiseLevel
-    tau_x: float
-    tau_x_stderr: float
-    C: float
-    C_units: str
-    lags: NDArray[np.float64]
-    structure: NDArray[np.float64]
-    diffusion: DiffusionResult
-    amplitude: float = float("nan")
-    amplitude_stderr: float = float("nan")
-    calibration: str = "argument"
-    D_spectrum: float = float("nan")
-    D_spectrum_stderr: float = float("nan")
-    jumps: JumpStatistics | None = None
-    lines: LineSet | None = None
-    resonance: Resonance | None = None
-    band: tuple[float, float] = (float("nan"), float("nan"))
-    walk_fit: WalkFloorFit | None = None
-    band_limit: str = "given"
-    lag_window_reason: str = "given"
-    n_missing: int = 0
-    warnings: tuple[AnalysisWarning, ...] = ()
-
-    def __repr__(self) -> str:
-        return (
-            f"AnalysisSummary(n_samples={self.n_samples}, sample_rate={self.sample_rate:g} Hz, "
-            f"tau_x={self.tau_x:.4g} +/- {self.tau_x_stderr:.2g} s, "
-            f"D={self.diffusion.D:.4g} +/- {self.diffusion.stderr:.2g} rad^2/s, "
-            f"alpha={self.fit.alpha:.3g}, n_jumps~{self._n_jumps():.3g}, "
-            f"{len(self.warnings)} warning(s))"
-        )
-
-    def _n_jumps(self) -> float:
-        return float("nan") if self.jumps is None else self.jumps.n_jumps
-
-    def report(self) -> str:
-        """A text summary: what was chosen, what was measured, what failed."""
-        lines = [
-            f"theta: {self.n_samples} samples at {self.sample_rate:g} Hz "
-            f"({self.n_samples / self.sample_rate:g} s), input in {self.units}"
-            + (f", {self.n_missing} missing (NaN) samples" if self.n_missing else ""),
-        ]
-        if self.resonance is not None:
-            r = self.resonance
-            lines.append(f"resonance at {r.frequency:.4g} Hz (width {r.width:.3g} Hz, "
-                         f"ring-down {r.ring_down:.3g} s)")
-        if self.lines is not None and self.lines.frequencies:
-            shown = ", ".join(f"{v:.4g}" for v in self.lines.frequencies[:8])
-            more = len(self.lines.frequencies) - 8
-            lines.append(f"lines masked at {shown}" + (f" (+{more})" if more > 0 else "")
-                         + " Hz")
-        lines += [
-            self.fit.report() + f"\n  band limited by: {self.band_limit}",
-            f"1/f^2 amplitude K2 = f^2 |theta(f)|^2 = {self.amplitude:.5g} +/- "
-            f"{self.amplitude_stderr:.2g} rad^2/s",
-            f"noise level |theta(f)|^2 at the reference {self.noise.frequency:.4g} Hz = "
-            f"{self.noise.value:.5g} +/- {self.noise.stderr:.2g} rad^2/Hz",
-            f"tau_x = 1/(C |theta(f)|^2) = {self.tau_x:.5g} +/- {self.tau_x_stderr:.2g} s "
-            f"(C = {self.C:.5g} {self.C_units}, {self.calibration})",
-            self.diffusion.report() + f"\n  window start: {self.lag_window_reason}",
-            f"D from the spectrum, pi^2 K2 = {self.D_spectrum:.5g} +/- "
-            f"{self.D_spectrum_stderr:.2g} rad^2/s",
-        ]
-        if self.jumps is not None:
-            j = self.jumps
-            lines.append(f"jumps: about {j.n_jumps:.3g} (N_eff = {j.n_eff:.3g}, kurtosis "
-                         f"{j.kurtosis:.3g}, {j.kurtosis_source}; increments at {j.lag:.3g} s)")
-        for w in self.warnings:
-            lines.append(f"WARNING: {w}")
-        return "\n".join(lines)
-
-    def to_dataset(self) -> Any:
-        """The summary as an xarray.Dataset: spectrum and structure factor on their coordinates,
-        scalars as 0-d variables, every variable with a ``units`` attr."""
-        import xarray as xr
-
-        f = self.spectrum.f
-        d = self.diffusion
-        j = self.jumps
-        nan = float("nan")
-        scalars = {
-            "alpha": (self.fit.alpha, "1", "spectral exponent of P(f) = K f^-alpha"),
-            "alpha_stderr": (self.fit.alpha_stderr, "1", "standard error of alpha"),
-            "K": (self.fit.K, "rad^2/Hz Hz^alpha", "level of the power law at 1 Hz"),
-            "K_stderr": (self.fit.K_stderr, "rad^2/Hz Hz^alpha", "standard error of K"),
-            "amplitude": (self.amplitude, "rad^2/s", "1/f^2 amplitude f^2 |theta(f)|^2"),
-            "amplitude_stderr": (self.amplitude_stderr, "rad^2/s", "standard error"),
-            "noise_level": (self.noise.value, "rad^2/Hz", "|theta(f)|^2 at noise_frequency"),
-            "noise_level_stderr": (self.noise.stderr, "rad^2/Hz", "standard error"),
-            "noise_frequency": (self.noise.frequency, "Hz", "reference frequency of the level"),
-            "tau_x": (self.tau_x, "s", "relaxation time 1/(C |theta(f)|^2)"),
-            "tau_x_stderr": (self.tau_x_stderr, "s", "standard error of tau_x"),
-            "C": (self.C, self.C_units, "calibration constant"),
-            "D": (d.D, "rad^2/s", "diffusion coefficient, S(t) = offset + 2 D t"),
-            "D_stderr": (d.stderr, "rad^2/s", "standard error of D"),
-            "D_spectrum": (self.D_spectrum, "rad^2/s", "pi^2 times the 1/f^2 amplitude"),
-            "offset": (d.offset, "rad^2", "noise floor of the structure factor"),
-            "offset_stderr": (d.offset_stderr, "rad^2", "standard error of the offset"),
-            "n_jumps": (nan if j is None else j.n_jumps, "1", "estimated number of jumps"),
-            "n_eff": (nan if j is None else j.n_eff, "1", "N E[J^2]^2 / E[J^4]"),
-        }
-        data_vars = {
-            name: ((), float(v), {"units": u, "long_name": ln})
-            for name, (v, u, ln) in scalars.items()
-        }
-        data_vars["psd"] = (
-            ("frequency",),
-            self.spectrum.psd,
-            {"units": "rad^2/Hz", "long_name": "one-sided power spectral density"},
-        )
-        data_vars["psd_fit"] = (
-            ("frequency",),
-            np.asarray(self.fit(f)),
-            {"units": "rad^2/Hz", "long_name": "fitted power law K f^-alpha"},
-        )
-        data_vars["structure_factor"] = (
-            ("lag",),
-            self.structure,
-            {"units": "rad^2", "long_name": "<(theta(t+lag) - theta(t))^2>"},
-        )
-        return xr.Dataset(
-            data_vars,
-            coords={
-                "frequency": ("frequency", f, {"units": "Hz"}),
-                "lag": ("lag", self.lags, {"units": "s"}),
-            },
-            attrs={
-                "sample_rate": self.sample_rate,
-                "sample_rate_units": "Hz",
-                "n_samples": self.n_samples,
-                "input_units": self.units,
-                "psd_method": self.spectrum.method,
-                "psd_window": str(self.spectrum.window),
-                "psd_nperseg": self.spectrum.nperseg,
-                "psd_dof": self.spectrum.dof,
-                "fit_band": list(self.fit.band),
-                "fit_band_units": "Hz",
-                "C_units": self.C_units,
-                "calibration": self.calibration,
-                "diffusion_lag_range": list(d.lag_range),
-                "diffusion_lag_range_units": "s",
-                "warnings": "\n".join(str(w) for w in self.warnings),
-            },
-        )
 
 
 def _blind_nperseg(x: NDArray[np.float64]) -> int:
