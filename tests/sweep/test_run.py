@@ -416,7 +416,11 @@ def test_a_point_that_kills_its_workers_is_lost_not_stored(tmp_path):
     import distributed
 
     sweep = Sweep(kind=crash, axes={"mu": [0.0, 1.0]})
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), \
+    # no retries, so the crashing point is lost at once; one task per worker thread at a
+    # time (no queue on the worker), so the healthy batch is never sent to the worker the
+    # crasher kills (with a queue there it would die with it: KilledWorker, a lost batch)
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0,
+                          "distributed.scheduler.worker-saturation": 1.0}), \
             distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
                                      dashboard_address="127.0.0.1:0", memory_limit="1GiB",
                                      silence_logs=50) as cluster, \
@@ -430,7 +434,7 @@ def test_a_point_that_kills_its_workers_is_lost_not_stored(tmp_path):
         outcomes = []
         summary = run_sweep(sweep, c, out=tmp_path / "s", progress=False,
                             callback=outcomes.append)
-    assert (summary.done, summary.failed, summary.lost) == (1, 0, 1)
+    assert (summary.done, summary.failed, summary.lost) == (1, 0, 1), outcomes
     assert not summary.complete and "1 lost (rerun to compute them)" in str(summary)
     lost = [o for o in outcomes if o.status == "lost"]
     assert len(lost) == 1 and lost[0].error.startswith("KilledWorker")

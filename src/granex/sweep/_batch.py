@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from granex.sweep._chunks import block_stored, write_block
 from granex.sweep._spec import RESERVED_NAMES, canonical_json, point_spawn_key
 from granex.sweep._store import STRING_VARIABLES, batch_block
 
@@ -418,22 +419,6 @@ def _fill(dtype: np.dtype):
     return 0
 
 
-def _write_chunks(path: Path, block: tuple[slice, ...], data: Mapping[str, np.ndarray]) -> None:
-    """Write one block of several arrays of a group, concurrently (zarr's async API: one
-    event-loop round trip for all of them instead of one per array)."""
-    import asyncio
-
-    from zarr.api.asynchronous import open_group
-
-    async def write() -> None:
-        group = await open_group(path, mode="r+")
-        arrays = await asyncio.gather(*(group.getitem(name) for name in data))
-        await asyncio.gather(*(array.setitem(block, value)
-                               for array, value in zip(arrays, data.values(), strict=True)))
-
-    asyncio.run(write())
-
-
 def run_batch(plan: BatchPlan, index: int) -> BatchReport:
     """Compute (or reuse) every point of batch ``index`` and write its chunk, status last."""
     import zarr
@@ -444,7 +429,7 @@ def run_batch(plan: BatchPlan, index: int) -> BatchReport:
     n = math.prod(sizes)
     idx = [a.ravel() for a in np.meshgrid(*(np.arange(s.start, s.stop) for s in block),
                                           indexing="ij")]
-    group = zarr.open_group(Path(plan.store) / plan.group, mode="r+")
+    path = Path(plan.store) / plan.group
 
     out = {}
     for name, dtype, extra in plan.schema:
@@ -457,9 +442,9 @@ def run_batch(plan: BatchPlan, index: int) -> BatchReport:
     def keep(codes):
         return (codes == 1) | ((codes == 2) & (not plan.retry_failed))
 
-    current = np.asarray(group["status_code"][block]).ravel()
-    rewrite = bool(current.any())
+    rewrite = block_stored(path, "status_code", block)
     if rewrite:  # a stored batch run again (retry_failed): keep its points that stay
+        group = zarr.open_group(path, mode="r+")
         copied = _copy_from(group, plan.schema, list(idx), np.arange(n), out, statuses,
                             strings, keep)
         todo[copied] = False
@@ -546,8 +531,7 @@ def run_batch(plan: BatchPlan, index: int) -> BatchReport:
         group["status_code"][block] = np.zeros(sizes, dtype=np.int8)
     data = {name: out[name].reshape(*sizes, *extra) for name, _, extra in plan.schema}
     data.update({name: strings[name].reshape(sizes) for name in STRING_VARIABLES})
-    _write_chunks(Path(plan.store) / plan.group, block, data)
-    group["status_code"][block] = statuses.reshape(sizes)  # the commit, once the rest is there
+    write_block(path, block, data, statuses.reshape(sizes))
     return BatchReport(index=index, points=n, done=len(computed) - n_failures,
                        failed=n_failures, kept=kept, reused=reused, failures=failures,
                        n_failures=n_failures, seconds=time.perf_counter() - t0)

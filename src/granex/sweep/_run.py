@@ -24,7 +24,7 @@ from granex.sweep._batch import (
     source_map,
 )
 from granex.sweep._spec import Sweep, canonical_json
-from granex.sweep._store import STORE_FORMAT, Store, batch_chunks
+from granex.sweep._store import STORE_FORMAT, Store, batch_block, batch_chunks
 
 __all__ = ["DEFAULT_TARGET_SECONDS", "MAX_BATCH", "MIN_BATCHES", "BatchOutcome",
            "SweepSummary", "choose_batch_size", "run_sweep"]
@@ -41,6 +41,9 @@ MAX_BATCH = 65536
 #: progress bar moves. (A constant, not the number of workers: the layout, hence the bytes
 #: of the store, must not depend on the cluster.)
 MIN_BATCHES = 32
+#: Times a batch cancelled by the scheduler (the plan it waits on died with its workers) is
+#: submitted again, with the plan scattered anew, before it counts as lost.
+MAX_RESUBMIT = 3
 #: Seconds to wait for a scheduler given by address.
 CONNECT_TIMEOUT = 10.0
 
@@ -339,8 +342,6 @@ def _seconds_per_point(sweep: Sweep, version: str, measured: float) -> float:
 
 
 def _batch_points(index: int, shape, chunks) -> int:
-    from granex.sweep._store import batch_block
-
     return math.prod(s.stop - s.start for s in batch_block(index, shape, chunks))
 
 
@@ -567,6 +568,23 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
                         failures=summary["failures"])
 
 
+def _report_from_store(plan: BatchPlan, index: int) -> BatchReport | None:
+    """The report of a batch that finished but whose report died with its worker, rebuilt
+    from its status in the store (None if it is not committed there). Its points count as
+    computed now (under ``retry_failed`` that includes the points it kept)."""
+    import zarr
+
+    block = batch_block(index, plan.shape, plan.chunks)
+    status = np.asarray(zarr.open_array(Path(plan.store) / plan.group / "status_code",
+                                        mode="r")[block])
+    if not status.all():
+        return None
+    failed = int(np.count_nonzero(status == 2))
+    return BatchReport(index=index, points=int(status.size), done=int(status.size) - failed,
+                       failed=failed, kept=0, reused=0, failures=[], n_failures=failed,
+                       seconds=math.nan)
+
+
 def _run_batches(client, plan, pending, shape, chunks, present, total, progress, callback,
                  window, as_completed, killed_worker) -> dict:
     counts = {"done": 0, "failed": 0, "lost": 0, "reused": 0, "failures": []}
@@ -579,32 +597,48 @@ def _run_batches(client, plan, pending, shape, chunks, present, total, progress,
         bar = tqdm(total=total, initial=present, unit="point", desc="sweep", dynamic_ncols=True)
     if window is None:
         window = max(8, 4 * max(1, len(client.scheduler_info().get("workers", {}))))
-    plan_future = client.scatter(plan, broadcast=True, hash=False)
+    # the plan is scattered to every worker there now; a worker started later gets it from
+    # another; if every copy dies with its workers, the batches waiting on it are cancelled:
+    # scatter it again (once per loss) and resubmit them (they are not lost: none of them ran)
+    plans = [client.scatter(plan, broadcast=True, hash=False)]
     remaining = iter(int(i) for i in pending)
-    in_flight: dict[Any, int] = {}
+    in_flight: dict[Any, tuple[int, int]] = {}
+    resubmitted: dict[int, int] = {}
     queue = as_completed()
+
+    def submit(index: int) -> None:
+        future = client.submit(run_batch, plans[-1], index, pure=False, retries=0,
+                               key=f"granex-batch-{index}-{os.urandom(4).hex()}")
+        in_flight[future] = (index, len(plans) - 1)
+        queue.add(future)
 
     def submit_next() -> None:
         index = next(remaining, None)
-        if index is None:
-            return
-        future = client.submit(run_batch, plan_future, index, pure=False, retries=0,
-                               key=f"granex-batch-{index}-{os.urandom(4).hex()}")
-        in_flight[future] = index
-        queue.add(future)
+        if index is not None:
+            submit(index)
 
     try:
         for _ in range(window):
             submit_next()
         for future in queue:
-            index = in_flight.pop(future)
+            index, generation = in_flight.pop(future)
             points = _batch_points(index, shape, chunks)
+            if future.status == "cancelled" and resubmitted.get(index, 0) < MAX_RESUBMIT:
+                future.release()
+                if generation == len(plans) - 1:
+                    plans.append(client.scatter(plan, broadcast=True, hash=False))
+                resubmitted[index] = resubmitted.get(index, 0) + 1
+                submit(index)
+                continue
             if future.status == "finished":
                 try:
                     report = future.result()
-                except Exception as exc:  # its result lost with its worker
+                except Exception as exc:  # its report lost with its worker, after the write
+                    report = _report_from_store(plan, index)
                     outcome = BatchOutcome(index, "lost", points,
-                                           error=f"{type(exc).__name__}: {exc}")
+                                           error=f"{type(exc).__name__}: {exc}") \
+                        if report is None else BatchOutcome(index, "stored", points,
+                                                            report=report)
                 else:
                     outcome = BatchOutcome(index, "stored", points, report=report)
             else:

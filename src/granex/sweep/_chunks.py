@@ -1,0 +1,186 @@
+"""Writing one batch's chunks into a sweep's Zarr group: cheap enough to do per batch.
+
+A batch is exactly one chunk of every array of its group (the store's layout), so a batch
+writes each array's chunk whole. zarr's own write path costs ~0.3-0.5 ms per array (its
+asyncio pipeline: tasks, thread hops for every file) -- ~15 ms for a point kind with 30
+results, more than the scheduling of the batch itself. :func:`write_block` encodes each chunk
+with the array's own codec objects (zarr's synchronous ``_encode_sync`` of each codec, the
+same functions zarr's pipeline calls) and writes the file atomically (a temporary file, then
+a rename), as zarr's ``LocalStore`` does; like zarr (``write_empty_chunks=False``) a chunk
+holding only the fill value is not written (and removed if present). The result is the bytes
+zarr writes (tests/sweep/test_chunks.py compares them file by file). Where that path does
+not apply (a store other than a local directory, codecs without a synchronous encoder, an
+array with array-to-array codecs), the chunk goes through zarr's ``setitem``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["block_stored", "group_arrays", "read_block", "write_block"]
+
+#: This process's open arrays of the group it last wrote: ``(path, inode and mtime of the
+#: group's zarr.json) -> {name: AsyncArray}``. Opening a group parses every array's metadata
+#: (a few ms); a worker writes many batches of one group, whose metadata do not change while
+#: it exists (a new group is a new zarr.json, hence a new key).
+_OPEN_GROUP: dict[tuple, dict[str, Any]] = {}
+
+
+def group_arrays(path: Path) -> dict[str, Any]:
+    """Every array of the group at ``path`` (zarr's async arrays), opened once per process."""
+    from zarr.api.asynchronous import open_group
+    from zarr.core.sync import sync
+
+    st = (path / "zarr.json").stat()
+    key = (str(path), st.st_ino, st.st_mtime_ns)
+    arrays = _OPEN_GROUP.get(key)
+    if arrays is None:
+        async def load() -> dict[str, Any]:
+            group = await open_group(path, mode="r+")
+            return {name: array async for name, array in group.arrays()}
+
+        arrays = sync(load())
+        _OPEN_GROUP.clear()
+        _OPEN_GROUP[key] = arrays
+    return arrays
+
+
+def read_block(path: Path, name: str, block: tuple[slice, ...]) -> np.ndarray:
+    """One array's block of the group at ``path``."""
+    from zarr.core.sync import sync
+
+    return np.asarray(sync(group_arrays(path)[name].getitem(block)))
+
+
+def block_stored(path: Path, name: str, block: tuple[slice, ...]) -> bool:
+    """Whether array ``name`` of the group holds anything but its fill value in ``block``
+    (one whole chunk: whether its chunk file exists, which zarr removes when a chunk holds
+    only the fill value; otherwise read through zarr)."""
+    array = group_arrays(path)[name]
+    if _encoder(array) is not None and _is_whole_chunk(array, block):
+        meta = array.metadata
+        chunk_shape = tuple(meta.chunk_grid.chunk_shape)
+        coords = tuple(s.start // c for s, c in zip(block, chunk_shape, strict=False)) + \
+            (0,) * (len(chunk_shape) - len(block))
+        return _chunk_file(array, coords).is_file()
+    values, fill = read_block(path, name, block), array.metadata.fill_value
+    same = values == fill
+    if values.dtype.kind in "fc":
+        same |= np.isnan(values) & bool(np.isnan(fill))
+    return not bool(same.all())
+
+
+def _encoder(array: Any):
+    """``(array-to-bytes codec, [bytes-to-bytes codecs])`` when every codec of ``array``
+    encodes synchronously and the array is in a local directory, else None."""
+    from zarr.abc.codec import ArrayBytesCodec, BytesBytesCodec
+    from zarr.storage import LocalStore
+
+    if not isinstance(array.store_path.store, LocalStore):
+        return None
+    codecs = list(getattr(array.metadata, "codecs", ()))
+    if not codecs or not isinstance(codecs[0], ArrayBytesCodec) or not all(
+            isinstance(c, BytesBytesCodec) for c in codecs[1:]):
+        return None
+    if not all(callable(getattr(c, "_encode_sync", None)) for c in codecs):
+        return None
+    return codecs[0], codecs[1:]
+
+
+def _chunk_file(array: Any, coords: tuple[int, ...]) -> Path:
+    store = array.store_path.store
+    key = array.metadata.encode_chunk_key(coords)
+    prefix = array.store_path.path
+    return Path(store.root) / (f"{prefix}/{key}" if prefix else key)
+
+
+def _write_file(path: Path, data: bytes) -> None:
+    """``data`` to ``path`` atomically: a temporary file beside it, then a rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
+    with open(tmp, "wb") as f:
+        f.write(data)
+    os.replace(tmp, path)
+
+
+def _encode_chunk(array: Any, codecs, block: tuple[slice, ...], value: np.ndarray
+                  ) -> tuple[Path, bytes | None]:
+    """The chunk file of ``block`` (one whole chunk, clipped at the array's edge) and its
+    encoded bytes (None: only the fill value, not stored)."""
+    from zarr.core.array_spec import ArrayConfig
+    from zarr.core.buffer import default_buffer_prototype
+
+    meta = array.metadata
+    chunk_shape = tuple(meta.chunk_grid.chunk_shape)
+    ndim = len(meta.shape)
+    full = tuple(block) + tuple(slice(0, meta.shape[d]) for d in range(len(block), ndim))
+    coords = tuple(s.start // c for s, c in zip(full, chunk_shape, strict=True))
+    prototype = default_buffer_prototype()
+    spec = meta.get_chunk_spec(coords, ArrayConfig.from_dict({}), prototype)
+    native = spec.dtype.to_native_dtype()
+    fill = spec.fill_value
+    data = np.asarray(value, dtype=native)
+    sizes = tuple(s.stop - s.start for s in full)
+    if data.shape != sizes:
+        raise ValueError(f"block of shape {data.shape} does not match {sizes}")
+    if sizes != chunk_shape:  # an edge chunk is stored whole, padded with the fill value
+        padded = np.full(chunk_shape, fill, dtype=native)
+        padded[tuple(slice(0, n) for n in sizes)] = data
+        data = padded
+    path = _chunk_file(array, coords)
+    nd = prototype.nd_buffer.from_numpy_array(np.ascontiguousarray(data))
+    if not spec.config.write_empty_chunks and nd.all_equal(fill):
+        return path, None
+    array_bytes, bytes_bytes = codecs
+    buf = array_bytes._encode_sync(nd, spec)
+    for codec in bytes_bytes:
+        buf = codec._encode_sync(buf, spec)
+    return path, buf.to_bytes()
+
+
+def _is_whole_chunk(array: Any, block: tuple[slice, ...]) -> bool:
+    chunk_shape = tuple(array.metadata.chunk_grid.chunk_shape)
+    shape = tuple(array.metadata.shape)
+    for d, s in enumerate(block):
+        c = chunk_shape[d]
+        if s.start % c or s.stop != min(s.start + c, shape[d]):
+            return False
+    return all(chunk_shape[d] >= shape[d] for d in range(len(block), len(shape)))
+
+
+def _write_direct(array: Any, block: tuple[slice, ...], value: np.ndarray) -> bool:
+    """Write ``block`` of ``array`` without zarr's pipeline; False where that does not apply."""
+    codecs = _encoder(array)
+    if codecs is None or not _is_whole_chunk(array, block):
+        return False
+    file, encoded = _encode_chunk(array, codecs, block, value)
+    if encoded is None:
+        file.unlink(missing_ok=True)
+    else:
+        _write_file(file, encoded)
+    return True
+
+
+def write_block(path: Path, block: tuple[slice, ...], data: Mapping[str, np.ndarray],
+                status: np.ndarray) -> None:
+    """Write one batch's block of every array in ``data``, then its ``status_code`` (the
+    commit: once it is there, the rest is)."""
+    from zarr.core.sync import sync
+
+    arrays = group_arrays(path)
+    slow = {name: value for name, value in data.items()
+            if not _write_direct(arrays[name], block, value)}
+    if slow:
+        async def write() -> None:
+            await asyncio.gather(*(arrays[name].setitem(block, value)
+                                   for name, value in slow.items()))
+
+        sync(write())
+    if not _write_direct(arrays["status_code"], block, status):
+        sync(arrays["status_code"].setitem(block, status))
