@@ -1,0 +1,94 @@
+"""The commit journal of a results folder: finishing a commit that a killed writer left.
+
+:func:`granex.io.write.folders.output_directory` moves the files of a new output into an
+existing folder one after another; the journal (``.granex-commit`` in the folder) lists them
+while it does, so that the next output into the folder, or
+:func:`granex.io.write.temporaries.clean_stale_temporaries`, can finish the commit.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import shutil
+import signal
+from collections.abc import Iterator
+from pathlib import Path
+
+from granex.io.write._registry import _TMP_NAME, _pid_alive
+
+__all__ = ["_JOURNAL", "_finish_commit_of", "_move_in", "_recover", "_safe_relative",
+           "_signals_deferred"]
+
+
+#: the commit journal: present only while (or if interrupted while) files are moved in
+_JOURNAL = ".granex-commit"
+
+
+def _safe_relative(name: str) -> bool:
+    parts = Path(name).parts
+    return bool(parts) and not Path(name).is_absolute() and ".." not in parts
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Hold SIGINT, SIGTERM and SIGHUP while a commit renames files (delivered after it)."""
+    sigs = {signal.SIGINT, signal.SIGTERM, getattr(signal, "SIGHUP", signal.SIGTERM)}
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _move_in(staged: Path, dest: Path, files: list[str]) -> None:
+    for rel in files:
+        src = staged / rel
+        if not os.path.lexists(src):
+            continue  # moved before an interruption
+        target = dest / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(src, target)
+
+
+def _recover(dest: Path) -> bool:
+    """Finish a commit into ``dest`` that was interrupted (its journal is still there)."""
+    journal = dest / _JOURNAL
+    try:
+        rec = json.loads(journal.read_text(encoding="utf-8"))
+        staged_name, pid, files = rec["staged"], int(rec["pid"]), list(rec["files"])
+    except FileNotFoundError:
+        return False
+    except (OSError, ValueError, KeyError, TypeError):
+        return False  # not a journal granex wrote: leave it alone
+    if pid != os.getpid() and _pid_alive(pid):
+        raise OSError(f"{str(dest)!r} is being written by another granex process (pid {pid})")
+    m = _TMP_NAME.match(staged_name) if isinstance(staged_name, str) else None
+    if m is None or "/" in staged_name or int(m.group(1)) != pid or \
+            not all(isinstance(f, str) and _safe_relative(f) for f in files):
+        return False
+    staged = dest.parent / staged_name
+    with _signals_deferred():
+        if staged.is_dir():
+            _move_in(staged, dest, files)
+        journal.unlink()
+    shutil.rmtree(staged, ignore_errors=True)
+    return True
+
+
+def _finish_commit_of(staged: Path) -> bool:
+    """If ``staged`` is the staged folder of an interrupted commit, finish that commit."""
+    m = _TMP_NAME.match(staged.name)
+    suffix = f".{m.group(1)}." if m else None
+    if suffix is None or suffix not in staged.name:
+        return False
+    dest = staged.parent / staged.name[1:staged.name.rindex(suffix)]
+    try:
+        rec = json.loads((dest / _JOURNAL).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(rec, dict) and rec.get("staged") == staged.name and _recover(dest)

@@ -1,0 +1,234 @@
+"""Results folders, all or nothing: :func:`output_directory` and its rules (see :mod:`granex.io`).
+
+:func:`check_output_directory` refuses a folder granex must not write into before any work is
+done; :func:`output_directory` builds the folder in a temporary sibling and moves it into place,
+with :data:`OUTPUT_MARKER` listing granex's files in it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+
+from granex import __version__
+from granex.errors import InputFileError
+from granex.io.write._commit import (
+    _JOURNAL,
+    _move_in,
+    _recover,
+    _safe_relative,
+    _signals_deferred,
+)
+from granex.io.write._registry import _register
+from granex.io.write.files import write_bytes
+from granex.io.write.temporaries import _clean_once, _umask, _unwritable
+
+__all__ = ["OUTPUT_MARKER", "OutputDirectory", "check_output_directory", "output_directory"]
+
+
+# --------------------------------------------------------------------------- output folders
+
+#: the file granex writes into every results folder it creates: JSON listing granex's files
+OUTPUT_MARKER = ".granex-output"
+_MARKER_FORMAT = "granex-output/1"
+
+
+def _read_marker(dest: Path) -> set[str] | None:
+    """The files granex lists as its own in ``dest``'s marker, or None (no valid marker)."""
+    try:
+        rec = json.loads((dest / OUTPUT_MARKER).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(rec, dict) or rec.get("format") != _MARKER_FORMAT or \
+            not isinstance(rec.get("files"), list):
+        return None
+    return {f for f in rec["files"] if isinstance(f, str) and _safe_relative(f)}
+
+
+def _is_root(dest: Path) -> bool:
+    resolved = dest.resolve()
+    return resolved == Path(resolved.anchor)
+
+
+def _entries(dest: Path) -> set[str]:
+    """The entries of an existing folder, granex's bookkeeping files left out."""
+    return set(os.listdir(dest)) - {OUTPUT_MARKER, _JOURNAL}
+
+
+def check_output_directory(path: str | os.PathLike, *, force: bool = False,
+                           names: Iterable[str] = ()) -> None:
+    """Refuse an output folder granex must not write into, before any work is done.
+
+    The rules (the same for ``granex reproduce``, ``analyze``, ``fit`` and ``model``):
+
+    - never the file system root;
+    - the parent folder must exist (granex creates the last component only);
+    - a new or empty folder is used as is; a folder written by granex (it holds
+      :data:`OUTPUT_MARKER`) gets the new files, replacing granex's files of the same names;
+    - any other non-empty folder is refused unless ``force``; with ``force`` granex's files are
+      added to it;
+    - a file granex did not write is never replaced, with or without ``force``.
+
+    Parameters
+    ----------
+    path : path-like
+        The output folder.
+    force : bool
+        Allow a non-empty folder granex did not create.
+    names : sequence of str, optional
+        Names of the files the command will write (checked against the user's files now,
+        rather than after the computation).
+
+    Raises
+    ------
+    granex.errors.InputFileError
+        A folder that is refused, with the reason and what to do.
+    FileExistsError
+        ``path`` is an existing file.
+    FileNotFoundError
+        The parent folder does not exist.
+    """
+    dest = Path(path)
+    if _is_root(dest):
+        raise InputFileError(f"refusing to write results into the file system root "
+                             f"{str(dest.resolve())!r}",
+                             "give a folder for them, e.g. --out results")
+    if dest.exists() and not dest.is_dir():
+        raise FileExistsError(f"{str(dest)!r} exists and is not a directory")
+    parent = dest.parent if str(dest.parent) else Path(".")
+    if not parent.is_dir():
+        raise FileNotFoundError(f"parent directory {str(parent)!r} of the output does not "
+                                "exist (granex creates the output folder, not its parents)")
+    if not dest.is_dir():
+        return
+    entries = _entries(dest)
+    if not entries:
+        return
+    owned = _read_marker(dest)
+    if owned is None and not force:
+        shown = ", ".join(sorted(entries)[:3]) + (", ..." if len(entries) > 3 else "")
+        raise InputFileError(
+            f"{str(dest)!r} is not empty ({shown}) and is not a granex output folder (no "
+            f"{OUTPUT_MARKER})", "give a new or empty folder, or --force to add granex's files "
+            "to it; a file of yours is never replaced")
+    clash = sorted(n for n in names if os.path.lexists(dest / n) and n not in (owned or set()))
+    if clash:
+        raise InputFileError(f"{str(dest)!r} holds files granex did not write that the output "
+                             f"would replace: {', '.join(clash)}",
+                             "move them away, or choose another output folder")
+
+
+class OutputDirectory:
+    """The staging folder of :func:`output_directory`; ``stage / "name"`` is a path in it.
+
+    After the ``with`` block, :attr:`replaced` lists the files of a previous granex output
+    that the new ones replaced, and :attr:`path` is the final folder.
+    """
+
+    def __init__(self, tmp: Path, dest: Path) -> None:
+        self.tmp = tmp
+        self.path = dest
+        self.replaced: list[str] = []
+        self.recovered = False
+
+    def __truediv__(self, other: str | os.PathLike) -> Path:
+        return self.tmp / other
+
+    def __fspath__(self) -> str:
+        return os.fspath(self.tmp)
+
+    def __str__(self) -> str:
+        return str(self.tmp)
+
+    def __repr__(self) -> str:
+        return f"OutputDirectory({str(self.path)!r}, staged in {self.tmp.name!r})"
+
+
+def _files_under(root: Path) -> list[str]:
+    return sorted(str(p.relative_to(root)) for p in root.rglob("*") if not p.is_dir())
+
+
+def _write_marker(folder: Path, files: set[str], command: str) -> None:
+    rec = {"format": _MARKER_FORMAT, "command": command, "granex_version": __version__,
+           "files": sorted(files)}
+    (folder / OUTPUT_MARKER).write_text(json.dumps(rec, indent=1) + "\n", encoding="utf-8")
+
+
+@contextlib.contextmanager
+def output_directory(path: str | os.PathLike, *, force: bool = False,
+                     command: str = "granex") -> Iterator[OutputDirectory]:
+    """Build a results folder in a temporary sibling, then move it into place, all or nothing.
+
+    The folder rules are those of :func:`check_output_directory` (never the root, the parent
+    must exist, a non-empty folder not written by granex only with ``force``, a user's file
+    never replaced). The folder gets :data:`OUTPUT_MARKER`, the list of granex's files in it.
+
+    A new (or empty) folder is one rename of the staged folder. Into an existing folder, the
+    new files are renamed in one after another with SIGINT/SIGTERM/SIGHUP held until the last
+    one, after a journal listing them is written; if the process is killed outright in that
+    window, the next output into the same folder finishes the commit first. The user's files
+    in the folder stay where they are. If the body raises, nothing in ``path`` changes and the
+    staged folder is removed.
+
+    Parameters
+    ----------
+    path : path-like
+        The results folder.
+    force : bool
+        Allow a non-empty folder that granex did not create.
+    command : str
+        The command recorded in the marker.
+
+    Yields
+    ------
+    OutputDirectory
+        ``stage / "name"`` is where to write ``name``; after the block, ``stage.replaced``
+        lists the previous granex files that were replaced.
+    """
+    _clean_once()
+    dest = Path(path)
+    recovered = dest.is_dir() and _recover(dest)
+    check_output_directory(dest, force=force)
+    parent = dest.parent if str(dest.parent) else Path(".")
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.{os.getpid()}.", suffix=".tmp",
+                                    dir=parent))
+    except OSError as exc:
+        raise _unwritable(dest, parent, exc) from exc
+    _register(tmp)
+    os.chmod(tmp, 0o777 & ~_umask())
+    stage = OutputDirectory(tmp, dest)
+    stage.recovered = recovered
+    try:
+        yield stage
+        new = set(_files_under(tmp)) - {OUTPUT_MARKER, _JOURNAL}
+        if dest.is_dir() and not _entries(dest) and not os.path.lexists(dest / _JOURNAL):
+            with contextlib.suppress(FileNotFoundError):
+                (dest / OUTPUT_MARKER).unlink()
+            dest.rmdir()
+        if not dest.exists():
+            _write_marker(tmp, new, command)
+            os.rename(tmp, dest)
+            return
+        check_output_directory(dest, force=force, names=sorted(new))
+        owned = _read_marker(dest) or set()
+        stage.replaced = sorted(n for n in new if n in owned and os.path.lexists(dest / n))
+        _write_marker(tmp, owned | new, command)
+        files = sorted(new) + [OUTPUT_MARKER]
+        write_bytes(dest / _JOURNAL, json.dumps(
+            {"staged": tmp.name, "pid": os.getpid(), "files": files}).encode(), fsync=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    # from here on the commit goes forward: a failure leaves the journal and the staged folder
+    # for the next output into ``dest`` to finish (:func:`_recover`), never a mixed folder
+    # with nothing to say so
+    with _signals_deferred():
+        _move_in(tmp, dest, files)
+        (dest / _JOURNAL).unlink()
+    shutil.rmtree(tmp, ignore_errors=True)
