@@ -98,8 +98,8 @@ def test_a_foreign_warning_keeps_its_category():
         real = click.echo
         try:
             click.echo = lambda text, err=False: out.append(text)
-            cli._show_warning(RuntimeWarning("overflow\n in exp"), RuntimeWarning, "x.py", 1)
-            cli._show_warning(Probe("the band is short"), Probe, "y.py", 2)
+            cli.group._show_warning(RuntimeWarning("overflow\n in exp"), RuntimeWarning, "x.py", 1)
+            cli.group._show_warning(Probe("the band is short"), Probe, "y.py", 2)
         finally:
             click.echo = real
     assert out == ["granex: warning: RuntimeWarning: overflow in exp",
