@@ -21,8 +21,9 @@ the sweep kinds do. One concept per module:
   :mod:`~granex.workflows.paper`, :mod:`~granex.workflows.facts` (the attempt mechanisms
   against the paper's curve at every frequency), :mod:`~granex.workflows.synthetic`,
   :mod:`~granex.workflows.fracture`, :mod:`~granex.workflows.figures`, and
-  :mod:`~granex.workflows.report` (``report.html``, on the template of
-  :mod:`~granex.workflows.page`).
+  :mod:`~granex.workflows.report` (``report.html``: the pages of
+  :mod:`~granex.workflows.reproduce_page` and :mod:`~granex.workflows.analyze_fit_pages`, on
+  the template of :mod:`~granex.workflows.page`).
 - :mod:`~granex.workflows.dem`: ``granex dem`` and the sweep kind ``"dem"`` (LAMMPS).
 
 Submodules are imported on first use (``granex.workflows.reproduce`` works after
@@ -36,7 +37,8 @@ from typing import Any
 
 _SUBMODULES = ("materials", "records", "analyze", "fit_table", "simulate_file",
                "model_curves", "paper", "facts", "synthetic", "fracture", "figures",
-               "reproduce", "report", "page", "compaction", "susceptibility", "dem", "calibration")
+               "reproduce", "report", "reproduce_page", "analyze_fit_pages", "page", "compaction",
+               "susceptibility", "dem", "calibration")
 
 __all__ = list(_SUBMODULES)
 
