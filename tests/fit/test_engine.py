@@ -10,7 +10,8 @@ from scipy import optimize
 
 from granex import fit
 from granex.errors import ConvergenceWarning
-from granex.fit._engine import _illinois, linear_grid
+from granex.fit._engine import _illinois
+from granex.fit._linear_grid import linear_grid
 
 
 def _reference(y, w, g_row, ln_a, b, b_min, extra=None):

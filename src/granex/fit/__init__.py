@@ -37,9 +37,9 @@ from granex.fit._compare import (
     verdict,
 )
 from granex.fit._diffusion import fit_diffusion
-from granex.fit._engine import FitResult
 from granex.fit._law_fit import BootstrapResult, bootstrap, fit_law, fit_vft_p
 from granex.fit._model_fit import ModelFit, fit_model
+from granex.fit._result import FitResult
 
 __all__ = [
     "DECISIVE",

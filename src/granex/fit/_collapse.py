@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 from granex import laws as _laws
 from granex._validation import check_positive, check_scalar
 from granex.errors import FitError
-from granex.fit._engine import FitResult, Problem, finish, linear_grid, solve
+from granex.fit._engine import Problem, solve
 from granex.fit._law_fit import (
     ONE_SIGMA,
     bound_pair,
@@ -22,6 +22,8 @@ from granex.fit._law_fit import (
     check_mapping,
     nonlinear_grid,
 )
+from granex.fit._linear_grid import linear_grid
+from granex.fit._result import FitResult, finish
 
 __all__ = ["CollapseResult", "collapse"]
 

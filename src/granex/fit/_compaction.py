@@ -30,7 +30,7 @@ from granex.fit._compare import (
     rank_fits,
     sorted_grid,
 )
-from granex.fit._engine import FitResult, Problem, finish, solve
+from granex.fit._engine import Problem, solve
 from granex.fit._law_fit import (
     ONE_SIGMA,
     check_bounds,
@@ -39,6 +39,7 @@ from granex.fit._law_fit import (
     check_sigma,
     profile_names,
 )
+from granex.fit._result import FitResult, finish
 
 __all__ = [
     "CompactionFit",

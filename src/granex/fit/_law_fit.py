@@ -16,7 +16,9 @@ from granex import laws as _laws
 from granex._repr import short_repr
 from granex._validation import as_float_array, check_choice, check_positive, check_scalar
 from granex.errors import FitError
-from granex.fit._engine import FitResult, Problem, finish, linear_grid, solve
+from granex.fit._engine import Problem, solve
+from granex.fit._linear_grid import linear_grid
+from granex.fit._result import FitResult, finish
 
 __all__ = [
     "BootstrapResult",

@@ -14,7 +14,6 @@ from numpy.typing import ArrayLike
 from granex import evt
 from granex import laws as _laws
 from granex._validation import check_choice, check_scalar
-from granex.fit._engine import FitResult
 from granex.fit._law_fit import (
     ONE_SIGMA,
     check_confidence,
@@ -22,6 +21,7 @@ from granex.fit._law_fit import (
     check_fixed,
     fit_law_logs,
 )
+from granex.fit._result import FitResult
 from granex.model import ExtremeEventModel
 
 __all__ = ["ModelFit", "fit_model"]

@@ -1,0 +1,275 @@
+"""The result of a fit of granex.fit: :class:`FitResult`, and :func:`finish`, which builds it.
+
+:func:`finish` checks the convergence of :func:`granex.fit._engine.solve` and computes what a
+result holds: covariance and standard errors, parameters at a bound, information criteria and
+the profile-likelihood intervals.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import optimize, stats
+
+from granex._repr import short_repr
+from granex.errors import FitError
+from granex.fit._engine import (
+    _PENALTY,
+    Problem,
+    covariance,
+    information_criteria,
+    profile_interval,
+)
+
+__all__ = ["FitResult", "finish"]
+
+
+# --------------------------------------------------------------------------------- results
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """Result of a weighted least-squares fit in ln tau.
+
+    Attributes
+    ----------
+    law : str
+        Name of the fitted law (or model).
+    formula : str
+        The law in words.
+    params : mapping
+        Parameter name -> best-fit value (fixed parameters included).
+    stderr : mapping
+        Parameter name -> standard error from the covariance (0.0 for fixed parameters;
+        ``inf`` where the data do not determine the parameter). For ``A``, fitted as
+        ``ln A``, it is ``A * stderr(ln A)``.
+    free, fixed : tuple of str
+        Names of the varied and the held parameters.
+    covariance : ndarray, shape (nvarys, nvarys)
+        Covariance of the free parameters, in the order of ``free`` (natural units).
+    intervals : mapping
+        name -> (low, high) profile-likelihood confidence interval at level ``confidence``
+        for the profiled parameters (``upsilon0``, ``p``, ``beta``, ... by default).
+    interval_open : mapping
+        name -> (low open, high open): True where the profile never reached the threshold
+        before the parameter's bound, which is then the end point given.
+    confidence : float
+        Level of the intervals.
+    chisqr : float
+        ``sum [(ln tau_model - ln tau) / sigma]^2`` (sigma = 1 when not given).
+    redchi : float
+        ``chisqr / (ndata - nvarys)``.
+    aic, aicc, bic : float
+        With ``N = ndata`` and ``K`` parameters of the Gaussian likelihood:
+        sigma given: ``-2 ln L = chisqr`` (+ a constant dropped), ``K = nvarys``;
+        sigma not given (estimated from the scatter): ``-2 ln L = N ln(chisqr/N)``,
+        ``K = nvarys + 1``. ``AIC = -2 ln L + 2K``, ``BIC = -2 ln L + K ln N``,
+        ``AICc = AIC + 2K(K+1)/(N-K-1)`` (``inf`` when ``N <= K + 1``).
+    ndata, nvarys : int
+        Number of points and of free parameters.
+    success : bool
+        True: the optimiser met its convergence criteria (fits that do not raise
+        :class:`granex.errors.FitError` instead).
+    message : str
+        The optimiser's message and notes (parameters at a bound).
+    scale_covar : bool
+        True when sigma was not given: the covariance is scaled by ``redchi`` (errors
+        estimated from the scatter of the residuals about the fit).
+    at_bounds : tuple of str
+        Free parameters that ended at (within 1e-6 relative of) a bound; their standard
+        errors are not meaningful.
+    x : ndarray
+        The control variable of the data (``upsilon``; shape (N, 2) ``(a_s, f_s)`` for
+        collapse fits).
+    ln_tau : ndarray, shape (N,)
+        ln of the data.
+    sigma : ndarray or None, shape (N,)
+        Error of ln tau, if given.
+    residual : ndarray, shape (N,)
+        ``ln tau_model - ln tau`` (not weighted).
+    observable : str
+        What was fitted, for reports: "ln tau" for the relaxation-time laws; other fits
+        (compaction: "rho", diffusion: "ln D") hold that quantity in ``ln_tau`` and
+        ``residual``.
+    """
+
+    law: str
+    formula: str
+    params: Mapping[str, float]
+    stderr: Mapping[str, float]
+    free: tuple[str, ...]
+    fixed: tuple[str, ...]
+    covariance: NDArray
+    intervals: Mapping[str, tuple[float, float]]
+    interval_open: Mapping[str, tuple[bool, bool]]
+    confidence: float
+    chisqr: float
+    redchi: float
+    aic: float
+    aicc: float
+    bic: float
+    ndata: int
+    nvarys: int
+    success: bool
+    message: str
+    scale_covar: bool
+    at_bounds: tuple[str, ...]
+    x: NDArray
+    ln_tau: NDArray
+    sigma: NDArray | None
+    residual: NDArray
+    _predict: Callable[[NDArray, Mapping[str, float]], NDArray] = field(repr=False, default=None)
+    _refit: Callable[..., FitResult] | None = field(repr=False, default=None)
+    observable: str = "ln tau"
+
+    def __repr__(self) -> str:
+        """The headline numbers only, no arrays (``.report()``: the detail)."""
+        return short_repr(self, law=self.law, params=dict(self.params), chisqr=self.chisqr,
+                          ndata=self.ndata, at_bounds=self.at_bounds)
+
+    @property
+    def neg2_loglik(self) -> float:
+        """``-2 ln L`` of the criteria (``aic - 2K``): chisqr, or ``N ln(chisqr/N)``."""
+        return self.aic - 2.0 * (self.nvarys + (1 if self.scale_covar else 0))
+
+    def predict(self, x: NDArray | None = None) -> NDArray:
+        """ln tau of the fitted law at ``x`` (default: the data's control variable)."""
+        xx = self.x if x is None else np.asarray(x, dtype=np.float64)
+        return self._predict(xx, self.params)
+
+    def correlation(self) -> NDArray:
+        """Correlation matrix of the free parameters (order of ``free``)."""
+        d = np.sqrt(np.diag(self.covariance))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            c = self.covariance / np.outer(d, d)
+        return np.where(np.isfinite(c), c, 0.0)
+
+    def report(self) -> str:
+        """A text summary: law, statistics, parameters with errors and intervals."""
+        lines = [
+            f"[[Fit of {self.law}]]  {self.formula}",
+            f"    points = {self.ndata}, free parameters = {self.nvarys}",
+            f"    chi-square = {self.chisqr:.6g}, reduced chi-square = {self.redchi:.6g}",
+            f"    AIC = {self.aic:.6g}, AICc = {self.aicc:.6g}, BIC = {self.bic:.6g}",
+            "    errors: " + (
+                f"scaled by the reduced chi-square (sigma of {self.observable} not given: "
+                "estimated from the scatter)" if self.scale_covar
+                else f"from the given sigma of {self.observable}"),
+            "[[Parameters]]",
+        ]
+        for k, v in self.params.items():
+            if k in self.fixed:
+                lines.append(f"    {k:>10} = {v:.6g} (fixed)")
+                continue
+            se = self.stderr[k]
+            rel = f" ({100 * se / abs(v):.3g}%)" if v != 0 and math.isfinite(se) else ""
+            note = " (at a bound)" if k in self.at_bounds else ""
+            lines.append(f"    {k:>10} = {v:.6g} +/- {se:.3g}{rel}{note}")
+        if self.intervals:
+            lines.append(f"[[Profile-likelihood intervals, {100 * self.confidence:.3g}%]]")
+            for k, (lo, hi) in self.intervals.items():
+                ol, oh = self.interval_open[k]
+                lo_s = f"{lo:.6g}" + (" (bound)" if ol else "")
+                hi_s = f"{hi:.6g}" + (" (bound)" if oh else "")
+                lines.append(f"    {k:>10}: [{lo_s}, {hi_s}]")
+        if self.message:
+            lines.append(f"    note: {self.message}")
+        return "\n".join(lines)
+
+
+def finish(problem: Problem, *, law: str, formula: str, params: Mapping[str, float],
+           res: optimize.OptimizeResult, free: Sequence[str], fixed: Sequence[str],
+           profile: Sequence[str], confidence: float, x: NDArray,
+           predict: Callable[[NDArray, Mapping[str, float]], NDArray],
+           refit: Callable[..., FitResult] | None = None,
+           order: Sequence[str] | None = None, observable: str = "ln tau") -> FitResult:
+    """Check convergence and build the :class:`FitResult` (covariance, criteria, profiles)."""
+    if res.status <= 0 or not np.isfinite(res.cost):
+        raise FitError(f"fit of {law} did not converge: {res.message} (status {res.status})")
+    if np.any(res.fun == _PENALTY):
+        raise FitError(
+            f"fit of {law} did not converge to a valid point: the model is not finite at "
+            "some data points (for tau laws: at or below the fitted divergence)"
+        )
+    n = problem.y.size
+    k = len(free)
+    chisqr = 2.0 * res.cost
+    dof = n - k
+    redchi = chisqr / dof if dof > 0 else math.inf
+    scale = 1.0 if problem.sigma_given else redchi
+    # Jacobian at the optimum, central differences in the internal coordinates
+    jac = np.asarray(res.jac, dtype=np.float64) if k else np.zeros((n, 0))
+    cov = covariance(problem, params, free, jac, scale)
+    se = {name: (math.sqrt(cov[i, i]) if math.isfinite(cov[i, i]) else math.inf)
+          for i, name in enumerate(free)}
+    at_bounds = []
+    for name in free:
+        lo, hi = problem.bounds[name]
+        v = params[name]
+        tol = 1e-6 * max(abs(v), problem.scales.get(name, 1.0) if name not in
+                         problem.log_params else abs(v))
+        if (math.isfinite(lo) and v - lo <= tol) or (math.isfinite(hi) and hi - v <= tol):
+            at_bounds.append(name)
+    aic, aicc, bic, _ = information_criteria(chisqr, n, k, problem.sigma_given,
+                                             float(np.max(np.abs(problem.y))))
+    intervals: dict[str, tuple[float, float]] = {}
+    opened: dict[str, tuple[bool, bool]] = {}
+    if profile:
+        if problem.sigma_given:
+            delta = float(stats.chi2.ppf(confidence, 1))
+        else:
+            # F test, as lmfit's conf_interval: chi2 <= chi2_min (1 + F(cl; 1, N-k) / (N-k))
+            delta = chisqr * float(stats.f.ppf(confidence, 1, dof)) / dof
+        for name in profile:
+            if name not in free:
+                continue
+            iv, op = profile_interval(problem, params, free, name, chisqr, delta, se[name])
+            intervals[name] = iv
+            opened[name] = op
+    names = list(order) if order is not None else list(problem.names)
+    message = str(res.message)
+    if at_bounds:
+        message += f"; at a bound: {', '.join(at_bounds)} (standard errors not meaningful)"
+    if any(not math.isfinite(se[k_]) for k_ in free):
+        message += "; some parameters are not determined by the data (infinite stderr)"
+    residual = problem.predict(params) - problem.y
+    return FitResult(
+        law=law,
+        formula=formula,
+        params=MappingProxyType({k_: float(params[k_]) for k_ in names}),
+        stderr=MappingProxyType({k_: float(se.get(k_, 0.0)) for k_ in names}),
+        free=tuple(k_ for k_ in names if k_ in free),
+        fixed=tuple(k_ for k_ in names if k_ in fixed),
+        covariance=_reorder(cov, list(free), [k_ for k_ in names if k_ in free]),
+        intervals=MappingProxyType(intervals),
+        interval_open=MappingProxyType(opened),
+        confidence=confidence,
+        chisqr=chisqr,
+        redchi=redchi,
+        aic=aic,
+        aicc=aicc,
+        bic=bic,
+        ndata=n,
+        nvarys=k,
+        success=True,
+        message=message,
+        scale_covar=not problem.sigma_given,
+        at_bounds=tuple(at_bounds),
+        x=x,
+        ln_tau=problem.y.copy(),
+        sigma=problem.sigma.copy() if problem.sigma_given else None,
+        residual=residual,
+        _predict=predict,
+        _refit=refit,
+        observable=observable,
+    )
+
+
+def _reorder(cov: NDArray, old: list[str], new: list[str]) -> NDArray:
+    idx = [old.index(k) for k in new]
+    return cov[np.ix_(idx, idx)]
