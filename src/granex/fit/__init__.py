@@ -19,6 +19,7 @@ does not converge raises :class:`granex.errors.FitError`.
 """
 # ruff: noqa: F401
 
+from granex.fit._bootstrap import BootstrapResult, bootstrap
 from granex.fit._collapse import CollapseResult, collapse
 from granex.fit._compaction import (
     CompactionFit,
@@ -37,7 +38,7 @@ from granex.fit._compare import (
     verdict,
 )
 from granex.fit._diffusion import fit_diffusion
-from granex.fit._law_fit import BootstrapResult, bootstrap, fit_law, fit_vft_p
+from granex.fit._law_fit import fit_law, fit_vft_p
 from granex.fit._model_fit import ModelFit, fit_model
 from granex.fit._result import FitResult
 

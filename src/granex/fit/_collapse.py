@@ -13,17 +13,17 @@ from numpy.typing import ArrayLike, NDArray
 from granex import laws as _laws
 from granex._validation import check_positive, check_scalar
 from granex.errors import FitError
-from granex.fit._engine import Problem, solve
-from granex.fit._law_fit import (
+from granex.fit._checks import (
     ONE_SIGMA,
     bound_pair,
     check_bounds,
     check_confidence,
     check_mapping,
-    nonlinear_grid,
 )
+from granex.fit._engine import Problem, solve
 from granex.fit._linear_grid import linear_grid
 from granex.fit._result import FitResult, finish
+from granex.fit._starts import nonlinear_grid
 
 __all__ = ["CollapseResult", "collapse"]
 

@@ -22,6 +22,14 @@ from scipy.special import digamma
 from granex import laws as _laws
 from granex._validation import as_float_array, check_choice
 from granex.errors import FitError
+from granex.fit._checks import (
+    ONE_SIGMA,
+    check_bounds,
+    check_confidence,
+    check_fixed,
+    check_sigma,
+    profile_names,
+)
 from granex.fit._compare import (
     Comparison,
     Discrimination,
@@ -31,14 +39,6 @@ from granex.fit._compare import (
     sorted_grid,
 )
 from granex.fit._engine import Problem, solve
-from granex.fit._law_fit import (
-    ONE_SIGMA,
-    check_bounds,
-    check_confidence,
-    check_fixed,
-    check_sigma,
-    profile_names,
-)
 from granex.fit._result import FitResult, finish
 
 __all__ = [

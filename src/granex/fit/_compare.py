@@ -15,7 +15,8 @@ from granex import laws as _laws
 from granex._repr import short_repr
 from granex._validation import as_float_array, check_choice, check_int, check_positive
 from granex.errors import FitError
-from granex.fit._law_fit import check_data, check_fixed, check_mapping, fit_law_logs, tau_law
+from granex.fit._checks import check_data, check_fixed, check_mapping, tau_law
+from granex.fit._law_fit import fit_law_logs
 from granex.fit._result import FitResult
 
 __all__ = [

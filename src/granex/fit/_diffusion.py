@@ -18,7 +18,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from granex import laws as _laws
 from granex._validation import as_float_array, check_positive, check_scalar
-from granex.fit._law_fit import ONE_SIGMA, check_confidence, check_mapping, fit_law_logs
+from granex.fit._checks import ONE_SIGMA, check_confidence, check_mapping
+from granex.fit._law_fit import fit_law_logs
 from granex.fit._result import FitResult
 
 __all__ = ["diffusion_law", "fit_diffusion"]

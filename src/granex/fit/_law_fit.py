@@ -1,271 +1,34 @@
-"""fit_law (weighted least squares of a relaxation law in ln tau) and bootstrap."""
+"""fit_law (weighted least squares of a relaxation law in ln tau) and fit_vft_p."""
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from types import MappingProxyType
-from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from granex import laws as _laws
-from granex._repr import short_repr
-from granex._validation import as_float_array, check_choice, check_positive, check_scalar
+from granex._validation import as_float_array, check_positive, check_scalar
 from granex.errors import FitError
+from granex.fit._checks import (
+    ONE_SIGMA,
+    _threshold_checks,
+    check_bounds,
+    check_confidence,
+    check_data,
+    check_fixed,
+    profile_names,
+    tau_law,
+)
 from granex.fit._engine import Problem, solve
 from granex.fit._linear_grid import linear_grid
 from granex.fit._result import FitResult, finish
+from granex.fit._starts import _basis_candidates, _model_candidates
 
-__all__ = [
-    "BootstrapResult",
-    "bootstrap",
-    "bound_pair",
-    "check_bounds",
-    "check_confidence",
-    "check_data",
-    "check_fixed",
-    "check_mapping",
-    "check_sigma",
-    "profile_names",
-    "fit_law",
-    "fit_law_logs",
-    "fit_vft_p",
-    "nonlinear_grid",
-    "tau_law",
-]
-
-#: Level of the profile-likelihood intervals by default (one sigma).
-ONE_SIGMA = 0.682689492137086
-
-
-# ------------------------------------------------------------------------------ validation
-
-
-def tau_law(law: str | _laws.Law) -> _laws.Law:
-    """The registered relaxation-time law ``law``; a law of another observable is a ValueError."""
-    lw = _laws.get_law(law)
-    if lw.observable != "tau":
-        where = {"rho": "granex.fit.fit_compaction / compare_compaction",
-                 "D": "granex.fit.fit_diffusion"}.get(lw.observable, "its own fit")
-        raise ValueError(f"law {lw.name!r} is a law of {lw.observable} against {lw.variable}, "
-                         f"not of tau against upsilon; fit it with {where}")
-    return lw
-
-
-def check_data(upsilon: ArrayLike, tau: ArrayLike, sigma: ArrayLike | None,
-               x_name: str = "upsilon") -> tuple[NDArray, NDArray, NDArray | None]:
-    """(u, ln tau, sigma) as float arrays of one shape (N,), or a ValueError naming the problem."""
-    u = as_float_array(x_name, upsilon)
-    t = as_float_array("tau", tau, allow_inf=True)
-    if u.ndim != 1:
-        raise ValueError(f"{x_name} must be one-dimensional, got shape {u.shape}")
-    if t.shape != u.shape:
-        raise ValueError(f"tau must have the shape of {x_name} {u.shape}, got {t.shape}")
-    if np.isinf(t).any():
-        raise ValueError("tau must be finite (an infinite relaxation time cannot be fitted), got "
-                         f"{int(np.isinf(t).sum())} infinite value(s)")
-    if (t <= 0).any():
-        bad = t[t <= 0]
-        raise ValueError(f"tau must be > 0 (it is fitted in ln tau), got {bad[:3].tolist()!r}"
-                         f" ({bad.size} non-positive value(s))")
-    return u, np.log(t), check_sigma(sigma, u.shape, x_name)
-
-
-def check_sigma(sigma: ArrayLike | None, shape: tuple[int, ...], x_name: str
-                ) -> NDArray[np.float64] | None:
-    """Errors of the data: None, or > 0 and a scalar (broadcast to ``shape``) or of ``shape``
-    (that of ``x_name``)."""
-    if sigma is None:
-        return None
-    s = check_positive("sigma", sigma)
-    if s.ndim == 0:
-        return np.full(shape, float(s))
-    if s.shape != shape:
-        raise ValueError(f"sigma must be a scalar or have the shape of {x_name} {shape}, "
-                         f"got {s.shape}")
-    return s
-
-
-def check_confidence(confidence: object) -> float:
-    """``confidence`` as a float in (0, 1), or a ValueError naming it."""
-    conf = check_scalar("confidence", confidence)
-    if not 0 < conf < 1:
-        raise ValueError(f"confidence must be in (0, 1), got {conf!r}")
-    return conf
-
-
-def check_mapping(name: str, value: object) -> dict:
-    """``value`` (None or a mapping) as a dict; anything else is a ValueError naming ``name``."""
-    if value is None:
-        return {}
-    if not isinstance(value, Mapping):
-        raise ValueError(f"{name} must be a mapping from parameter name to value, got {value!r}")
-    return dict(value)
-
-
-def check_fixed(law: _laws.Law, fixed: Mapping[str, float] | None) -> dict[str, float]:
-    out: dict[str, float] = {}
-    for k, v in check_mapping("fixed", fixed).items():
-        if k not in law.param_names:
-            raise ValueError(f"fixed: law {law.name!r} has no parameter {k!r}; its parameters "
-                             f"are {', '.join(law.param_names)}")
-        out[k] = check_scalar(f"fixed[{k!r}]", v, positive=(k == "A"))
-    return out
-
-
-def check_bounds(law: _laws.Law, bounds: Mapping[str, tuple[float, float]] | None
-                  ) -> dict[str, tuple[float, float]]:
-    out = {k: (float(lo), float(hi)) for k, (lo, hi) in law.bounds.items()}
-    for k, b in check_mapping("bounds", bounds).items():
-        if k not in law.param_names:
-            raise ValueError(f"bounds: law {law.name!r} has no parameter {k!r}; its parameters "
-                             f"are {', '.join(law.param_names)}")
-        lo, hi = bound_pair(k, b)
-        if k == "A" and lo < 0:
-            raise ValueError(f"bounds['A'] must be >= 0 (A > 0), got {b!r}")
-        out[k] = (lo, hi)
-    return out
-
-
-def bound_pair(name: str, b: object) -> tuple[float, float]:
-    """``bounds[name]`` as a pair of floats ``(low, high)`` with ``low < high``."""
-    try:
-        lo, hi = (float(v) for v in b)  # type: ignore[union-attr]
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"bounds[{name!r}] must be a pair (low, high), got {b!r}") from exc
-    if math.isnan(lo) or math.isnan(hi) or not lo < hi:
-        raise ValueError(f"bounds[{name!r}] must satisfy low < high, got {b!r}")
-    return lo, hi
-
-
-def _threshold_checks(law: _laws.Law, u: NDArray, fixed: dict[str, float],
-                      bounds: dict[str, tuple[float, float]]) -> None:
-    """Points at or below upsilon0 have tau = inf: refuse them with a clear message."""
-    umin = float(u.min())
-    if "upsilon0" in law.param_names:
-        if "upsilon0" in fixed:
-            u0 = fixed["upsilon0"]
-            below = int((u <= u0).sum())
-            if below == u.size:
-                raise ValueError(f"all points lie at or below upsilon0 = {u0!r} (tau = inf "
-                                 "there): nothing to fit")
-            if below:
-                raise ValueError(f"{below} point(s) lie at or below upsilon0 = {u0!r}, where the "
-                                 "law's tau is infinite; drop them or lower upsilon0")
-        else:
-            lo, hi = bounds["upsilon0"]
-            if lo >= umin:
-                raise ValueError(
-                    f"all points lie at or below upsilon0: its lower bound {lo!r} is not below "
-                    f"the smallest upsilon {umin!r}")
-            bounds["upsilon0"] = (lo, min(hi, umin - 1e-9 * max(abs(umin), 1e-300)))
-    elif law.name == "arrhenius" and umin <= 0:
-        raise ValueError(f"arrhenius needs upsilon > 0, got a smallest upsilon of {umin!r}")
-
-
-# ------------------------------------------------------------------------- starting values
-
-
-def nonlinear_grid(name: str, u: NDArray, bounds: dict[str, tuple[float, float]]) -> NDArray:
-    lo, hi = bounds[name]
-    if name == "upsilon0":
-        umin, umax = float(u.min()), float(u.max())
-        hi_e = hi
-        lo_e = lo if math.isfinite(lo) else hi_e - 10.0 * (umax - umin) - abs(hi_e)
-        q = np.geomspace(1e-4, 1.0, 48)
-        return hi_e - (hi_e - lo_e) * q
-    if name == "p":
-        vals = np.geomspace(max(lo, 0.1), min(hi, 10.0), 31)
-        if lo <= 1.0 <= hi:
-            vals = np.union1d(vals, [1.0])
-        return vals
-    if name == "beta":
-        vals = np.array([0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0])
-        vals = vals[(vals >= lo) & (vals <= hi)]
-        return vals if vals.size else np.array([0.5 * (lo + hi)])
-    lo_e = lo if math.isfinite(lo) else -10.0
-    hi_e = hi if math.isfinite(hi) else 10.0
-    return np.linspace(lo_e, hi_e, 21)[1:-1]
-
-
-def _basis_candidates(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
-                      fixed: dict[str, float], bounds: dict[str, tuple[float, float]]
-                      ) -> list[dict[str, float]]:
-    """Starting points from an exact profile: (ln A, B) linear for each (upsilon0, p) node."""
-    axes = []
-    for k in law.nonlinear:
-        axes.append([fixed[k]] if k in fixed else nonlinear_grid(k, u, bounds).tolist())
-    combos = [dict(zip(law.nonlinear, c, strict=True)) for c in itertools.product(*axes)]
-    if not combos:
-        combos = [{}]
-    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
-        g = np.array([law.basis(u, **c) for c in combos])
-    ln_a = math.log(fixed["A"]) if "A" in fixed else None
-    b = fixed.get("B")
-    chi2, la, bb, _ = linear_grid(y, w, g, ln_a=ln_a, b=b, b_min=max(bounds["B"][0], 0.0))
-    finite = np.isfinite(chi2)
-    if not finite.any():
-        return []
-    order = np.argsort(chi2)
-    picks = [int(order[0])]
-    # also the best node in each half of the first free nonlinear axis (another basin)
-    free_nl = [k for k in law.nonlinear if k not in fixed]
-    if free_nl:
-        key = free_nl[0]
-        vals = np.array([c[key] for c in combos])
-        mid = np.median(np.unique(vals))
-        for half in (vals < mid, vals >= mid):
-            idx = np.flatnonzero(half & finite)
-            if idx.size:
-                j = int(idx[np.argmin(chi2[idx])])
-                if j not in picks:
-                    picks.append(j)
-    out = []
-    for j in picks:
-        c = {**combos[j], "A": math.exp(la[j]), "B": float(bb[j])}
-        out.append({**c, **fixed})
-    return out
-
-
-def _model_candidates(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
-                      fixed: dict[str, float], bounds: dict[str, tuple[float, float]]
-                      ) -> list[dict[str, float]]:
-    """Starting points for the exact model: a (upsilon0, B) grid with ln A profiled out."""
-    n = float(law.options.get("n", _laws.MODEL_N))
-    beta0 = fixed.get("beta", 2.0)
-    umin = float(u.min())
-    u0s = [fixed["upsilon0"]] if "upsilon0" in fixed else nonlinear_grid(
-        "upsilon0", u, bounds)[::2].tolist()
-    sw = w / w.sum()
-    best: tuple[float, dict[str, float]] | None = None
-    for u0 in u0s:
-        gmin = 1.0 / math.sqrt((umin - u0) * (umin + u0))
-        if "B" in fixed:
-            bs = [fixed["B"]]
-        else:
-            bs = (np.geomspace(0.3, 60.0, 25) * math.sqrt(2.0 * math.log(n)) / gmin).tolist()
-        for b in bs:
-            f0 = _laws.model_ln_tau(u, 0.0, b, u0, beta0, n)
-            if not np.all(np.isfinite(f0)):
-                continue
-            la = math.log(fixed["A"]) if "A" in fixed else float(sw @ (y - f0))
-            c2 = float(w @ (y - f0 - la) ** 2)
-            if best is None or c2 < best[0]:
-                best = (c2, {"A": math.exp(la), "B": b, "upsilon0": u0, "beta": beta0})
-    if best is None:
-        return []
-    start = {**best[1], **fixed}
-    out = [start]
-    if "beta" not in fixed:
-        lo, hi = bounds["beta"]
-        for bt in (1.0, 4.0):
-            if lo < bt < hi:
-                out.append({**start, "beta": bt})
-    return out
+__all__ = ["fit_law", "fit_law_logs", "fit_vft_p"]
 
 
 # ----------------------------------------------------------------------------- fit_law
@@ -330,22 +93,6 @@ def _scales(law: _laws.Law, u: NDArray, start: Mapping[str, float]) -> dict[str,
         else:
             sc[k] = max(abs(start.get(k, 1.0)), 1e-3) if k != "A" else 1.0
     return sc
-
-
-def profile_names(profile: bool | Sequence[str], default: Sequence[str],
-                  free: Sequence[str]) -> list[str]:
-    """The parameters to profile: ``default`` (those free) for True, none for False, else the
-    names given, each of which must be free."""
-    if profile is True:
-        return [kk for kk in default if kk in free]
-    if profile is False:
-        return []
-    prof = list(profile)
-    bad = [kk for kk in prof if kk not in free]
-    if bad:
-        raise ValueError(f"profile: {', '.join(bad)} not among the free parameters "
-                         f"({', '.join(free)})")
-    return prof
 
 
 def fit_law_logs(u: NDArray, y: NDArray, sigma: NDArray | None, law: _laws.Law,
@@ -503,9 +250,6 @@ def fit_law(upsilon: ArrayLike, tau: ArrayLike, law: str | _laws.Law,
                         profile=profile, confidence=conf)
 
 
-# -------------------------------------------------------------------------------- bootstrap
-
-
 def fit_vft_p(upsilon: ArrayLike, ln_tau: ArrayLike) -> FitResult:
     """The VFT-p fit of :func:`fit_law`, in logs: ``ln tau = ln A + B/(Upsilon - Upsilon0)^p``.
 
@@ -534,117 +278,3 @@ def fit_vft_p(upsilon: ArrayLike, ln_tau: ArrayLike) -> FitResult:
                          f"{u.shape} and {y.shape}")
     check_positive("upsilon", u)
     return fit_law_logs(u, y, None, _laws.get_law("vft_p"), {}, None, profile=False)
-
-
-@dataclass(frozen=True, eq=False)
-class BootstrapResult:
-    """Bootstrap distributions of the free parameters of a fit.
-
-    Attributes
-    ----------
-    samples : mapping
-        name -> ndarray, shape (n_ok,): refitted values, one per successful resample.
-    mean, std : mapping
-        name -> mean and standard deviation (ddof=1) of the samples.
-    intervals : mapping
-        name -> (low, high) percentile interval at level ``confidence``.
-    confidence : float
-    n_boot, n_failed : int
-        Resamples drawn, and resamples whose refit failed (left out of ``samples``).
-    kind : str
-        "residual" or "case".
-    seed : int, SeedSequence or None
-        The seed given.
-    """
-
-    samples: Mapping[str, NDArray]
-    mean: Mapping[str, float]
-    std: Mapping[str, float]
-    intervals: Mapping[str, tuple[float, float]]
-    confidence: float
-    n_boot: int
-    n_failed: int
-    kind: str
-    seed: object
-
-
-    def __repr__(self) -> str:
-        """The headline numbers only, no arrays (``.report()``: the detail)."""
-        return short_repr(self, kind=self.kind, n_boot=self.n_boot, n_failed=self.n_failed,
-                          mean=dict(self.mean), std=dict(self.std))
-
-
-def bootstrap(result: FitResult, n_boot: int = 200, kind: Literal["residual", "case"] = "residual",
-              seed: int | np.random.SeedSequence | None = None, confidence: float = 0.95
-              ) -> BootstrapResult:
-    """Residual or case bootstrap of a fit from :func:`fit_law` (or collapse / fit_model).
-
-    ``"residual"``: new data ``ln tau*_i = m_i + sigma_i r*_i``, with ``m`` the fitted curve and
-    ``r*`` drawn with replacement from the standardised residuals ``(ln tau_i - m_i)/sigma_i``
-    (sigma_i = 1 without sigma), centred and inflated by ``sqrt(N/(N - k))`` for the degrees of
-    freedom the fit used. ``"case"``: the N points are drawn with replacement (resamples with
-    no more distinct points than parameters count as failed). Each resample is refitted from
-    the original optimum with the same law, fixed parameters, bounds and sigma convention.
-
-    Parameters
-    ----------
-    result : FitResult
-    n_boot : int
-        Number of resamples (>= 2).
-    kind : {"residual", "case"}
-    seed : int or numpy.random.SeedSequence, optional
-        Seed of ``numpy.random.default_rng``.
-    confidence : float
-        Level of the percentile intervals.
-
-    Returns
-    -------
-    BootstrapResult
-    """
-    check_choice("kind", kind, ("residual", "case"))
-    nb = int(check_scalar("n_boot", n_boot, minimum=2))
-    confidence = check_confidence(confidence)
-    if result._refit is None:
-        raise ValueError("this result cannot be refitted (no refit recipe)")
-    rng = np.random.default_rng(seed)
-    n, k = result.ndata, result.nvarys
-    s = np.ones(n) if result.sigma is None else result.sigma
-    model = result.ln_tau + result.residual
-    r = -result.residual / s
-    r = (r - r.mean()) * math.sqrt(n / (n - k)) if n > k else r - r.mean()
-    draws = {name: [] for name in result.free}
-    failed = 0
-    for _ in range(nb):
-        if kind == "residual":
-            x, y, sig = result.x, model + s * r[rng.integers(0, n, n)], result.sigma
-        else:
-            idx = rng.integers(0, n, n)
-            if np.unique(idx).size <= k:
-                failed += 1
-                continue
-            x, y = result.x[idx], result.ln_tau[idx]
-            sig = None if result.sigma is None else result.sigma[idx]
-        try:
-            fit = result._refit(x, y, sig)
-        except (FitError, ValueError):
-            failed += 1
-            continue
-        for name in result.free:
-            draws[name].append(fit.params[name])
-    samples = {name: np.asarray(v) for name, v in draws.items()}
-    if min((v.size for v in samples.values()), default=0) < 2:
-        raise FitError(f"bootstrap: only {nb - failed} of {nb} resamples could be refitted")
-    q = 100 * (1 - confidence) / 2
-    return BootstrapResult(
-        samples=MappingProxyType(samples),
-        mean=MappingProxyType({kk: float(v.mean()) for kk, v in samples.items()}),
-        std=MappingProxyType({kk: float(v.std(ddof=1)) for kk, v in samples.items()}),
-        intervals=MappingProxyType({kk: (float(np.percentile(v, q)),
-                                         float(np.percentile(v, 100 - q)))
-                                    for kk, v in samples.items()}),
-        confidence=confidence,
-        n_boot=nb,
-        n_failed=failed,
-        kind=kind,
-        seed=seed,
-    )

@@ -14,13 +14,13 @@ from numpy.typing import ArrayLike
 from granex import evt
 from granex import laws as _laws
 from granex._validation import check_choice, check_scalar
-from granex.fit._law_fit import (
+from granex.fit._checks import (
     ONE_SIGMA,
     check_confidence,
     check_data,
     check_fixed,
-    fit_law_logs,
 )
+from granex.fit._law_fit import fit_law_logs
 from granex.fit._result import FitResult
 from granex.model import ExtremeEventModel
 
