@@ -22,6 +22,14 @@ from scipy.special import digamma
 from granex import laws as _laws
 from granex._validation import as_float_array, check_choice
 from granex.errors import FitError
+from granex.fit._checks import (
+    ONE_SIGMA,
+    check_bounds,
+    check_confidence,
+    check_fixed,
+    check_sigma,
+    profile_names,
+)
 from granex.fit._compare import (
     Comparison,
     Discrimination,
@@ -30,15 +38,8 @@ from granex.fit._compare import (
     rank_fits,
     sorted_grid,
 )
-from granex.fit._engine import FitResult, Problem, finish, solve
-from granex.fit._law_fit import (
-    ONE_SIGMA,
-    check_bounds,
-    check_confidence,
-    check_fixed,
-    check_sigma,
-    profile_names,
-)
+from granex.fit._engine import Problem, solve
+from granex.fit._result import FitResult, finish
 
 __all__ = [
     "CompactionFit",
