@@ -32,6 +32,15 @@ def test_find_contacts_against_a_loop():
     np.testing.assert_allclose(c.overlap, [p[2] for p in pairs], rtol=1e-12)
 
 
+def test_find_contacts_with_a_centre_a_hair_below_zero():
+    # LAMMPS wraps x only when it re-neighbours: -1e-20 mod 10 rounds to exactly 10.0
+    xy = np.array([[-1e-20, 1.0], [0.9, 1.0], [9.6, 1.0]])
+    c = find_contacts(xy, np.full(3, 0.5), 10.0)
+    np.testing.assert_array_equal(c.i, [0, 0])
+    np.testing.assert_array_equal(c.j, [1, 2])
+    np.testing.assert_allclose(c.overlap, [0.1, 0.6], rtol=1e-12)
+
+
 def test_area_fraction_and_surface_of_known_disks():
     # one disk of radius 1 in a 10 x 4 band, one across the periodic edge: exact 2 pi / 40
     xy = np.array([[5.0, 2.0], [0.2, 2.0]])

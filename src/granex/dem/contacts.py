@@ -55,6 +55,7 @@ def find_contacts(xy: NDArray, radius: NDArray, width: float) -> Contacts:
     xy = np.asarray(xy, dtype=np.float64)
     r = np.asarray(radius, dtype=np.float64)
     x = np.mod(xy[:, 0], width)
+    x[x >= width] = 0.0  # a centre a hair below 0 (LAMMPS wraps only when it re-neighbours)
     y = xy[:, 1] - xy[:, 1].min()
     span = float(y.max()) + 4.0 * float(r.max()) + 1.0
     tree = cKDTree(np.column_stack([x, y]), boxsize=[width, span])
