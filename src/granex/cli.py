@@ -734,12 +734,16 @@ def report(directory: str) -> None:
 def dem_cmd(output: str, seed: int | None, **kw: Any) -> None:
     """Shake a grain-level bed (LAMMPS, the 'dem' extra) and record the probe's angle.
 
+    Under MPI (mpiexec -n K granex dem ...) the bed is split over K ranks; rank 0 writes.
+
     
     Example:
       granex dem -a 300nm -f 800Hz --cycles 200 --seed 1 -o dem.nc
     """
     params = {k: v for k, v in kw.items() if v is not None}
-    click.echo(_workflow("dem").dem_file(output, params, seed=seed))
+    line = _workflow("dem").dem_file(output, params, seed=seed)
+    if line is not None:  # None on MPI ranks other than 0
+        click.echo(line)
 
 
 if __name__ == "__main__":  # pragma: no cover

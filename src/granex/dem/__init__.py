@@ -5,7 +5,8 @@ Importing this package needs no LAMMPS; building a bed or shaking it does
 (:class:`~granex.dem.lammps_env.DEMUnavailableError` names the extra when it is missing).
 Modules: ``lammps_env`` (finding LAMMPS), ``bed`` (the settled bed), ``contacts`` (contact
 geometry, pure NumPy), ``probe`` (the torsion probe), ``shake`` (drive and measurement),
-``records`` (per-cycle records), ``compare`` (the model's hypotheses on DEM data).
+``records`` (per-cycle records), ``compare`` (the model's hypotheses on DEM data), ``ranks``
+(running under ``mpiexec -n K``: the rank, per-atom data gathered by atom id).
 """
 
 from granex.dem.bed import Bed, BedState

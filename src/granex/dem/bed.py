@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 from granex._validation import check_int, check_scalar
 from granex.dem.contacts import Contacts, area_fraction, find_contacts, surface_height
 from granex.dem.lammps_env import new_instance
+from granex.dem.ranks import gather, local_ids, processor_grid, world_size
 from granex.errors import DEMWarning
 
 __all__ = ["Bed", "BedState", "GRAIN", "FLOOR", "PROBE"]
@@ -76,7 +77,7 @@ class Bed:
     """A settled bed of polydisperse frictional disks around a probe ring.
 
     Built and settled (in LAMMPS) on first use of a diagnostic or by :func:`granex.dem.shake`;
-    the same inputs give the same bed bit for bit (same LAMMPS build, one process).
+    the same inputs give the same bed bit for bit (same LAMMPS build and number of MPI ranks).
 
     Parameters
     ----------
@@ -309,19 +310,24 @@ class Bed:
         box = self.width * d
         n = len(kind)
         ytop = float(xy[:, 1].max()) + 2.0 * d
+        cmds = ["units si", "dimension 2", "atom_style sphere", "boundary p fm p",
+                "newton off", "comm_modify vel yes", "atom_modify map array"]
+        n_ranks = world_size()
+        if n_ranks > 1:  # under MPI: subdomains shaped for the settled bed, one layer in z
+            px, py = processor_grid(n_ranks, self.width, self._planned_surface(self.n_grains)
+                                    + 1.0)
+            cmds.append(f"processors {px} {py} 1")
         lmp.commands_list([
-            "units si", "dimension 2", "atom_style sphere", "boundary p fm p",
-            "newton off", "comm_modify vel yes", "atom_modify map array",
+            *cmds,
             f"region box block 0 {box!r} {-d!r} {ytop!r} {-0.5 * d!r} {0.5 * d!r}",
             "create_box 3 box",
         ])
         ids = list(range(1, n + 1))
         pos = np.column_stack([xy, np.zeros(n)]).ravel().tolist()
-        lmp.create_atoms(n, ids, kind.tolist(), pos)
+        lmp.create_atoms(n, ids, kind.tolist(), pos)  # each rank keeps the atoms it owns
         lmp.command("run 0 post no")  # map and arrays ready before writing radii and masses
-        aid = lmp.numpy.extract_atom("id")
         nlocal = lmp.extract_global("nlocal")
-        order = np.asarray(aid[:nlocal]) - 1
+        order = local_ids(lmp) - 1
         rad = lmp.numpy.extract_atom("radius")
         rmass = lmp.numpy.extract_atom("rmass")
         rad[:nlocal] = 0.5 * dia[order]
@@ -553,12 +559,6 @@ class Bed:
 
 
 def _read_atoms(lmp: Any) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-    """(xy, radius, mass, kind) of the local atoms, ordered by id; ghosts sliced off."""
-    nlocal = lmp.extract_global("nlocal")
-    aid = np.asarray(lmp.numpy.extract_atom("id")[:nlocal])
-    order = np.argsort(aid)
-    x = np.array(lmp.numpy.extract_atom("x")[:nlocal, :2])[order]
-    r = np.array(lmp.numpy.extract_atom("radius")[:nlocal])[order]
-    m = np.array(lmp.numpy.extract_atom("rmass")[:nlocal])[order]
-    t = np.array(lmp.numpy.extract_atom("type")[:nlocal], dtype=np.int64)[order]
-    return x, r, m, t
+    """(xy, radius, mass, kind) of every atom, ordered by id, on every rank."""
+    return (gather(lmp, "x", 3)[:, :2], gather(lmp, "radius"), gather(lmp, "rmass"),
+            gather(lmp, "type", integer=True))

@@ -4,6 +4,10 @@ The wheel's ``liblammps.so`` links ``libmpi.so.12``, which the ``mpich`` wheel i
 environment's ``lib/`` folder, outside the loader's search path. Loading that library with
 ``RTLD_GLOBAL`` before ``import lammps`` lets the dynamic loader resolve it by its soname, so a
 user never has to set ``LD_LIBRARY_PATH``.
+
+Under an MPI launcher (``mpiexec -n K python script.py``) every instance is created on
+``MPI.COMM_WORLD`` (``mpi4py``, part of the extra) and decomposes the box over the K ranks;
+:mod:`granex.dem.ranks` gathers what Python reads.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ from types import ModuleType
 from typing import Any
 
 __all__ = ["DEMUnavailableError", "import_lammps", "lammps_version", "new_instance",
-           "REQUIRED_PACKAGES"]
+           "world_comm", "REQUIRED_PACKAGES"]
 
 #: LAMMPS packages the DEM needs: granular pair styles, fix rigid, fix addtorque.
 REQUIRED_PACKAGES = ("GRANULAR", "RIGID", "EXTRA-FIX")
@@ -76,21 +80,50 @@ def import_lammps() -> ModuleType:
         raise DEMUnavailableError(f"granex.dem needs LAMMPS: {_INSTALL_HINT} ({exc})") from exc
 
 
+def world_comm() -> Any | None:
+    """``mpi4py.MPI.COMM_WORLD`` (MPI initialised on the environment's library), or None
+    without ``mpi4py``."""
+    _preload_mpi()  # mpi4py must find the library liblammps.so links, already loaded
+    try:
+        from mpi4py import MPI  # optional: only a run under mpiexec needs it
+    except ImportError:
+        return None
+    return MPI.COMM_WORLD
+
+
 def new_instance(log: str | os.PathLike[str] | None = None) -> Any:
-    """A new serial LAMMPS instance, silent on screen, checked for :data:`REQUIRED_PACKAGES`.
+    """A new LAMMPS instance, silent on screen, checked for :data:`REQUIRED_PACKAGES`.
+
+    Serial in a plain process; under ``mpiexec -n K`` (K > 1) created on ``MPI.COMM_WORLD``,
+    one collective call on every rank.
 
     Parameters
     ----------
     log : path, optional
         LAMMPS log file; default none.
+
+    Raises
+    ------
+    DEMUnavailableError
+        Without LAMMPS or one of its packages, or when LAMMPS runs on several MPI ranks but
+        ``mpi4py`` is missing (the ranks could not tell which of them writes output).
     """
     lammps = import_lammps()
     args = ["-screen", "none", "-log", "none" if log is None else os.fspath(log), "-nocite"]
+    comm = world_comm()
+    parallel = comm is not None and comm.Get_size() > 1
     try:
-        lmp = lammps.lammps(cmdargs=args)
+        # a serial run takes LAMMPS's own path (lammps_open_no_mpi): exactly as without mpi4py
+        lmp = lammps.lammps(cmdargs=args, comm=comm if parallel else None)
     except OSError as exc:
         raise DEMUnavailableError(f"the LAMMPS shared library does not load: {exc}; "
                                   f"{_INSTALL_HINT}") from exc
+    if lmp.extract_setting("world_size") > 1 and not parallel:
+        size = lmp.extract_setting("world_size")
+        lmp.close()
+        raise DEMUnavailableError(
+            f"LAMMPS runs on {size} MPI ranks but mpi4py is not installed: granex.dem under "
+            f"mpiexec needs it; {_INSTALL_HINT}")
     missing = [p for p in REQUIRED_PACKAGES if not lmp.has_package(p)]
     if missing:
         lmp.close()

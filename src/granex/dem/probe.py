@@ -128,10 +128,13 @@ def ringdown(bed: Bed, probe: TorsionProbe, omega0: float, duration: float,
     lmp = new_instance()
     try:
         bed._build(lmp)
-        cmds = ["delete_atoms group grains", "unfix e2d", *probe_commands(bed, probe),
+        # compress no: keep the ring's ids (v_theta names one); compressing renumbers the
+        # atoms rank by rank under MPI
+        cmds = ["delete_atoms group grains compress no", "unfix e2d",
+                *probe_commands(bed, probe),
                 "fix e2d all enforce2d"]
         lmp.commands_list(cmds)
-        nlocal = lmp.extract_global("nlocal")
+        nlocal = lmp.extract_global("nlocal")  # each rank spins the ring atoms it owns
         types = np.asarray(lmp.numpy.extract_atom("type")[:nlocal])
         x = lmp.numpy.extract_atom("x")
         v = lmp.numpy.extract_atom("v")

@@ -14,6 +14,10 @@ up to the preconditioning amplitude, ``n_precondition`` cycles there, ``n_ramp``
   (``fix gravity`` with an equal-style magnitude); the pivot is then at rest too.
 
 Everything runs inside LAMMPS; Python only reads the samples (``fix vector``) at the end.
+Under ``mpiexec -n K`` the same call runs on every rank and returns the same theta on each
+(:mod:`granex.dem.ranks`); the ``attrs`` timings are rank 0's wall clock and the CPU time of
+all ranks (``atom_steps_per_cpu_second``), ``mpi_ranks`` is K and ``mpi_grid`` the subdomains
+in x, y, z (``"2x1x1"``).
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ from granex.dem.bed import FLOOR, GRAIN, PROBE, Bed
 from granex.dem.contacts import find_contacts
 from granex.dem.lammps_env import lammps_version
 from granex.dem.probe import TorsionProbe, probe_commands, torsion_probe
+from granex.dem.ranks import from_root, gather, local_ids, sum_over_ranks
 from granex.errors import DEMWarning
 
 __all__ = ["Frame", "EnergyBudget", "ShakeRun", "shake", "shake_run"]
@@ -109,14 +114,12 @@ def _envelope(knots: list[tuple[float, float]]) -> tuple[str, str]:
 
 
 def _energies(lmp: Any, bed: Bed, probe: TorsionProbe) -> dict[str, float]:
-    nlocal = lmp.extract_global("nlocal")
-    order = np.argsort(np.asarray(lmp.numpy.extract_atom("id")[:nlocal]))
-    x = np.array(lmp.numpy.extract_atom("x")[:nlocal, :2])[order]
-    v = np.array(lmp.numpy.extract_atom("v")[:nlocal, :2])[order]
-    w = np.array(lmp.numpy.extract_atom("omega")[:nlocal, 2])[order]
-    r = np.array(lmp.numpy.extract_atom("radius")[:nlocal])[order]
-    m = np.array(lmp.numpy.extract_atom("rmass")[:nlocal])[order]
-    kind = np.array(lmp.numpy.extract_atom("type")[:nlocal])[order]
+    x = gather(lmp, "x", 3)[:, :2]
+    v = gather(lmp, "v", 3)[:, :2]
+    w = gather(lmp, "omega", 3)[:, 2]
+    r = gather(lmp, "radius")
+    m = gather(lmp, "rmass")
+    kind = gather(lmp, "type", integer=True)
     mobile = (kind == GRAIN) | (kind == PROBE)
     kin = 0.5 * np.sum((m * (v**2).sum(axis=1) + 0.4 * m * r * r * w * w)[mobile])
     grav = float(np.sum((m * bed.g * x[:, 1])[kind == GRAIN]))
@@ -252,12 +255,15 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
 
     lmp = bed.settled_instance()
     try:
-        nlocal = lmp.extract_global("nlocal")
-        kind = np.asarray(lmp.numpy.extract_atom("type")[:nlocal])
+        # the kick of the k-th grain in id order is row k, whichever rank owns the grain
+        grain = bed.state.kind == GRAIN
+        noise = rng.standard_normal((int(grain.sum()), 2))
+        row = np.cumsum(grain) - 1
+        own = local_ids(lmp) - 1
+        g_sel = grain[own]
         v = lmp.numpy.extract_atom("v")
-        g_sel = kind == GRAIN
         kick = 1e-6 * math.sqrt(bed.g * bed.grain_diameter)
-        v[:nlocal][g_sel, :2] = kick * rng.standard_normal((int(g_sel.sum()), 2))
+        v[: own.size][g_sel, :2] = kick * noise[row[own[g_sel]]]
         cmds = [f"timestep {dt!r}", "reset_timestep 0 time 0.0", "unfix e2d",
                 f"variable w equal {w!r}", f"variable env equal {env}",
                 f"variable denv equal {denv}",
@@ -300,14 +306,17 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
         lmp.commands_list(cmds)
         t1, c1 = _time.perf_counter(), _time.process_time()
         lmp.command(f"run {n_meas}")
-        wall_meas = _time.perf_counter() - t1
-        cpu_meas = _time.process_time() - c1
+        # rank 0's wall clock, every rank's CPU: results agree on every rank
+        wall_prep, wall_meas = from_root((wall_prep, _time.perf_counter() - t1))
+        cpu_meas = sum_over_ranks(_time.process_time() - c1)
         e1 = _energies(lmp, bed, probe)
         n_rows = int(lmp.extract_fix("rec", 0, 4))
         data = np.array([[lmp.extract_fix("rec", 0, 2, k, c) for c in range(2)]
                          for k in range(n_rows)])
         mean_power = float(lmp.extract_fix("work", 0, 0)) if record_energy else math.nan
         n_atoms = int(lmp.get_natoms())
+        n_ranks = int(lmp.extract_setting("world_size"))
+        grid = "x".join(str(int(k)) for k in lmp.extract_global("procgrid"))
     finally:
         lmp.close()
     n = n_cycles * spc
@@ -344,6 +353,7 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
         "wall_time": wall_prep + wall_meas, "steps_per_second": n_meas / wall_meas,
         "atom_steps_per_second": n_meas * n_atoms / wall_meas,
         "atom_steps_per_cpu_second": n_meas * n_atoms / cpu_meas,
+        "mpi_ranks": n_ranks, "mpi_grid": grid,
         "floor_force_min": float(force.min()), "floor_force_mean": float(force.mean()),
         "energy_work": budget.work, "energy_dissipated": budget.dissipated,
         **bed_diag,

@@ -18,6 +18,7 @@ import numpy as np
 
 from granex import dem, io
 from granex.dem import records
+from granex.dem.ranks import world_rank
 
 __all__ = ["BED_PARAMETERS", "RUN_PARAMETERS", "RECORD_PARAMETERS", "bed_from", "dem_summary",
            "dem_point", "dem_file"]
@@ -114,17 +115,21 @@ def dem_point(params: Mapping[str, Any], seed: np.random.SeedSequence) -> dict[s
 
 
 def dem_file(output: str | os.PathLike, params: Mapping[str, Any], seed: int | None = None
-             ) -> str:
+             ) -> str | None:
     """Run one DEM point and write theta(t) (and the floor force) to a netCDF file.
+
+    Under ``mpiexec -n K`` every rank runs its share of the one LAMMPS run; rank 0 writes.
 
     Returns
     -------
-    str
-        One line saying what was written and what was measured.
+    str or None
+        One line saying what was written and what was measured; None on ranks other than 0.
     """
     if Path(output).suffix.lower() != ".nc":
         raise ValueError(f"output {str(output)!r} must end in .nc")
     run, s = _run(params, seed)
+    if world_rank() != 0:
+        return None
     ds = run.theta.to_dataset()
     ds["floor_force"] = run.floor_force
     ds.attrs = dict(run.theta.attrs)
@@ -133,4 +138,5 @@ def dem_file(output: str | os.PathLike, params: Mapping[str, Any], seed: int | N
             f"A = a_s/delta = {s['amplitude_over_deflection']:.3g}; rms change per cycle "
             f"{s['activity']:.3g} rad, {s['n_jumps']} jumps; bed phi = "
             f"{s['packing_fraction']:.3f}, Z = {s['coordination']:.2f}; "
-            f"{s['atom_steps_per_second']:.3g} atom-steps/s")
+            f"{s['atom_steps_per_second']:.3g} atom-steps/s on {run.theta.attrs['mpi_ranks']} "
+            "MPI rank(s)")

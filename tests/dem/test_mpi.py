@@ -1,0 +1,150 @@
+"""granex.dem under MPI: the same bed on 2 ranks (``mpiexec -n 2``, a subprocess) and serially.
+
+What must agree exactly: everything each rank returns (gathered per-atom data, theta, the
+floor force are global); the per-atom constants set by atom id (radius, mass, kind) and the
+atoms held still while the bed settles (floor, ring) against the serial run. What must agree
+to round-off: the ring-down of the ring alone, a linear system (no chaos), with the ring split
+over both ranks (the 16 d box is cut in x through the ring's centre) - the rigid body, its
+spring, damper and angle across ranks. What agrees only statistically: the settled bed. The
+pouring is bit-identical on 1 and 2 ranks until the grains touch (10,000 steps here); then
+forces summed in another order differ at round-off, which the pouring amplifies to a grain
+diameter within 60,000 steps: two rank counts settle two realisations of the same packing.
+The serial beds of seeds 3-6 (these inputs) scatter by phi 0.759-0.793, Z 3.19-3.33, delta
+2.27-3.06 nm (standard deviations 0.015, 0.063, 12 %): the tolerances below are 3 standard
+deviations of the difference of two independent beds (0.06, 0.27, a ratio of 1.7).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from granex import dem
+from granex.dem import ranks
+
+from . import mpi_script  # the script the MPI ranks run, imported for the serial run
+from .conftest import HAVE_LAMMPS
+
+SCRIPT = Path(mpi_script.__file__)
+
+_bin = os.path.dirname(sys.executable)
+MPIEXEC = shutil.which("mpiexec", path=os.pathsep.join([_bin, os.environ.get("PATH", "")]))
+HAVE_MPI4PY = importlib.util.find_spec("mpi4py") is not None
+
+needs_mpi = pytest.mark.skipif(not (HAVE_LAMMPS and HAVE_MPI4PY and MPIEXEC),
+                               reason="an MPI run needs LAMMPS, mpi4py and mpiexec (the 'dem' "
+                                      "extra)")
+
+
+def _env() -> dict[str, str]:
+    env = dict(os.environ)
+    src = str(Path(dem.__file__).parents[2])  # this checkout's granex, not an installed one
+    env["PYTHONPATH"] = os.pathsep.join([src, env.get("PYTHONPATH", "")])
+    return env
+
+
+@pytest.fixture(scope="module")
+def serial() -> dict[str, np.ndarray]:
+    return mpi_script.run(dem.Bed(**mpi_script.BED))
+
+
+@pytest.fixture(scope="module")
+def parallel(tmp_path_factory) -> list[dict[str, np.ndarray]]:
+    out = tmp_path_factory.mktemp("mpi")
+    proc = subprocess.run([MPIEXEC, "-n", "2", sys.executable, str(SCRIPT), str(out)],
+                          env=_env(), capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return [dict(np.load(out / f"rank{r}.npz")) for r in range(2)]
+
+
+@pytest.mark.slow
+@needs_mpi
+def test_every_rank_returns_the_same(parallel):
+    a, b = parallel
+    assert a.keys() == b.keys()
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    assert int(a["mpi_ranks"]) == 2 and str(a["mpi_grid"]) == "2x1x1"
+
+
+@pytest.mark.slow
+@needs_mpi
+def test_atoms_set_by_id_match_the_serial_run(parallel, serial):
+    p = parallel[0]
+    for key in ("radius", "mass", "kind"):
+        np.testing.assert_array_equal(p[key], serial[key], err_msg=key)
+    held = serial["kind"] != 1                      # floor and ring: never integrated
+    np.testing.assert_array_equal(p["xy"][held], serial["xy"][held])
+    np.testing.assert_array_equal(p["diagnostics"][4], serial["diagnostics"][4])  # inertia
+
+
+def test_processor_grid():
+    # 2 ranks, 16 d wide and about 12 d high (the test's bed): two slabs in x, cut through the
+    # ring's centre at 8 d; taller than wide: two layers; 6 ranks on 30 x 20: 3 x 2
+    assert ranks.processor_grid(2, 16.0, 12.0) == (2, 1)
+    assert ranks.processor_grid(2, 10.0, 16.0) == (1, 2)
+    assert ranks.processor_grid(6, 30.0, 20.0) == (3, 2)
+    assert ranks.processor_grid(1, 30.0, 20.0) == (1, 1)
+    assert ranks.processor_grid(7, 1.0, 100.0) == (1, 7)
+    with pytest.raises(ValueError, match="n_ranks must be >= 1"):
+        ranks.processor_grid(0, 1.0, 1.0)
+
+
+@pytest.mark.slow
+@needs_mpi
+def test_ringdown_across_ranks_matches_serial_to_round_off(parallel, serial):
+    rd = mpi_script.RINGDOWN
+    wn = 2 * math.pi * rd["frequency"]
+    amplitude = rd["omega0"] / (wn * math.sqrt(1 - rd["damping_ratio"] ** 2))
+    # measured: 7e-14 rad, 2.4e-9 of the amplitude
+    np.testing.assert_allclose(parallel[0]["ringdown"], serial["ringdown"], rtol=0,
+                               atol=1e-7 * amplitude)
+
+
+@pytest.mark.slow
+@needs_mpi
+def test_settled_bed_on_two_ranks_is_a_realisation_of_the_serial_one(parallel, serial):
+    for got in (parallel[0], serial):
+        phi, z, delta, overlap, _ = got["diagnostics"]
+        assert bool(got["settled"])
+        assert 0.74 < phi < 0.86 and 3.0 < z < 4.0      # 2-D frictional disks (test_bed)
+        assert overlap < 1e-3 * 1e-3
+    (phi1, z1, d1, _, _), (phi2, z2, d2, _, _) = serial["diagnostics"], parallel[0]["diagnostics"]
+    assert abs(phi2 - phi1) < 0.06
+    assert abs(z2 - z1) < 0.27
+    assert 1 / 1.7 < d2 / d1 < 1.7
+
+
+@pytest.mark.slow
+@needs_mpi
+def test_shaking_on_two_ranks(parallel):
+    p = parallel[0]
+    n = mpi_script.SHAKE["n_cycles"] * mpi_script.SHAKE["samples_per_cycle"]
+    assert p["theta"].shape == (n,) and np.all(np.isfinite(p["theta"]))
+    # Gamma = 0.5: the bed stays on the floor; the held ring carries part of the weight
+    assert p["floor_force"].min() > 0
+    assert 0.3 < p["floor_force"].mean() / p["weight"] < 1.05
+
+
+@needs_mpi
+def test_mpiexec_without_mpi4py_names_it():
+    code = ("import sys; sys.modules['mpi4py'] = None\n"        # mpi4py not importable
+            "from granex.dem import lammps_env\n"
+            "try:\n    lammps_env.new_instance()\n"
+            "except lammps_env.DEMUnavailableError as e:\n    print('refused:', e)\n")
+    proc = subprocess.run([MPIEXEC, "-n", "2", sys.executable, "-c", code], env=_env(),
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    lines = proc.stdout.strip().splitlines()
+    assert len(lines) == 2
+    assert all(re.search(r"refused: LAMMPS runs on 2 MPI ranks but mpi4py is not installed",
+                         line) for line in lines)
