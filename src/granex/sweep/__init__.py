@@ -44,7 +44,8 @@ from __future__ import annotations
 from granex.sweep import kinds as _kinds  # noqa: F401  (registers the built-in kinds)
 from granex.sweep._batch import BatchReport, evaluate_point
 from granex.sweep._cluster import cluster_from_config
-from granex.sweep._run import BatchOutcome, SweepSummary, choose_batch_size, run_sweep
+from granex.sweep._loop import BatchOutcome
+from granex.sweep._run import SweepSummary, choose_batch_size, run_sweep
 from granex.sweep._spec import MAX_POINTS, Point, Sweep, canonical_json, expand_axis, load_sweep
 from granex.sweep._store import Store, open_results
 from granex.sweep.command import sweep_command

@@ -9,22 +9,21 @@ import os
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 
 from granex.sweep._batch import (
     PROBE_POINTS,
     BatchPlan,
-    BatchReport,
     Source,
     merge_probes,
     probe,
-    run_batch,
     source_map,
 )
+from granex.sweep._loop import BatchOutcome, run_batches
 from granex.sweep._spec import Sweep, canonical_json
-from granex.sweep._store import STORE_FORMAT, Store, batch_block, batch_chunks
+from granex.sweep._store import STORE_FORMAT, Store, batch_chunks
 
 __all__ = ["DEFAULT_TARGET_SECONDS", "MAX_BATCH", "MIN_BATCHES", "BatchOutcome",
            "SweepSummary", "choose_batch_size", "run_sweep"]
@@ -41,38 +40,8 @@ MAX_BATCH = 65536
 #: progress bar moves. (A constant, not the number of workers: the layout, hence the bytes
 #: of the store, must not depend on the cluster.)
 MIN_BATCHES = 32
-#: Times a batch cancelled by the scheduler (the plan it waits on died with its workers) is
-#: submitted again, with the plan scattered anew, before it counts as lost.
-MAX_RESUBMIT = 3
 #: Seconds to wait for a scheduler given by address.
 CONNECT_TIMEOUT = 10.0
-
-
-@dataclass(frozen=True)
-class BatchOutcome:
-    """What happened to one batch in a run (passed to ``run_sweep``'s ``callback``).
-
-    Attributes
-    ----------
-    index : int
-        The batch number (C order of the grid's chunks).
-    status : {"stored", "lost"}
-        ``"stored"``: the batch's chunk is written (its points done or failed);
-        ``"lost"``: the scheduler gave up on it (its workers kept dying) or it could not be
-        written; nothing is stored, so the next run computes it.
-    points : int
-        Points of the batch.
-    report : BatchReport or None
-        The worker's report of a stored batch (done, failed, failures, ...).
-    error : str
-        ``Type: message`` of a lost batch.
-    """
-
-    index: int
-    status: Literal["stored", "lost"]
-    points: int
-    report: BatchReport | None = None
-    error: str = ""
 
 
 @dataclass(frozen=True)
@@ -341,10 +310,6 @@ def _seconds_per_point(sweep: Sweep, version: str, measured: float) -> float:
     return measured
 
 
-def _batch_points(index: int, shape, chunks) -> int:
-    return math.prod(s.stop - s.start for s in batch_block(index, shape, chunks))
-
-
 def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = None,
               n_workers: int = 2, memory_limit: str | float | None = "auto",
               retries: int = 0, retry_failed: bool = False, progress: bool = True,
@@ -551,7 +516,7 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
             present = int(np.count_nonzero((codes == 1) | ((codes == 2) & (not retry_failed))))
             pending = _pending_batches(codes, chunks, retry_failed)
             del codes
-            summary = _run_batches(client, plan, pending, shape, chunks, present, total,
+            summary = run_batches(client, plan, pending, shape, chunks, present, total,
                                    progress, callback, window, as_completed, KilledWorker)
             if not summary["lost"] and previous:
                 codes = store.read_status(group["name"])
@@ -566,105 +531,3 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
                         store=str(Path(target)), dashboard=dashboard,
                         batch_size=group["batch_size"], batches=len(pending),
                         failures=summary["failures"])
-
-
-def _report_from_store(plan: BatchPlan, index: int) -> BatchReport | None:
-    """The report of a batch that finished but whose report died with its worker, rebuilt
-    from its status in the store (None if it is not committed there). Its points count as
-    computed now (under ``retry_failed`` that includes the points it kept)."""
-    import zarr
-
-    block = batch_block(index, plan.shape, plan.chunks)
-    status = np.asarray(zarr.open_array(Path(plan.store) / plan.group / "status_code",
-                                        mode="r")[block])
-    if not status.all():
-        return None
-    failed = int(np.count_nonzero(status == 2))
-    return BatchReport(index=index, points=int(status.size), done=int(status.size) - failed,
-                       failed=failed, kept=0, reused=0, failures=[], n_failures=failed,
-                       seconds=math.nan)
-
-
-def _run_batches(client, plan, pending, shape, chunks, present, total, progress, callback,
-                 window, as_completed, killed_worker) -> dict:
-    counts = {"done": 0, "failed": 0, "lost": 0, "reused": 0, "failures": []}
-    if not len(pending):
-        return counts
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=total, initial=present, unit="point", desc="sweep", dynamic_ncols=True)
-    if window is None:
-        window = max(8, 4 * max(1, len(client.scheduler_info().get("workers", {}))))
-    # the plan is scattered to every worker there now; a worker started later gets it from
-    # another; if every copy dies with its workers, the batches waiting on it are cancelled:
-    # scatter it again (once per loss) and resubmit them (they are not lost: none of them ran)
-    plans = [client.scatter(plan, broadcast=True, hash=False)]
-    remaining = iter(int(i) for i in pending)
-    in_flight: dict[Any, tuple[int, int]] = {}
-    resubmitted: dict[int, int] = {}
-    queue = as_completed()
-
-    def submit(index: int) -> None:
-        future = client.submit(run_batch, plans[-1], index, pure=False, retries=0,
-                               key=f"granex-batch-{index}-{os.urandom(4).hex()}")
-        in_flight[future] = (index, len(plans) - 1)
-        queue.add(future)
-
-    def submit_next() -> None:
-        index = next(remaining, None)
-        if index is not None:
-            submit(index)
-
-    try:
-        for _ in range(window):
-            submit_next()
-        for future in queue:
-            index, generation = in_flight.pop(future)
-            points = _batch_points(index, shape, chunks)
-            if future.status == "cancelled" and resubmitted.get(index, 0) < MAX_RESUBMIT:
-                future.release()
-                if generation == len(plans) - 1:
-                    plans.append(client.scatter(plan, broadcast=True, hash=False))
-                resubmitted[index] = resubmitted.get(index, 0) + 1
-                submit(index)
-                continue
-            if future.status == "finished":
-                try:
-                    report = future.result()
-                except Exception as exc:  # its report lost with its worker, after the write
-                    report = _report_from_store(plan, index)
-                    outcome = BatchOutcome(index, "lost", points,
-                                           error=f"{type(exc).__name__}: {exc}") \
-                        if report is None else BatchOutcome(index, "stored", points,
-                                                            report=report)
-                else:
-                    outcome = BatchOutcome(index, "stored", points, report=report)
-            else:
-                exc = future.exception() if future.status == "error" else None
-                error = f"{type(exc).__name__}: {exc}" if exc is not None else \
-                    f"task {future.status}"
-                if exc is not None and not isinstance(exc, killed_worker):
-                    error = f"the batch could not be computed or written: {error}"
-                outcome = BatchOutcome(index, "lost", points, error=error)
-            future.release()
-            if outcome.report is not None:
-                r = outcome.report
-                counts["done"] += r.done
-                counts["failed"] += r.failed
-                counts["reused"] += r.reused
-                counts["failures"].extend(r.failures[:max(0, 50 - len(counts["failures"]))])
-                if bar is not None:
-                    bar.update(r.done + r.failed + r.reused)
-            else:
-                counts["lost"] += points
-            submit_next()
-            if callback is not None:
-                callback(outcome)
-    finally:
-        for future in in_flight:
-            future.cancel()
-        if bar is not None:
-            bar.close()
-    return counts

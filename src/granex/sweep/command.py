@@ -6,7 +6,8 @@ from pathlib import Path
 
 import click
 
-from granex.sweep._run import BatchOutcome, run_sweep
+from granex.sweep._loop import BatchOutcome
+from granex.sweep._run import run_sweep
 from granex.sweep._spec import Sweep
 
 __all__ = ["MAX_FAILURE_LINES", "SweepSpecError", "sweep_command"]

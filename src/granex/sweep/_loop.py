@@ -1,0 +1,169 @@
+"""Running a sweep's batches on Dask: submitting, collecting, counting what became of each.
+
+A window of batch tasks is kept in flight; each finished task's small report is counted and
+released (the results are in the store, never here). A batch's task can end four ways:
+stored (its report), stored but its report gone with its worker (read back from the store's
+status), lost (its workers kept dying, or it could not be written: the next run computes it),
+or cancelled before it ran (the scattered plan it waits on died with its workers: scatter the
+plan again and resubmit).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from granex.sweep._batch import BatchPlan, BatchReport, run_batch
+from granex.sweep._store import batch_block
+
+__all__ = ["MAX_RESUBMIT", "BatchOutcome", "run_batches"]
+
+#: Times a batch cancelled by the scheduler (the plan it waits on died with its workers) is
+#: submitted again, with the plan scattered anew, before it counts as lost.
+MAX_RESUBMIT = 3
+
+@dataclass(frozen=True)
+class BatchOutcome:
+    """What happened to one batch in a run (passed to ``run_sweep``'s ``callback``).
+
+    Attributes
+    ----------
+    index : int
+        The batch number (C order of the grid's chunks).
+    status : {"stored", "lost"}
+        ``"stored"``: the batch's chunk is written (its points done or failed);
+        ``"lost"``: the scheduler gave up on it (its workers kept dying) or it could not be
+        written; nothing is stored, so the next run computes it.
+    points : int
+        Points of the batch.
+    report : BatchReport or None
+        The worker's report of a stored batch (done, failed, failures, ...).
+    error : str
+        ``Type: message`` of a lost batch.
+    """
+
+    index: int
+    status: Literal["stored", "lost"]
+    points: int
+    report: BatchReport | None = None
+    error: str = ""
+
+
+def _batch_points(index: int, shape, chunks) -> int:
+    return math.prod(s.stop - s.start for s in batch_block(index, shape, chunks))
+
+
+def _report_from_store(plan: BatchPlan, index: int) -> BatchReport | None:
+    """The report of a batch whose own report is gone (its worker died after the commit),
+    rebuilt from its status in the store; None if the batch is not committed there (or, under
+    ``retry_failed``, still holds failed points: it may not have run). Its points count as
+    computed now (under ``retry_failed`` that includes the points it kept)."""
+    import zarr
+
+    block = batch_block(index, plan.shape, plan.chunks)
+    status = np.asarray(zarr.open_array(Path(plan.store) / plan.group / "status_code",
+                                        mode="r")[block])
+    failed = int(np.count_nonzero(status == 2))
+    if not status.all() or (plan.retry_failed and failed):
+        return None
+    return BatchReport(index=index, points=int(status.size), done=int(status.size) - failed,
+                       failed=failed, kept=0, reused=0, failures=[], n_failures=failed,
+                       seconds=math.nan)
+
+
+def _outcome(future, plan: BatchPlan, index: int, points: int, killed_worker
+             ) -> BatchOutcome | None:
+    """What became of a batch's task: stored (its report, or its commit in the store when
+    the report died with its worker), lost, or None: cancelled before it was committed."""
+    if future.status == "finished":
+        try:
+            return BatchOutcome(index, "stored", points, report=future.result())
+        except Exception as exc:  # its report lost with its worker
+            error = f"{type(exc).__name__}: {exc}"
+    elif future.status == "cancelled":
+        error = None
+    else:
+        exc = future.exception() if future.status == "error" else None
+        error = f"{type(exc).__name__}: {exc}" if exc is not None else f"task {future.status}"
+        if exc is not None and not isinstance(exc, killed_worker):
+            error = f"the batch could not be computed or written: {error}"
+    report = _report_from_store(plan, index)
+    if report is not None:
+        return BatchOutcome(index, "stored", points, report=report)
+    return None if error is None else BatchOutcome(index, "lost", points, error=error)
+
+
+def run_batches(client, plan, pending, shape, chunks, present, total, progress, callback,
+                 window, as_completed, killed_worker) -> dict:
+    counts = {"done": 0, "failed": 0, "lost": 0, "reused": 0, "failures": []}
+    if not len(pending):
+        return counts
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=total, initial=present, unit="point", desc="sweep", dynamic_ncols=True)
+    if window is None:
+        window = max(8, 4 * max(1, len(client.scheduler_info().get("workers", {}))))
+    # the plan is scattered to every worker there now; a worker started later gets it from
+    # another; if every copy dies with its workers, the batches waiting on it are cancelled:
+    # scatter it again (once per loss) and resubmit them (they are not lost: none of them ran)
+    plans = [client.scatter(plan, broadcast=True, hash=False)]
+    remaining = iter(int(i) for i in pending)
+    in_flight: dict[Any, tuple[int, int]] = {}
+    resubmitted: dict[int, int] = {}
+    queue = as_completed()
+
+    def submit(index: int) -> None:
+        future = client.submit(run_batch, plans[-1], index, pure=False, retries=0,
+                               key=f"granex-batch-{index}-{os.urandom(4).hex()}")
+        in_flight[future] = (index, len(plans) - 1)
+        queue.add(future)
+
+    def submit_next() -> None:
+        index = next(remaining, None)
+        if index is not None:
+            submit(index)
+
+    try:
+        for _ in range(window):
+            submit_next()
+        for future in queue:
+            index, generation = in_flight.pop(future)
+            points = _batch_points(index, shape, chunks)
+            outcome = _outcome(future, plan, index, points, killed_worker)
+            if outcome is None and resubmitted.get(index, 0) < MAX_RESUBMIT:
+                future.release()  # cancelled before it ran: the plan is lost, say
+                if generation == len(plans) - 1:
+                    plans.append(client.scatter(plan, broadcast=True, hash=False))
+                resubmitted[index] = resubmitted.get(index, 0) + 1
+                submit(index)
+                continue
+            if outcome is None:
+                outcome = BatchOutcome(index, "lost", points,
+                                       error=f"task cancelled {MAX_RESUBMIT + 1} times")
+            future.release()
+            if outcome.report is not None:
+                r = outcome.report
+                counts["done"] += r.done
+                counts["failed"] += r.failed
+                counts["reused"] += r.reused
+                counts["failures"].extend(r.failures[:max(0, 50 - len(counts["failures"]))])
+                if bar is not None:
+                    bar.update(r.done + r.failed + r.reused)
+            else:
+                counts["lost"] += points
+            submit_next()
+            if callback is not None:
+                callback(outcome)
+    finally:
+        for future in in_flight:
+            future.cancel()
+        if bar is not None:
+            bar.close()
+    return counts
