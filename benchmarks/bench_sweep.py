@@ -10,8 +10,11 @@
    the machine's ceiling now: the same points on 1 and 2 plain processes
    (concurrent.futures). Scheduling overhead per point: (sweep on 2 workers - plain pool
    of 2) / points; target <= 2 ms.
-4. Trivial points (a function returning one float): sweep wall per point minus the same
-   evaluation in-process, an upper bound of what batching, scheduling and storing cost.
+   Beside it the marginal overhead: the same from POINTS and 4 x POINTS points, start-up
+   (probe, store creation) excluded.
+4. Bookkeeping per batch: trivial points (a function returning one float), one per batch,
+   N and 2N of them on 2 workers: (t(2N) - t(N)) / N, the figure behind the batch-size
+   rule's BATCH_OVERHEAD_SECONDS.
 5. A 1e6-point ``model`` sweep in a fresh Python process (its own 2-worker cluster): wall
    time of ``run_sweep`` and the client process's peak resident memory (ru_maxrss).
 
@@ -113,14 +116,17 @@ def main() -> None:
 
     from granex import model
     from granex.sweep import POINT_KINDS, Sweep, evaluate_point, open_results, run_sweep
-    from granex.sweep._run import LOCAL_ENVIRON_KEY
+    from granex.sweep._run import BATCH_OVERHEAD_SECONDS, LOCAL_ENVIRON_KEY
 
     sample_rate = 50.0
-    cpu = Sweep(kind="simulate",
-                axes={"a_s": list(np.geomspace(3e-7, 1e-6, args.points))},
-                fixed={"f_s": 113.0, "duration": args.samples / sample_rate,
-                       "sample_rate": sample_rate, "band": [0.01, 5.0]})
+    def cpu_sweep(n: int):
+        return Sweep(kind="simulate", axes={"a_s": list(np.geomspace(3e-7, 1e-6, n))},
+                     fixed={"f_s": 113.0, "duration": args.samples / sample_rate,
+                            "sample_rate": sample_rate, "band": [0.01, 5.0]})
+
+    cpu, cpu_big = cpu_sweep(args.points), cpu_sweep(4 * args.points)
     tiny = Sweep(kind=trivial, axes={"i": list(range(args.trivial))})
+    tiny_big = Sweep(kind=trivial, axes={"i": list(range(2 * args.trivial))})
     scratch = Path(tempfile.mkdtemp(prefix="bench_sweep_"))
     counter = iter(range(10**6))
 
@@ -133,6 +139,7 @@ def main() -> None:
         simulate = POINT_KINDS["simulate"].function
         points = list(cpu.points())
         jobs = [(p.params, p.entropy, p.spawn_key) for p in points]
+        jobs_big = [(p.params, p.entropy, p.spawn_key) for p in cpu_big.points()]
         # Both pools and both clusters stay up and take turns (round-robin), so that a burst
         # of load from other jobs hits them alike; pools are started first, while this
         # process's environment is clean (a Dask nanny leaves MALLOC_TRIM_THRESHOLD_ in it)
@@ -154,10 +161,12 @@ def main() -> None:
                 [lambda: list(pools[1].map(_simulate_point, jobs)),
                  lambda: list(pools[2].map(_simulate_point, jobs)),
                  lambda: run_sweep(cpu, clients[1], out=fresh(), progress=False),
-                 lambda: run_sweep(cpu, clients[2], out=fresh(), progress=False)],
+                 lambda: run_sweep(cpu, clients[2], out=fresh(), progress=False),
+                 lambda: list(pools[2].map(_simulate_point, jobs_big)),
+                 lambda: run_sweep(cpu_big, clients[2], out=fresh(), progress=False)],
                 args.repeats)[0]
-            pool = {1: walls[0], 2: walls[1]}
-            sweeps = {1: walls[2], 2: walls[3]}
+            pool = {1: walls[0], 2: walls[1], "big": walls[4]}
+            sweeps = {1: walls[2], 2: walls[3], "big": walls[5]}
             client = clients[2]
             n1, n2 = (5 * n for n in args.sizes)
             small, large = model_sweep(args.sizes[0]), model_sweep(args.sizes[1])
@@ -170,8 +179,11 @@ def main() -> None:
             hundred_k = fresh()
             summary = run_sweep(model_sweep(20000), client, out=hundred_k, progress=False)
             out["batch_100k"] = summary.batch_size
-            out["t_tiny"] = best_time(
-                lambda: run_sweep(tiny, client, out=fresh(), progress=False), args.repeats)
+            out["t_tiny"], out["t_tiny_big"] = interleaved_best(
+                [lambda: run_sweep(tiny, client, out=fresh(), progress=False, batch_size=1),
+                 lambda: run_sweep(tiny_big, client, out=fresh(), progress=False,
+                                   batch_size=1)], args.repeats)[0]
+            out["batch_tiny"] = run_sweep(tiny, client, out=fresh(), progress=False).batch_size
         if saved is not None:
             os.environ["MALLOC_TRIM_THRESHOLD_"] = saved
         m = model.default_material()
@@ -232,12 +244,22 @@ def main() -> None:
     print(f"   parallel efficiency      : {efficiency:.3f}  (target >= 0.85: "
           f"{'met' if efficiency >= 0.85 else 'NOT met'}); plain-process ceiling now "
           f"{ceiling / 2:.3f}; share of the ceiling {speedup / ceiling:.3f}")
+    marginal_overhead = ((sweeps["big"] - sweeps[2]) - (pool["big"] - pool[2])) / (
+        3 * args.points)
     print(f"   scheduling overhead      : {overhead * 1e3:.2f} ms per point (sweep on 2 "
-          f"workers minus the plain pool of 2; target <= 2 ms: "
+          f"workers minus the plain pool of 2, start-up included; target <= 2 ms: "
           f"{'met' if overhead <= 2e-3 else 'NOT met'})")
-    per_point = out["t_tiny"] / args.trivial
-    print(f"4. trivial points: {args.trivial} on 2 workers: {per_point * 1e3:.3f} ms per point"
-          f" wall, in-process eval {out['t_direct'] / args.trivial * 1e3:.3f} ms")
+    print(f"   marginal overhead        : {marginal_overhead * 1e3:.2f} ms per point (from "
+          f"{args.points} and {4 * args.points} points, start-up excluded: sweep "
+          f"{sweeps[2]:.3f} / {sweeps['big']:.3f} s, pool {pool[2]:.3f} / {pool['big']:.3f} s;"
+          f" target <= 2 ms: {'met' if marginal_overhead <= 2e-3 else 'NOT met'})")
+    per_batch = (out["t_tiny_big"] - out["t_tiny"]) / args.trivial
+    print(f"4. bookkeeping per batch (trivial points, one per batch, {args.trivial} and "
+          f"{2 * args.trivial} on 2 workers): {per_batch * 1e3:.3f} ms of wall per batch, "
+          f"~{2 * per_batch * 1e3:.2f} ms of a worker's time (the batch-size rule assumes "
+          f"BATCH_OVERHEAD_SECONDS = {BATCH_OVERHEAD_SECONDS * 1e3:g} ms); in-process eval "
+          f"{out['t_direct'] / args.trivial * 1e3:.4f} ms per point; the rule puts these "
+          f"{args.trivial} points in batches of {out['batch_tiny']}")
     if "million" in out:
         r = out["million"]
         print(f"5. 1e6-point model sweep on 2 workers: {r['wall']:.1f} s wall "

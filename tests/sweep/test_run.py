@@ -346,11 +346,14 @@ def test_killed_client_resumes_to_the_uninterrupted_store(client, tmp_path):
                     '[fixed]\nf_s = 113.0\nduration = 1000.0\nsample_rate = 50.0\n'
                     '[axes]\na_s = { start = 3e-7, stop = 1e-6, num = 8, log = true }\n')
     sweep = Sweep.from_toml(spec)
-    run_sweep(sweep, client, out=tmp_path / "whole", progress=False)
+    # one point per batch (these points are too cheap for the rule to split them): 16
+    # batches, so that the client is killed with some stored and some not
+    run_sweep(sweep, client, out=tmp_path / "whole", progress=False, batch_size=1)
 
     store = tmp_path / "killed"
     code = ("import sys\nfrom granex.sweep import load_sweep, run_sweep\n"
-            "run_sweep(load_sweep(sys.argv[1]), sys.argv[2], out=sys.argv[3], progress=False)\n")
+            "run_sweep(load_sweep(sys.argv[1]), sys.argv[2], out=sys.argv[3], progress=False,"
+            " batch_size=1)\n")
     proc = subprocess.Popen([sys.executable, "-c", code, str(spec), client.scheduler.address,
                              str(store)])
     try:
@@ -432,8 +435,9 @@ def test_a_point_that_kills_its_workers_is_lost_not_stored(tmp_path):
         assert not (tmp_path / "probe").exists()  # a failed start leaves nothing
         c.wait_for_workers(2, timeout=60)
         outcomes = []
+        # a point that kills its worker takes its batch with it: one point per batch here
         summary = run_sweep(sweep, c, out=tmp_path / "s", progress=False,
-                            callback=outcomes.append)
+                            callback=outcomes.append, batch_size=1)
     assert (summary.done, summary.failed, summary.lost) == (1, 0, 1), outcomes
     assert not summary.complete and "1 lost (rerun to compute them)" in str(summary)
     lost = [o for o in outcomes if o.status == "lost"]

@@ -20,15 +20,15 @@ from typing import Any
 import numpy as np
 
 from granex.sweep._chunks import block_stored, write_block
-from granex.sweep._reuse import copy_from, source_map
+from granex.sweep._reuse import copy_from
 from granex.sweep._spec import RESERVED_NAMES, point_spawn_key
 from granex.sweep._store import STRING_VARIABLES, batch_block
 
-__all__ = ["BatchPlan", "BatchReport", "ProbeReport", "Source", "evaluate_point",
-           "merge_probes", "probe", "run_batch", "schema_of", "source_map"]
+__all__ = ["MAX_REPORTED_FAILURES", "BatchPlan", "BatchReport", "ProbeReport", "Source",
+           "evaluate_point", "merge_probes", "probe", "run_batch", "schema_of"]
 
 #: Failure lines a batch report carries (the store has every failure).
-MAX_REPORTED_FAILURES = 20
+MAX_REPORTED_FAILURES = 50
 #: Points the probe evaluates: a vectorised kind in one call; a per-point kind one after
 #: another until the first success.
 PROBE_VECTOR = 64

@@ -18,7 +18,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from granex.sweep._batch import BatchPlan, BatchReport, run_batch
+from granex.sweep._batch import MAX_REPORTED_FAILURES, BatchPlan, BatchReport, run_batch
 from granex.sweep._store import batch_block
 
 __all__ = ["MAX_RESUBMIT", "BatchOutcome", "run_batches"]
@@ -153,7 +153,8 @@ def run_batches(client, plan, pending, shape, chunks, present, total, progress, 
                 counts["done"] += r.done
                 counts["failed"] += r.failed
                 counts["reused"] += r.reused
-                counts["failures"].extend(r.failures[:max(0, 50 - len(counts["failures"]))])
+                room = max(0, MAX_REPORTED_FAILURES - len(counts["failures"]))
+                counts["failures"].extend(r.failures[:room])
                 if bar is not None:
                     bar.update(r.done + r.failed + r.reused)
             else:

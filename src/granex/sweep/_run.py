@@ -19,13 +19,14 @@ from granex.sweep._batch import (
     Source,
     merge_probes,
     probe,
-    source_map,
 )
 from granex.sweep._loop import BatchOutcome, run_batches
+from granex.sweep._reuse import source_map
 from granex.sweep._spec import Sweep, canonical_json
 from granex.sweep._store import STORE_FORMAT, Store, batch_chunks
 
-__all__ = ["DEFAULT_TARGET_SECONDS", "MAX_BATCH", "MIN_BATCHES", "BatchOutcome",
+__all__ = ["BATCH_OVERHEAD_SECONDS", "DEFAULT_TARGET_SECONDS", "MAX_BATCH", "MIN_BATCHES",
+           "OVERHEAD_SHARE", "BatchOutcome",
            "SweepSummary", "choose_batch_size", "run_sweep"]
 
 MALLOC_VARIABLE = "MALLOC_TRIM_THRESHOLD_"
@@ -40,6 +41,11 @@ MAX_BATCH = 65536
 #: progress bar moves. (A constant, not the number of workers: the layout, hence the bytes
 #: of the store, must not depend on the cluster.)
 MIN_BATCHES = 32
+#: Bookkeeping of one batch [s] (an upper bound measured on a shared 2-core machine: the
+#: Dask task's round trip, writing its chunks and committing its status), and the largest
+#: share of a batch's time it may take (:func:`choose_batch_size`).
+BATCH_OVERHEAD_SECONDS = 0.005
+OVERHEAD_SHARE = 0.02
 #: Seconds to wait for a scheduler given by address.
 CONNECT_TIMEOUT = 10.0
 
@@ -95,12 +101,19 @@ class SweepSummary:
 
 def choose_batch_size(n_points: int, seconds_per_point: float,
                       target_seconds: float = DEFAULT_TARGET_SECONDS) -> int:
-    """Points per batch: ``target_seconds`` of work, at most :data:`MAX_BATCH` points and
-    ``n_points / MIN_BATCHES``, at least 1, rounded down to a power of two (so that a
-    slightly different cost estimate gives the same layout)."""
-    size = target_seconds / max(float(seconds_per_point), 1e-9)
-    size = min(size, MAX_BATCH, math.ceil(n_points / MIN_BATCHES))
-    size = max(1, int(size))
+    """Points per batch, a power of two (so that a slightly different cost estimate gives the
+    same layout), at most :data:`MAX_BATCH`.
+
+    ``target_seconds`` of work, but no more than ``n_points / MIN_BATCHES`` (so that workers
+    share a sweep and its progress shows), and no less than what makes a batch's bookkeeping
+    (:data:`BATCH_OVERHEAD_SECONDS`: scheduling the task, writing and committing its chunk)
+    at most :data:`OVERHEAD_SHARE` of its work -- this last rule wins: many batches of
+    trivially cheap points would spend the sweep on bookkeeping.
+    """
+    cost = max(float(seconds_per_point), 1e-9)
+    size = min(target_seconds / cost, math.ceil(n_points / MIN_BATCHES))
+    size = max(size, BATCH_OVERHEAD_SECONDS / (OVERHEAD_SHARE * cost))
+    size = max(1, int(min(size, MAX_BATCH, max(1, n_points))))
     return 1 << (size.bit_length() - 1)
 
 
