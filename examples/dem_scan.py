@@ -18,47 +18,62 @@ import xarray as xr
 from granex import dem, fit, units
 from granex.dem import compare, records
 
-#: The bed (CI size: 150 grains, 12 d wide, probe ~10 d deep) and the scan.
-BED = dict(n_grains=150, width=12.0, seed=1)
-AMPLITUDE_OVER_DEFLECTION = (3.0, 10.0, 30.0, 100.0)   # A = a_s / delta
-FREQUENCIES = (400.0, 800.0)                          # Hz
-DURATION = 0.75                                       # measured seconds per point
+#: The beds (CI size: 150 grains, 12 d wide, probe ~10 d deep); one per seed, so that the
+#: scatter between seeds measures what the preparation of one bed does to a point.
+BED = dict(n_grains=150, width=12.0)
+BED_SEEDS = (1, 2, 3)
+#: The scan's amplitudes [m] (round numbers: about A = a_s / delta = 3, 10, 30, 100 on these
+#: beds, whose delta is ~3 nm) and frequencies [Hz].
+AMPLITUDES = (9e-9, 3e-8, 9e-8, 3e-7)
+FREQUENCIES = (400.0, 800.0)
+WAIT = 0.5                                            # s after the ramp, recorded, not analysed
+DURATION = 3.5                                        # s recorded after the ramp, per point
 SAMPLES_PER_CYCLE = 32
 SEED = 7
-#: Every point is preconditioned with one amplitude (A = 119, Gamma = 0.9 at the higher
-#: frequency): the same Gamma at both would prepare the lower frequency with 4x the amplitude.
-PRECONDITION = ("amplitude", 0.9)
+#: Every point is preconditioned with one amplitude (Gamma = 0.9 at the higher frequency):
+#: the same Gamma at both would prepare the lower frequency with 4x the amplitude.
+PRECONDITION_GAMMA = 0.9
 #: Absolute jump threshold [rad] shared by every point (a stated analysis choice: about the
 #: largest per-cycle change of the quietest points, so that jumps there are rare events).
 JUMP_ANGLE = 2e-5
 
 
-def points(bed: dem.Bed) -> list[tuple[float, float]]:
-    delta = bed.contact_deflection
-    return [(a * delta, f) for f in FREQUENCIES for a in AMPLITUDE_OVER_DEFLECTION]
+def _path(out: Path, bed_seed: int, a_s: float, f_s: float) -> Path:
+    return out / f"point_b{bed_seed}_f{f_s:g}_a{a_s:.4e}.nc"
 
 
-def run(out: Path) -> None:
+def _run_point(out: Path, bed_seed: int, a_s: float, f_s: float) -> str:
+    """One point in its own process (one LAMMPS instance per process): settle, shake, save."""
+    bed = dem.Bed(**BED, seed=bed_seed)
+    a_pre = float(units.amplitude(PRECONDITION_GAMMA, max(FREQUENCIES), g=bed.g))
+    n_cycles = int(round(DURATION * f_s))
+    t1 = time.perf_counter()
+    theta = dem.shake(bed, a_s=a_s, f_s=f_s, n_cycles=n_cycles, frame="lab",
+                      samples_per_cycle=SAMPLES_PER_CYCLE, seed=SEED,
+                      precondition_amplitude=a_pre)
+    path = _path(out, bed_seed, a_s, f_s)
+    tmp = path.with_suffix(".part")
+    theta.to_netcdf(tmp)
+    tmp.replace(path)     # a killed run leaves no half-written point
+    return (f"bed {bed_seed}: a_s={a_s:.3e} m f_s={f_s:g} Hz Gamma={units.gamma(a_s, f_s):.3f}"
+            f" A={theta.attrs['amplitude_over_deflection']:.3g}: {n_cycles} cycles in "
+            f"{time.perf_counter() - t1:.0f} s "
+            f"({theta.attrs['atom_steps_per_cpu_second']:.3g} atom-steps per CPU s)")
+
+
+def run(out: Path, workers: int = 1) -> None:
+    """Every point not yet in ``out``, ``workers`` at a time, bed by bed."""
+    from concurrent.futures import ProcessPoolExecutor
+
     out.mkdir(parents=True, exist_ok=True)
-    bed = dem.Bed(**BED)
+    todo = [(b, a, f) for b in BED_SEEDS for f in FREQUENCIES for a in AMPLITUDES
+            if not _path(out, b, a, f).exists()]
+    if not todo:
+        return
     t0 = time.perf_counter()
-    print(f"bed: phi={bed.packing_fraction:.3f} Z={bed.coordination:.2f} "
-          f"delta={bed.contact_deflection:.3e} m depth={bed.depth:.1f} d", flush=True)
-    a_pre = float(units.amplitude(PRECONDITION[1], max(FREQUENCIES), g=bed.g))
-    for a_s, f_s in points(bed):
-        path = out / f"point_f{f_s:g}_a{a_s:.4e}.nc"
-        if path.exists():
-            continue
-        n_cycles = int(round(DURATION * f_s))
-        t1 = time.perf_counter()
-        theta = dem.shake(bed, a_s=a_s, f_s=f_s, n_cycles=n_cycles, frame="lab",
-                          samples_per_cycle=SAMPLES_PER_CYCLE, seed=SEED,
-                          precondition_amplitude=a_pre)
-        theta.to_netcdf(path)
-        print(f"a_s={a_s:.3e} m f_s={f_s:g} Hz Gamma={units.gamma(a_s, f_s):.3f}: "
-              f"{n_cycles} cycles in {time.perf_counter() - t1:.0f} s "
-              f"({theta.attrs['atom_steps_per_second']:.3g} atom-steps/s); total "
-              f"{time.perf_counter() - t0:.0f} s", flush=True)
+    with ProcessPoolExecutor(max_workers=workers, max_tasks_per_child=1) as pool:
+        for msg in pool.map(_run_point, *zip(*[(out, *p) for p in todo], strict=True)):
+            print(f"{msg}; total {time.perf_counter() - t0:.0f} s", flush=True)
 
 
 def load(out: Path) -> list[xr.DataArray]:
@@ -211,9 +226,9 @@ def report(thetas: list[xr.DataArray], out: Path) -> str:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3 or sys.argv[1] not in ("run", "report"):
-        sys.exit("usage: python examples/dem_scan.py run|report OUT")
+    if len(sys.argv) not in (3, 4) or sys.argv[1] not in ("run", "report"):
+        sys.exit("usage: python examples/dem_scan.py run OUT [WORKERS] | report OUT")
     if sys.argv[1] == "run":
-        run(Path(sys.argv[2]))
+        run(Path(sys.argv[2]), int(sys.argv[3]) if len(sys.argv) == 4 else 1)
     else:
         print(report(load(Path(sys.argv[2])), Path(sys.argv[2])))

@@ -22,7 +22,7 @@ from typing import Any
 import click
 
 from granex import __version__
-from granex.errors import FitError, InputFileError
+from granex.errors import FitError, GranexWarning, InputFileError
 
 __all__ = ["ERROR_EXIT", "main"]
 
@@ -189,8 +189,6 @@ def _show_warning(message: Warning | str, category: type[Warning], filename: str
     granex's own warnings (:class:`granex.errors.GranexWarning`) name the problem and what to
     do; any other (numpy, xarray, ...) keeps its category's name.
     """
-    from granex.errors import GranexWarning
-
     text = _one_line(str(message))
     if not issubclass(category, GranexWarning):
         text = f"{category.__name__}: {text}"
