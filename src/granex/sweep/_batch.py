@@ -23,6 +23,7 @@ from granex.sweep._chunks import block_stored, write_block
 from granex.sweep._reuse import copy_from
 from granex.sweep._spec import RESERVED_NAMES, point_spawn_key
 from granex.sweep._store import STRING_VARIABLES, batch_block
+from granex.sweep.points import get_point_kind
 
 __all__ = ["MAX_REPORTED_FAILURES", "BatchPlan", "BatchReport", "ProbeReport", "Source",
            "evaluate_point", "merge_probes", "probe", "run_batch", "schema_of"]
@@ -129,8 +130,6 @@ def _resolve(kind_ref: str | bytes):
         import cloudpickle
 
         return cloudpickle.loads(kind_ref), None
-    from granex.sweep.points import get_point_kind
-
     kind = get_point_kind(kind_ref)
     return kind.function, kind.batch
 

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+import granex
 from granex.sweep._batch import (
     PROBE_POINTS,
     BatchPlan,
@@ -20,10 +21,12 @@ from granex.sweep._batch import (
     merge_probes,
     probe,
 )
+from granex.sweep._cluster import cluster_from_config
 from granex.sweep._loop import BatchOutcome, run_batches
 from granex.sweep._reuse import source_map
 from granex.sweep._spec import Sweep, canonical_json
 from granex.sweep._store import STORE_FORMAT, Store, batch_chunks
+from granex.sweep.points import get_point_kind
 
 __all__ = ["BATCH_OVERHEAD_SECONDS", "DEFAULT_TARGET_SECONDS", "MAX_BATCH", "MIN_BATCHES",
            "OVERHEAD_SHARE", "BatchOutcome",
@@ -155,8 +158,6 @@ def _client(scheduler, n_workers: int, memory_limit, cluster_config) -> Iterator
             yield client
         return
     if cluster_config is not None:
-        from granex.sweep._cluster import cluster_from_config
-
         cluster = cluster_from_config(cluster_config)
         try:
             with Client(cluster) as client:
@@ -215,8 +216,6 @@ def _dashboard(client) -> str | None:
 
 def worker_version() -> str:
     """granex's version where this runs (called on every worker before a sweep)."""
-    import granex
-
     return granex.__version__
 
 
@@ -265,8 +264,6 @@ def _probe(client, plan: BatchPlan, total: int, sweep: Sweep):
     while the first results are awaited; if none succeeds, the next ones in turn."""
     vector = False
     if isinstance(sweep.kind, str):
-        from granex.sweep.points import get_point_kind
-
         vector = get_point_kind(sweep.kind).batch is not None
     if vector:
         return client.submit(probe, plan, total, pure=False).result()
@@ -311,8 +308,6 @@ def _already_complete(store: Store, spec, version: str, retry_failed: bool, tota
 def _seconds_per_point(sweep: Sweep, version: str, measured: float) -> float:
     """The kind's declared cost at the first point (deterministic), else the probe's time."""
     if isinstance(sweep.kind, str):
-        from granex.sweep.points import get_point_kind
-
         try:
             estimate = get_point_kind(sweep.kind).seconds_per_point(
                 next(sweep.points(version)).params)
@@ -394,8 +389,6 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
     KeyboardInterrupt
         Propagated after cancelling the batches in flight; the batches stored stay.
     """
-    import granex
-
     if not isinstance(sweep, Sweep):
         raise ValueError(f"sweep must be a Sweep, got {type(sweep).__name__}")
     target = out if out is not None else sweep.output

@@ -32,6 +32,10 @@ from typing import Any
 
 import numpy as np
 
+import granex
+from granex.sweep._cluster import check_cluster_config
+from granex.sweep.points import get_point_kind
+
 __all__ = ["MAX_POINTS", "RESERVED_NAMES", "TOML_KEYS", "Point", "Sweep", "canonical_json",
            "expand_axis", "grid_size", "kind_id", "load_sweep", "point_identity",
            "point_spawn_key"]
@@ -303,8 +307,6 @@ class Sweep:
     cluster: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
-        from granex.sweep.points import get_point_kind
-
         if isinstance(self.kind, str):
             point_kind = get_point_kind(self.kind)
         elif callable(self.kind):
@@ -343,8 +345,6 @@ class Sweep:
         object.__setattr__(self, "replicates", int(self.replicates))
         object.__setattr__(self, "root_seed", int(self.root_seed))
         if self.cluster is not None:
-            from granex.sweep._cluster import check_cluster_config
-
             object.__setattr__(self, "cluster", check_cluster_config(self.cluster))
 
     # -- construction from files -------------------------------------------------------
@@ -459,8 +459,6 @@ class Sweep:
             The granex version hashed into the keys; default ``granex.__version__``.
         """
         if version is None:
-            import granex
-
             version = granex.__version__
         names = list(self.axes)
         ranges = [range(len(v)) for v in self.axes.values()] + [range(self.replicates)]

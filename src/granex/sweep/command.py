@@ -9,6 +9,7 @@ import click
 from granex.sweep._loop import BatchOutcome
 from granex.sweep._run import run_sweep
 from granex.sweep._spec import Sweep
+from granex.sweep.points import POINT_KINDS
 
 __all__ = ["MAX_FAILURE_LINES", "SweepSpecError", "sweep_command"]
 
@@ -55,8 +56,6 @@ with the store on a filesystem the nodes share:
 
 
 def _kinds_help() -> str:
-    from granex.sweep.points import POINT_KINDS
-
     lines = [f"    {name:<9} {kind.description}" for name, kind in sorted(POINT_KINDS.items())]
     return "Kinds of point (the spec's kind):\n\n\b\n" + "\n".join(lines) + "\n"
 
