@@ -12,9 +12,10 @@
    of 2) / points; target <= 2 ms.
    Beside it the marginal overhead: the same from POINTS and 4 x POINTS points, start-up
    (probe, store creation) excluded.
-4. Bookkeeping per batch: trivial points (a function returning one float), one per batch,
-   N and 2N of them on 2 workers: (t(2N) - t(N)) / N, the figure behind the batch-size
-   rule's BATCH_OVERHEAD_SECONDS.
+4. Bookkeeping per batch: a worker's own time per batch of one trivial point with 23
+   results (the figure behind the batch-size rule's TASK_SECONDS and CHUNK_SECONDS); and the
+   client's pace: trivial points, one per batch, N and 2N of them on 2 workers,
+   (t(2N) - t(N)) / N per batch.
 5. A 1e6-point ``model`` sweep in a fresh Python process (its own 2-worker cluster): wall
    time of ``run_sweep`` and the client process's peak resident memory (ru_maxrss).
 
@@ -22,7 +23,7 @@ Each timing is the best of REPEATS runs into fresh store directories, the compar
 turns (round-robin); cluster start-up is not timed. The machine may be shared: compare
 ratios, and rerun when the load is high.
 
-    python benchmarks/bench_sweep.py [--points 16] [--samples 5e5] [--repeats 2] [--million]
+    python benchmarks/bench_sweep.py [--points 64] [--samples 5e5] [--repeats 2] [--million]
 """
 
 from __future__ import annotations
@@ -51,6 +52,11 @@ from _timing import best_time, interleaved_best  # noqa: E402
 
 def trivial(params, seed):
     return {"x": float(params["i"])}
+
+
+def wide(params, seed):
+    """A trivial point with as many results as the ``simulate`` kind (23 floats)."""
+    return {f"r{k}": float(params["i"] + k) for k in range(23)}
 
 
 def _warm():
@@ -102,7 +108,7 @@ if __name__ == "__main__":
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--points", type=int, default=16)
+    parser.add_argument("--points", type=int, default=64)
     parser.add_argument("--samples", type=float, default=5e5)
     parser.add_argument("--trivial", type=int, default=400)
     parser.add_argument("--repeats", type=int, default=3)
@@ -116,7 +122,7 @@ def main() -> None:
 
     from granex import model
     from granex.sweep import POINT_KINDS, Sweep, evaluate_point, open_results, run_sweep
-    from granex.sweep._run import BATCH_OVERHEAD_SECONDS, LOCAL_ENVIRON_KEY
+    from granex.sweep._run import LOCAL_ENVIRON_KEY, batch_bookkeeping
 
     sample_rate = 50.0
     def cpu_sweep(n: int):
@@ -184,6 +190,13 @@ def main() -> None:
                  lambda: run_sweep(tiny_big, client, out=fresh(), progress=False,
                                    batch_size=1)], args.repeats)[0]
             out["batch_tiny"] = run_sweep(tiny, client, out=fresh(), progress=False).batch_size
+            # a worker's own time per batch (run_batch's clock: reuse checks, the point,
+            # writing 27 chunk files, the commit), median over the batches
+            seconds = []
+            run_sweep(Sweep(kind=wide, axes={"i": list(range(args.trivial))}), client,
+                      out=fresh(), progress=False, batch_size=1,
+                      callback=lambda o: seconds.append(o.report.seconds) if o.report else None)
+            out["worker_batch"] = float(np.median(seconds))
         if saved is not None:
             os.environ["MALLOC_TRIM_THRESHOLD_"] = saved
         m = model.default_material()
@@ -254,10 +267,13 @@ def main() -> None:
           f"{sweeps[2]:.3f} / {sweeps['big']:.3f} s, pool {pool[2]:.3f} / {pool['big']:.3f} s;"
           f" target <= 2 ms: {'met' if marginal_overhead <= 2e-3 else 'NOT met'})")
     per_batch = (out["t_tiny_big"] - out["t_tiny"]) / args.trivial
-    print(f"4. bookkeeping per batch (trivial points, one per batch, {args.trivial} and "
-          f"{2 * args.trivial} on 2 workers): {per_batch * 1e3:.3f} ms of wall per batch, "
-          f"~{2 * per_batch * 1e3:.2f} ms of a worker's time (the batch-size rule assumes "
-          f"BATCH_OVERHEAD_SECONDS = {BATCH_OVERHEAD_SECONDS * 1e3:g} ms); in-process eval "
+    print(f"4. bookkeeping per batch: a worker's own time per batch of one trivial point with "
+          f"23 results (median): {out['worker_batch'] * 1e3:.2f} ms; the batch-size rule "
+          f"assumes {batch_bookkeeping(27) * 1e3:.1f} ms for its 27 arrays, the Dask round "
+          "trip included (TASK_SECONDS + 27 CHUNK_SECONDS)")
+    print(f"   the client's pace with one-point batches ({args.trivial} and "
+          f"{2 * args.trivial} trivial points on 2 workers): {per_batch * 1e3:.2f} ms per "
+          f"batch ({1 / per_batch:.0f} batches/s: what one client can feed); in-process eval "
           f"{out['t_direct'] / args.trivial * 1e3:.4f} ms per point; the rule puts these "
           f"{args.trivial} points in batches of {out['batch_tiny']}")
     if "million" in out:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from granex.sweep import Store
-from granex.sweep._chunks import _encoder, block_stored, group_arrays, write_block
+from granex.sweep._chunks import _direct, block_stored, group_arrays, write_block
 from granex.sweep._store import STRING_VARIABLES, batch_block, n_batches
 
 SPEC = {"kind": "model", "axes": {"a_s": [1e-7, 2e-7, 3e-7, 4e-7, 5e-7],
@@ -60,7 +60,7 @@ def test_direct_chunk_writes_are_zarrs_bytes(tmp_path, chunks):
     arrays = group_arrays(a)
     # the direct path applies to every array granex writes (else this test would compare
     # zarr with itself)
-    assert all(_encoder(arrays[n]) is not None
+    assert all(_direct(arrays[n]) is not None
                for n in [s[0] for s in SCHEMA] + list(STRING_VARIABLES) + ["status_code"])
     zb = zarr.open_group(b, mode="r+")
     rng = np.random.default_rng(5)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import asyncio
 import os
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -47,6 +48,7 @@ def group_arrays(path: Path) -> dict[str, Any]:
 
         arrays = sync(load())
         _OPEN_GROUP.clear()
+        _DIRECT.clear()
         _OPEN_GROUP[key] = arrays
     return arrays
 
@@ -63,12 +65,9 @@ def block_stored(path: Path, name: str, block: tuple[slice, ...]) -> bool:
     (one whole chunk: whether its chunk file exists, which zarr removes when a chunk holds
     only the fill value; otherwise read through zarr)."""
     array = group_arrays(path)[name]
-    if _encoder(array) is not None and _is_whole_chunk(array, block):
-        meta = array.metadata
-        chunk_shape = tuple(meta.chunk_grid.chunk_shape)
-        coords = tuple(s.start // c for s, c in zip(block, chunk_shape, strict=False)) + \
-            (0,) * (len(chunk_shape) - len(block))
-        return _chunk_file(array, coords).is_file()
+    plan = _direct(array)
+    if plan is not None and _is_whole_chunk(plan, block):
+        return _chunk_file(plan, _coords(plan, block)).is_file()
     values, fill = read_block(path, name, block), array.metadata.fill_value
     same = values == fill
     if values.dtype.kind in "fc":
@@ -76,90 +75,120 @@ def block_stored(path: Path, name: str, block: tuple[slice, ...]) -> bool:
     return not bool(same.all())
 
 
-def _encoder(array: Any):
-    """``(array-to-bytes codec, [bytes-to-bytes codecs])`` when every codec of ``array``
-    encodes synchronously and the array is in a local directory, else None."""
+@dataclass(frozen=True)
+class _Direct:
+    """How to write one array's chunks without zarr's pipeline (fixed for the array)."""
+
+    codecs: tuple[Any, tuple[Any, ...]]
+    spec: Any
+    native: np.dtype
+    fill: Any
+    shape: tuple[int, ...]
+    chunk_shape: tuple[int, ...]
+    metadata: Any
+    root: Path
+
+
+#: ``id(array) -> _Direct or None`` for the arrays in :data:`_OPEN_GROUP` (cleared with it).
+_DIRECT: dict[int, _Direct | None] = {}
+#: Chunk directories this process has made.
+_MADE: set[Path] = set()
+
+
+def _direct(array: Any) -> _Direct | None:
+    """The direct-write plan of ``array`` when every codec encodes synchronously, there are
+    no array-to-array codecs and the array is in a local directory, else None."""
+    key = id(array)
+    if key in _DIRECT:
+        return _DIRECT[key]
     from zarr.abc.codec import ArrayBytesCodec, BytesBytesCodec
+    from zarr.core.array_spec import ArrayConfig
+    from zarr.core.buffer import default_buffer_prototype
     from zarr.storage import LocalStore
 
-    if not isinstance(array.store_path.store, LocalStore):
-        return None
+    plan = None
     codecs = list(getattr(array.metadata, "codecs", ()))
-    if not codecs or not isinstance(codecs[0], ArrayBytesCodec) or not all(
-            isinstance(c, BytesBytesCodec) for c in codecs[1:]):
-        return None
-    if not all(callable(getattr(c, "_encode_sync", None)) for c in codecs):
-        return None
-    return codecs[0], codecs[1:]
+    if (isinstance(array.store_path.store, LocalStore) and codecs
+            and isinstance(codecs[0], ArrayBytesCodec)
+            and all(isinstance(c, BytesBytesCodec) for c in codecs[1:])
+            and all(callable(getattr(c, "_encode_sync", None)) for c in codecs)):
+        meta = array.metadata
+        chunk_shape = tuple(meta.chunk_grid.chunk_shape)
+        # a regular grid: every chunk has the same spec (zarr's get_chunk_spec ignores coords)
+        spec = meta.get_chunk_spec((0,) * len(chunk_shape), ArrayConfig.from_dict({}),
+                                   default_buffer_prototype())
+        prefix = array.store_path.path
+        root = Path(array.store_path.store.root) / prefix if prefix else \
+            Path(array.store_path.store.root)
+        plan = _Direct(codecs=(codecs[0], tuple(codecs[1:])), spec=spec,
+                       native=spec.dtype.to_native_dtype(), fill=spec.fill_value,
+                       shape=tuple(meta.shape), chunk_shape=chunk_shape, metadata=meta,
+                       root=root)
+    _DIRECT[key] = plan
+    return plan
 
 
-def _chunk_file(array: Any, coords: tuple[int, ...]) -> Path:
-    store = array.store_path.store
-    key = array.metadata.encode_chunk_key(coords)
-    prefix = array.store_path.path
-    return Path(store.root) / (f"{prefix}/{key}" if prefix else key)
+def _chunk_file(plan: _Direct, coords: tuple[int, ...]) -> Path:
+    return plan.root / plan.metadata.encode_chunk_key(coords)
 
 
 def _write_file(path: Path, data: bytes) -> None:
     """``data`` to ``path`` atomically: a temporary file beside it, then a rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.parent not in _MADE:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        _MADE.add(path.parent)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
     with open(tmp, "wb") as f:
         f.write(data)
     os.replace(tmp, path)
 
 
-def _encode_chunk(array: Any, codecs, block: tuple[slice, ...], value: np.ndarray
+def _coords(plan: _Direct, block: tuple[slice, ...]) -> tuple[int, ...]:
+    return tuple(s.start // c for s, c in zip(block, plan.chunk_shape, strict=False)) + \
+        (0,) * (len(plan.chunk_shape) - len(block))
+
+
+def _encode_chunk(plan: _Direct, block: tuple[slice, ...], value: np.ndarray
                   ) -> tuple[Path, bytes | None]:
     """The chunk file of ``block`` (one whole chunk, clipped at the array's edge) and its
     encoded bytes (None: only the fill value, not stored)."""
-    from zarr.core.array_spec import ArrayConfig
     from zarr.core.buffer import default_buffer_prototype
 
-    meta = array.metadata
-    chunk_shape = tuple(meta.chunk_grid.chunk_shape)
-    ndim = len(meta.shape)
-    full = tuple(block) + tuple(slice(0, meta.shape[d]) for d in range(len(block), ndim))
-    coords = tuple(s.start // c for s, c in zip(full, chunk_shape, strict=True))
-    prototype = default_buffer_prototype()
-    spec = meta.get_chunk_spec(coords, ArrayConfig.from_dict({}), prototype)
-    native = spec.dtype.to_native_dtype()
-    fill = spec.fill_value
-    data = np.asarray(value, dtype=native)
+    ndim = len(plan.shape)
+    full = tuple(block) + tuple(slice(0, plan.shape[d]) for d in range(len(block), ndim))
+    data = np.asarray(value, dtype=plan.native)
     sizes = tuple(s.stop - s.start for s in full)
     if data.shape != sizes:
         raise ValueError(f"block of shape {data.shape} does not match {sizes}")
-    if sizes != chunk_shape:  # an edge chunk is stored whole, padded with the fill value
-        padded = np.full(chunk_shape, fill, dtype=native)
+    if sizes != plan.chunk_shape:  # an edge chunk is stored whole, padded with the fill value
+        padded = np.full(plan.chunk_shape, plan.fill, dtype=plan.native)
         padded[tuple(slice(0, n) for n in sizes)] = data
         data = padded
-    path = _chunk_file(array, coords)
-    nd = prototype.nd_buffer.from_numpy_array(np.ascontiguousarray(data))
-    if not spec.config.write_empty_chunks and nd.all_equal(fill):
+    path = _chunk_file(plan, _coords(plan, block))
+    nd = default_buffer_prototype().nd_buffer.from_numpy_array(np.ascontiguousarray(data))
+    if not plan.spec.config.write_empty_chunks and nd.all_equal(plan.fill):
         return path, None
-    array_bytes, bytes_bytes = codecs
-    buf = array_bytes._encode_sync(nd, spec)
+    array_bytes, bytes_bytes = plan.codecs
+    buf = array_bytes._encode_sync(nd, plan.spec)
     for codec in bytes_bytes:
-        buf = codec._encode_sync(buf, spec)
+        buf = codec._encode_sync(buf, plan.spec)
     return path, buf.to_bytes()
 
 
-def _is_whole_chunk(array: Any, block: tuple[slice, ...]) -> bool:
-    chunk_shape = tuple(array.metadata.chunk_grid.chunk_shape)
-    shape = tuple(array.metadata.shape)
+def _is_whole_chunk(plan: _Direct, block: tuple[slice, ...]) -> bool:
     for d, s in enumerate(block):
-        c = chunk_shape[d]
-        if s.start % c or s.stop != min(s.start + c, shape[d]):
+        c = plan.chunk_shape[d]
+        if s.start % c or s.stop != min(s.start + c, plan.shape[d]):
             return False
-    return all(chunk_shape[d] >= shape[d] for d in range(len(block), len(shape)))
+    return all(plan.chunk_shape[d] >= plan.shape[d] for d in range(len(block), len(plan.shape)))
 
 
 def _write_direct(array: Any, block: tuple[slice, ...], value: np.ndarray) -> bool:
     """Write ``block`` of ``array`` without zarr's pipeline; False where that does not apply."""
-    codecs = _encoder(array)
-    if codecs is None or not _is_whole_chunk(array, block):
+    plan = _direct(array)
+    if plan is None or not _is_whole_chunk(plan, block):
         return False
-    file, encoded = _encode_chunk(array, codecs, block, value)
+    file, encoded = _encode_chunk(plan, block, value)
     if encoded is None:
         file.unlink(missing_ok=True)
     else:

@@ -76,15 +76,33 @@ def _report_from_store(plan: BatchPlan, index: int) -> BatchReport | None:
                        seconds=math.nan)
 
 
-def _outcome(future, plan: BatchPlan, index: int, points: int, killed_worker
+def _fetch(client, futures: list) -> dict:
+    """The reports of finished batch tasks, ``future -> report or exception``: one gather for
+    all of them (a round trip per report would keep the workers waiting on this loop); if one
+    report is gone with its worker, each is fetched on its own to tell which."""
+    if not futures:
+        return {}
+    try:
+        return dict(zip(futures, client.gather(futures), strict=True))
+    except Exception:  # noqa: BLE001 - some report is gone: find which
+        fetched = {}
+        for future in futures:
+            try:
+                fetched[future] = future.result()
+            except Exception as exc:  # noqa: BLE001 - its report lost with its worker
+                fetched[future] = exc
+        return fetched
+
+
+def _outcome(future, fetched, plan: BatchPlan, index: int, points: int, killed_worker
              ) -> BatchOutcome | None:
     """What became of a batch's task: stored (its report, or its commit in the store when
-    the report died with its worker), lost, or None: cancelled before it was committed."""
+    the report died with its worker), lost, or None: cancelled before it was committed.
+    ``fetched``: the report of a finished task, or the exception fetching it raised."""
     if future.status == "finished":
-        try:
-            return BatchOutcome(index, "stored", points, report=future.result())
-        except Exception as exc:  # its report lost with its worker
-            error = f"{type(exc).__name__}: {exc}"
+        if isinstance(fetched, BatchReport):
+            return BatchOutcome(index, "stored", points, report=fetched)
+        error = f"{type(fetched).__name__}: {fetched}"  # its report lost with its worker
     elif future.status == "cancelled":
         error = None
     else:
@@ -133,35 +151,38 @@ def run_batches(client, plan, pending, shape, chunks, present, total, progress, 
     try:
         for _ in range(window):
             submit_next()
-        for future in queue:
-            index, generation = in_flight.pop(future)
-            points = _batch_points(index, shape, chunks)
-            outcome = _outcome(future, plan, index, points, killed_worker)
-            if outcome is None and resubmitted.get(index, 0) < MAX_RESUBMIT:
-                future.release()  # cancelled before it ran: the plan is lost, say
-                if generation == len(plans) - 1:
-                    plans.append(client.scatter(plan, broadcast=True, hash=False))
-                resubmitted[index] = resubmitted.get(index, 0) + 1
-                submit(index)
-                continue
-            if outcome is None:
-                outcome = BatchOutcome(index, "lost", points,
-                                       error=f"task cancelled {MAX_RESUBMIT + 1} times")
-            future.release()
-            if outcome.report is not None:
-                r = outcome.report
-                counts["done"] += r.done
-                counts["failed"] += r.failed
-                counts["reused"] += r.reused
-                room = max(0, MAX_REPORTED_FAILURES - len(counts["failures"]))
-                counts["failures"].extend(r.failures[:room])
-                if bar is not None:
-                    bar.update(r.done + r.failed + r.reused)
-            else:
-                counts["lost"] += points
-            submit_next()
-            if callback is not None:
-                callback(outcome)
+        for done in queue.batches():  # every task finished since the last look, at once
+            fetched = _fetch(client, [f for f in done if f.status == "finished"])
+            for future in done:
+                index, generation = in_flight.pop(future)
+                points = _batch_points(index, shape, chunks)
+                outcome = _outcome(future, fetched.get(future), plan, index, points,
+                                   killed_worker)
+                future.release()
+                if outcome is None and resubmitted.get(index, 0) < MAX_RESUBMIT:
+                    # cancelled before it ran: the plan it waits on is lost, say
+                    if generation == len(plans) - 1:
+                        plans.append(client.scatter(plan, broadcast=True, hash=False))
+                    resubmitted[index] = resubmitted.get(index, 0) + 1
+                    submit(index)
+                    continue
+                if outcome is None:
+                    outcome = BatchOutcome(index, "lost", points,
+                                           error=f"task cancelled {MAX_RESUBMIT + 1} times")
+                if outcome.report is not None:
+                    r = outcome.report
+                    counts["done"] += r.done
+                    counts["failed"] += r.failed
+                    counts["reused"] += r.reused
+                    room = max(0, MAX_REPORTED_FAILURES - len(counts["failures"]))
+                    counts["failures"].extend(r.failures[:room])
+                    if bar is not None:
+                        bar.update(r.done + r.failed + r.reused)
+                else:
+                    counts["lost"] += points
+                submit_next()
+                if callback is not None:
+                    callback(outcome)
     finally:
         for future in in_flight:
             future.cancel()

@@ -25,12 +25,12 @@ from granex.sweep._cluster import cluster_from_config
 from granex.sweep._loop import BatchOutcome, run_batches
 from granex.sweep._reuse import source_map
 from granex.sweep._spec import Sweep, canonical_json
-from granex.sweep._store import STORE_FORMAT, Store, batch_chunks
+from granex.sweep._store import STORE_FORMAT, STRING_VARIABLES, Store, batch_chunks
 from granex.sweep.points import get_point_kind
 
-__all__ = ["BATCH_OVERHEAD_SECONDS", "DEFAULT_TARGET_SECONDS", "MAX_BATCH", "MIN_BATCHES",
-           "OVERHEAD_SHARE", "BatchOutcome",
-           "SweepSummary", "choose_batch_size", "run_sweep"]
+__all__ = ["CHUNK_SECONDS", "DEFAULT_TARGET_SECONDS", "MAX_BATCH", "MIN_BATCHES",
+           "OVERHEAD_SHARE", "TASK_SECONDS", "BatchOutcome", "SweepSummary",
+           "batch_bookkeeping", "choose_batch_size", "run_sweep"]
 
 MALLOC_VARIABLE = "MALLOC_TRIM_THRESHOLD_"
 LOCAL_ENVIRON_KEY = f"distributed.nanny.pre-spawn-environ.{MALLOC_VARIABLE}"
@@ -44,11 +44,13 @@ MAX_BATCH = 65536
 #: progress bar moves. (A constant, not the number of workers: the layout, hence the bytes
 #: of the store, must not depend on the cluster.)
 MIN_BATCHES = 32
-#: Bookkeeping of one batch [s] (an upper bound measured on a shared 2-core machine: the
-#: Dask task's round trip, writing its chunks and committing its status), and the largest
-#: share of a batch's time it may take (:func:`choose_batch_size`).
-BATCH_OVERHEAD_SECONDS = 0.005
-OVERHEAD_SHARE = 0.02
+#: A batch's bookkeeping on a worker [s] (:func:`batch_bookkeeping`; measured on this
+#: project's shared 2-core machine by benchmarks/bench_sweep.py): the task's round trip and
+#: fixed costs, and writing one chunk file (encoded, written, renamed) per array.
+TASK_SECONDS = 0.003
+CHUNK_SECONDS = 0.0004
+#: The largest share of a batch's time its bookkeeping may take (:func:`choose_batch_size`).
+OVERHEAD_SHARE = 0.01
 #: Seconds to wait for a scheduler given by address.
 CONNECT_TIMEOUT = 10.0
 
@@ -102,20 +104,27 @@ class SweepSummary:
         return f"{text} -> {self.store}"
 
 
+def batch_bookkeeping(n_arrays: int) -> float:
+    """Seconds of a worker's time one batch costs besides its points: the task's round trip
+    (:data:`TASK_SECONDS`) and one chunk file per array (:data:`CHUNK_SECONDS` each)."""
+    return TASK_SECONDS + n_arrays * CHUNK_SECONDS
+
+
 def choose_batch_size(n_points: int, seconds_per_point: float,
-                      target_seconds: float = DEFAULT_TARGET_SECONDS) -> int:
+                      target_seconds: float = DEFAULT_TARGET_SECONDS, *,
+                      n_arrays: int = 1) -> int:
     """Points per batch, a power of two (so that a slightly different cost estimate gives the
     same layout), at most :data:`MAX_BATCH`.
 
     ``target_seconds`` of work, but no more than ``n_points / MIN_BATCHES`` (so that workers
-    share a sweep and its progress shows), and no less than what makes a batch's bookkeeping
-    (:data:`BATCH_OVERHEAD_SECONDS`: scheduling the task, writing and committing its chunk)
-    at most :data:`OVERHEAD_SHARE` of its work -- this last rule wins: many batches of
-    trivially cheap points would spend the sweep on bookkeeping.
+    share a sweep and its progress shows), and no less than what keeps a batch's bookkeeping
+    (:func:`batch_bookkeeping` of the ``n_arrays`` arrays a batch writes: results, messages,
+    status) at most :data:`OVERHEAD_SHARE` of its work -- this last rule wins: batches of
+    cheap points must not spend the sweep on bookkeeping.
     """
     cost = max(float(seconds_per_point), 1e-9)
     size = min(target_seconds / cost, math.ceil(n_points / MIN_BATCHES))
-    size = max(size, BATCH_OVERHEAD_SECONDS / (OVERHEAD_SHARE * cost))
+    size = max(size, batch_bookkeeping(n_arrays) / (OVERHEAD_SHARE * cost))
     size = max(1, int(min(size, MAX_BATCH, max(1, n_points))))
     return 1 << (size.bit_length() - 1)
 
@@ -483,7 +492,8 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
                     size = batch_size
                     if size is None:
                         size = choose_batch_size(total, _seconds_per_point(
-                            sweep, version, report.seconds_per_point), target_seconds)
+                            sweep, version, report.seconds_per_point), target_seconds,
+                            n_arrays=len(schema_found) + len(STRING_VARIABLES) + 1)
                 chunks = batch_chunks(shape, size)
                 schema = [[n, d, list(e)] for n, d, e in schema_found]
                 digest = hashlib.sha256(canonical_json(
