@@ -6,11 +6,13 @@ distributed scheduler: a ``LocalCluster`` by default, a running scheduler
 (``--scheduler ADDRESS``), or an HPC batch system through dask-jobqueue (a ``[cluster]``
 table in the sweep file, see :mod:`granex.sweep._cluster`).
 
-- The grid is split into batches (blocks of neighbouring points, sized from a target task
-  duration and the kind's cost; ``batch_size`` overrides). One Dask task evaluates one
+- The grid is split into batches (blocks of neighbouring points; ``batch_size`` overrides
+  :func:`choose_batch_size`: about ``target_seconds`` of work, at least 32 batches where
+  points are costly, and never so small that a batch's bookkeeping -- its task, one chunk
+  file per array, the commit -- exceeds 1 % of its work). One Dask task evaluates one
   batch: a kind with a vectorised evaluator (``model``) in one array call, others point
   after point. A failing point is recorded with its message and traceback; its neighbours
-  are kept.
+  are kept (a point that kills its worker process loses its batch, recomputed next run).
 - Results go to a Zarr store, one chunk per batch written by its worker, committed by its
   status chunk (a batch is all there or absent). :func:`open_results` is one lazy
   ``xarray.open_zarr`` with the grid as coordinates.
