@@ -104,3 +104,23 @@ def test_a_block_that_is_not_one_chunk_goes_through_zarr(tmp_path):
     np.testing.assert_array_equal(za["label"][block], results["label"])
     assert block_stored(a, "status_code", block)
     assert not block_stored(a, "status_code", (slice(0, 4), slice(2, 3), slice(1, 2)))
+
+
+def test_a_chunk_directory_removed_under_a_writer_is_made_again(tmp_path):
+    import shutil
+
+    import zarr
+
+    store = Store(tmp_path / "st")
+    store.create()
+    store.create_group("a.zarr", SPEC, (1, 1, 1), SCHEMA, "0")
+    a = store.group_path("a.zarr")
+    rng = np.random.default_rng(2)
+    block = batch_block(0, SHAPE, (1, 1, 1))
+    results, strings, status = _batch_data(rng, block, "data")
+    write_block(a, block, {**results, **strings}, status)
+    shutil.rmtree(a / "x" / "c")  # e.g. a store cleared by hand while a cluster stays up
+    results, strings, status = _batch_data(rng, block, "data")
+    write_block(a, block, {**results, **strings}, status)
+    np.testing.assert_array_equal(zarr.open_group(a, mode="r")["x"][block], results["x"])
+    assert not list(a.rglob("*.partial"))  # no temporaries left behind

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import asyncio
 import os
+import uuid
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -49,6 +50,7 @@ def group_arrays(path: Path) -> dict[str, Any]:
         arrays = sync(load())
         _OPEN_GROUP.clear()
         _DIRECT.clear()
+        _MADE.clear()
         _OPEN_GROUP[key] = arrays
     return arrays
 
@@ -133,14 +135,25 @@ def _chunk_file(plan: _Direct, coords: tuple[int, ...]) -> Path:
 
 
 def _write_file(path: Path, data: bytes) -> None:
-    """``data`` to ``path`` atomically: a temporary file beside it, then a rename."""
+    """``data`` to ``path`` atomically: a temporary file beside it, named as zarr's
+    ``LocalStore`` names its own (``<chunk>.<uuid4 hex>.partial``, which the store's cleaning
+    of dead writers' temporaries knows), then a rename."""
     if path.parent not in _MADE:
         path.parent.mkdir(parents=True, exist_ok=True)
         _MADE.add(path.parent)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
-    with open(tmp, "wb") as f:
-        f.write(data)
-    os.replace(tmp, path)
+    tmp = path.with_suffix(f".{uuid.uuid4().hex}.partial")
+    try:
+        try:
+            f = open(tmp, "wb")  # noqa: SIM115 - closed below
+        except FileNotFoundError:  # the directory went since this process made it
+            path.parent.mkdir(parents=True, exist_ok=True)
+            f = open(tmp, "wb")  # noqa: SIM115
+        with f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def _coords(plan: _Direct, block: tuple[slice, ...]) -> tuple[int, ...]:
