@@ -119,8 +119,9 @@ def test_a_chunk_directory_removed_under_a_writer_is_made_again(tmp_path):
     block = batch_block(0, SHAPE, (1, 1, 1))
     results, strings, status = _batch_data(rng, block, "data")
     write_block(a, block, {**results, **strings}, status)
-    shutil.rmtree(a / "x" / "c")  # e.g. a store cleared by hand while a cluster stays up
+    shutil.rmtree(a / "curve" / "c")  # e.g. a store cleared by hand while a cluster stays up
     results, strings, status = _batch_data(rng, block, "data")
     write_block(a, block, {**results, **strings}, status)
-    np.testing.assert_array_equal(zarr.open_group(a, mode="r")["x"][block], results["x"])
+    np.testing.assert_array_equal(zarr.open_group(a, mode="r")["curve"][block],
+                                  results["curve"])
     assert not list(a.rglob("*.partial"))  # no temporaries left behind
