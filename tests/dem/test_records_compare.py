@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 import xarray as xr
 
 from granex.dem import compare, records
+from granex.errors import DEMWarning
 
 
 def _series(n_cycles: int, spc: int, jumps: dict[int, float], noise: float, seed: int
@@ -82,6 +85,13 @@ def test_sigma_law_recovers_a_threshold():
     assert abs(res.slope - c) < 4 * res.slope_stderr
     exact = compare.sigma_law(a, sigma)
     np.testing.assert_allclose(exact.a0, a0, rtol=1e-8)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DEMWarning)  # a good fit says nothing
+        compare.sigma_law(a, noisy, err)
+    # spreads growing like a_s (not its square root), errors of 1 %: the linear law fails
+    curved = 1e-6 * a / a[0]
+    with pytest.warns(DEMWarning, match=r"does not describe these spreads \(chi2/dof"):
+        compare.sigma_law(a, curved, 0.01 * curved)
     with pytest.raises(ValueError, match="at least 3 points"):
         compare.sigma_law(a[:2], sigma[:2])
     with pytest.raises(ValueError, match="does not grow"):

@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Literal
 
@@ -23,6 +24,7 @@ from scipy import stats
 
 from granex import fit
 from granex._validation import as_float_array, check_positive
+from granex.errors import DEMWarning
 from granex.fit import CollapseResult
 
 __all__ = ["SigmaLaw", "sigma_law", "TailShape", "tail_shape", "JumpPrecursor",
@@ -89,9 +91,16 @@ def sigma_law(a_s: ArrayLike, sigma: ArrayLike, sigma_stderr: ArrayLike | None =
     a0 = -b / c
     g = np.array([b / c**2, -1.0 / c])  # d a0 / d(c, b)
     var = float(g @ cov @ g)
+    chisqr, dof = float(np.sum(resid**2)), int(a.size - 2)
+    if sigma_stderr is not None and stats.chi2.sf(chisqr, dof) < 1e-3:
+        warnings.warn(
+            f"sigma^2 = c (a_s - a0) does not describe these spreads (chi2/dof = "
+            f"{chisqr:.3g}/{dof} for the stated errors): a0 = {a0:.3g} m is not a threshold of "
+            "these data; fit the range where sigma^2 grows linearly, or check the errors",
+            DEMWarning, stacklevel=2)
     return SigmaLaw(a0=float(a0), a0_stderr=math.sqrt(var) if var >= 0 else math.inf,
                     slope=float(c), slope_stderr=math.sqrt(float(cov[0, 0])),
-                    chisqr=float(np.sum(resid**2)), dof=int(a.size - 2))
+                    chisqr=chisqr, dof=dof)
 
 
 @dataclass(frozen=True)
