@@ -1,22 +1,26 @@
-"""A worked DEM scan: amplitudes x two frequencies on one settled bed (granex.dem, LAMMPS).
+"""A worked DEM scan: amplitudes x two frequencies x several beds (granex.dem, LAMMPS).
 
-Run ``python examples/dem_scan.py run OUT`` (one LAMMPS run per point, one after another, each
-from the same settled bed; a point already in OUT is skipped), then
-``python examples/dem_scan.py report OUT`` for the figure and the numbers (docs/dem.md).
-Sized for about half an hour of one core: see docs/dem.md for what a full scan would cost.
+Run ``python examples/dem_scan.py run OUT [WORKERS]`` (one LAMMPS run per point, each in its
+own process, WORKERS at a time; a point already in OUT is skipped, so an interrupted scan
+resumes), then ``python examples/dem_scan.py report OUT`` for the figure (OUT/dem_scan.png)
+and the numbers (OUT/dem_scan.md), as in docs/dem.md. Every run settles its bed from its seed,
+shakes it through the preparation (preconditioning, ramp down), records 3.5 s after the ramp
+and analyses the last 3 s. Sized for about one core-hour (24 runs of ~150 CPU seconds).
 """
 
 from __future__ import annotations
 
 import sys
 import time
+import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import xarray as xr
-
 from granex import dem, fit, units
 from granex.dem import compare, records
+from granex.errors import DEMWarning
 
 #: The beds (CI size: 150 grains, 12 d wide, probe ~10 d deep); one per seed, so that the
 #: scatter between seeds measures what the preparation of one bed does to a point.
@@ -78,107 +82,178 @@ def run(out: Path, workers: int = 1) -> None:
 
 def load(out: Path) -> list[xr.DataArray]:
     thetas = [xr.load_dataarray(p) for p in out.glob("point_*.nc")]
-    return sorted(thetas, key=lambda t: (t.attrs["f_s"], t.attrs["a_s"]))
+    return sorted(thetas, key=lambda t: (t.attrs["f_s"], t.attrs["a_s"], t.attrs["bed_seed"]))
 
 
-def summarize(thetas: list[xr.DataArray]) -> list[dict[str, float]]:
-    """One row per point: amplitude, frequency, Gamma, spread, activity, jumps."""
+def measured(theta: xr.DataArray) -> xr.DataArray:
+    """The record after the waiting time (WAIT seconds after the ramp): what is analysed."""
+    start = int(round(WAIT * theta.attrs["f_s"])) * int(theta.attrs["samples_per_cycle"])
+    return theta.isel(time=slice(start, None))
+
+
+def _activity(change: np.ndarray) -> float:
+    return float(np.sqrt(np.mean((change - change.mean()) ** 2)))
+
+
+def summarize(thetas: list[xr.DataArray]) -> list[dict[str, Any]]:
+    """One row per run (bed, amplitude, frequency): spread, activity, jumps, stationarity."""
     rows = []
-    for th in thetas:
-        rec = records.cycle_records(th, threshold=5.0)
-        fixed = records.cycle_records(th, jump_angle=JUMP_ANGLE)
+    for full in thetas:
+        th = measured(full)
+        rec = records.cycle_records(th, jump_angle=JUMP_ANGLE)
         n = rec.sizes["cycle"]
         change = rec["change"].values
+        half = n // 2
+        wait = records.cycle_records(full.isel(time=slice(0, full.sizes["time"] - th.sizes["time"]
+                                                           + int(full.attrs["samples_per_cycle"]))),
+                                     jump_angle=JUMP_ANGLE)
         tail = compare.tail_shape(change - np.median(change))
         rows.append({
-            "a_s": th.attrs["a_s"], "f_s": th.attrs["f_s"], "gamma": th.attrs["gamma"],
-            "A": th.attrs["amplitude_over_deflection"], "n_cycles": n,
+            "bed": int(full.attrs["bed_seed"]), "a_s": th.attrs["a_s"], "f_s": th.attrs["f_s"],
+            "gamma": th.attrs["gamma"], "A": th.attrs["amplitude_over_deflection"],
+            "n_cycles": n, "duration": n / th.attrs["f_s"],
             "sigma": float(rec["spread"].mean()),
-            "sigma_stderr": float(rec["spread"].std(ddof=1) / np.sqrt(n)),
-            "activity": float(np.sqrt(np.mean((change - change.mean()) ** 2))),
-            "n_jumps_relative": rec.attrs["n_jumps"], "n_jumps": fixed.attrs["n_jumps"],
+            "activity": _activity(change),
+            "activity_wait": _activity(wait["change"].values),
+            "activity_halves": (_activity(change[:half]), _activity(change[half:])),
+            "n_jumps": int(rec.attrs["n_jumps"]),
             "kurtosis": tail.excess_kurtosis, "tail": tail.verdict,
             "drift": float(th.values[-1] - th.values[0]),
-            "duration": n / th.attrs["f_s"],
-            "atom_steps_per_second": th.attrs["atom_steps_per_second"],
+            "records": rec,
         })
     return rows
 
 
+def mean_err(values) -> tuple[float, float]:
+    """Mean and its standard error (NaN for one value)."""
+    v = np.asarray(values, dtype=float)
+    return float(v.mean()), float(v.std(ddof=1) / np.sqrt(v.size)) if v.size > 1 else np.nan
+
+
+def combine(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per (amplitude, frequency): means over the beds and their standard errors
+    (the scatter between beds: what one bed's preparation does), jumps summed."""
+    out = []
+    for key in sorted({(r["f_s"], r["a_s"]) for r in rows}):
+        g = [r for r in rows if (r["f_s"], r["a_s"]) == key]
+        m = len(g)
+
+        ln_tau = np.log(1.0 / (key[0] * np.array([r["activity"] for r in g]) ** 2))
+        sig, sig_e = mean_err([r["sigma"] for r in g])
+        act, act_e = mean_err([r["activity"] for r in g])
+        lt, lt_e = mean_err(ln_tau)
+        out.append({
+            "f_s": key[0], "a_s": key[1], "gamma": g[0]["gamma"],
+            "A": float(np.mean([r["A"] for r in g])), "beds": m,
+            "n_cycles": sum(r["n_cycles"] for r in g), "duration": sum(r["duration"] for r in g),
+            "sigma": sig, "sigma_stderr": sig_e, "activity": act, "activity_stderr": act_e,
+            "ln_tau_activity": lt, "ln_tau_activity_stderr": lt_e,
+            "activity_wait": float(np.mean([r["activity_wait"] for r in g])),
+            "half_ratio": float(np.median([r["activity_halves"][1] / r["activity_halves"][0]
+                                           for r in g])),
+            "n_jumps": sum(r["n_jumps"] for r in g),
+            "kurtosis": float(np.median([r["kurtosis"] for r in g])),
+            "tails": ", ".join(sorted({r["tail"] for r in g})),
+            "drift": mean_err([r["drift"] for r in g]),
+        })
+    return out
+
+
 def report(thetas: list[xr.DataArray], out: Path) -> str:
-    """Figure (dem_scan.png in out) and the numbers as text."""
+    """Figure (dem_scan.png in out) and the numbers as text (dem_scan.md in out)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     rows = summarize(thetas)
-    a = np.array([r["a_s"] for r in rows])
-    f = np.array([r["f_s"] for r in rows])
-    gam = np.array([r["gamma"] for r in rows])
-    act = np.array([r["activity"] for r in rows])
-    sig = np.array([r["sigma"] for r in rows])
-    sig_e = np.array([r["sigma_stderr"] for r in rows])
-    k = np.array([r["n_jumps"] for r in rows])
-    dur = np.array([r["duration"] for r in rows])
-    ncyc = np.array([r["n_cycles"] for r in rows])
-    lines = ["| A = a_s/delta | a_s [m] | f_s [Hz] | Gamma | cycles | sigma [rad] | "
-             "rms change/cycle [rad] | net drift [rad] | jumps > 20 urad | jumps > 5 sd | "
-             "kurtosis of changes (tail) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        lines.append(f"| {r['A']:.3g} | {r['a_s']:.3e} | {r['f_s']:g} | {r['gamma']:.3f} | "
-                     f"{r['n_cycles']} | {r['sigma']:.3e} | {r['activity']:.3e} | "
-                     f"{r['drift']:.2e} | {r['n_jumps']} | {r['n_jumps_relative']} | "
-                     f"{r['kurtosis']:.3g} ({r['tail']}) |")
+    pts = combine(rows)
+    a = np.array([p["a_s"] for p in pts])
+    f = np.array([p["f_s"] for p in pts])
+    gam = np.array([p["gamma"] for p in pts])
+    act, act_e = (np.array([p[k] for p in pts]) for k in ("activity", "activity_stderr"))
+    sig, sig_e = (np.array([p[k] for p in pts]) for k in ("sigma", "sigma_stderr"))
+    k = np.array([p["n_jumps"] for p in pts])
+    dur = np.array([p["duration"] for p in pts])
+    beds = sorted({r["bed"] for r in rows})
+    cpu = sum(t.attrs["n_steps"] * t.attrs["n_atoms"] / t.attrs["atom_steps_per_cpu_second"]
+              for t in thetas)
+    lines = [f"{len(rows)} runs: {len(beds)} beds (seeds {', '.join(map(str, beds))}) x "
+             f"{len(set(a))} amplitudes x {len(set(f))} frequencies; per run {WAIT:g} s of "
+             f"waiting after the ramp (recorded, not analysed), then {DURATION - WAIT:g} s "
+             "analysed. Means over the beds +/- their standard error (the scatter between "
+             f"beds). CPU: {cpu / 3600:.2f} core-hours ({cpu / len(rows):.0f} s per run, "
+             "preparation included, settling not).", "",
+             "| a_s [m] | A = a_s/delta | f_s [Hz] | Gamma | cycles (all beds) | sigma [rad] | "
+             "rms change/cycle [rad] | same, during the wait | 2nd/1st half | jumps > "
+             f"{JUMP_ANGLE * 1e6:g} urad | kurtosis (tails) | net drift [rad] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for p in pts:
+        lines.append(
+            f"| {p['a_s']:.2g} | {p['A']:.3g} | {p['f_s']:g} | {p['gamma']:.3f} | "
+            f"{p['n_cycles']} | {p['sigma']:.2e} +/- {p['sigma_stderr']:.1e} | "
+            f"{p['activity']:.2e} +/- {p['activity_stderr']:.1e} | {p['activity_wait']:.2e} | "
+            f"{p['half_ratio']:.2f} | {p['n_jumps']} | {p['kurtosis']:.3g} ({p['tails']}) | "
+            f"{p['drift'][0]:+.1e} +/- {p['drift'][1]:.1e} |")
     text = ["\n".join(lines), ""]
     try:
-        sl = compare.sigma_law(a, sig, sig_e)
-        text.append(f"sigma^2 = c (a_s - a0): a0 = {sl.a0:.3e} +/- {sl.a0_stderr:.2e} m, "
-                    f"c = {sl.slope:.3e} +/- {sl.slope_stderr:.2e} rad^2/m, "
-                    f"chi2/dof = {sl.chisqr:.3g}/{sl.dof}")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", DEMWarning)
+            sl = compare.sigma_law(a, sig, sig_e)
+        text.append(f"sigma^2 = c (a_s - a0), all points, errors from the scatter between "
+                    f"beds: a0 = {sl.a0:.3e} +/- {sl.a0_stderr:.2e} m, c = {sl.slope:.3e} "
+                    f"+/- {sl.slope_stderr:.2e} rad^2/m, chi2/dof = {sl.chisqr:.3g}/{sl.dof}")
+        text.extend(f"WARNING: {w.message}" for w in caught)
     except ValueError as exc:
         sl = None
         text.append(f"sigma law: not fitted ({exc})")
-    # the precursor test where jumps are many but not every cycle
-    usable = [i for i, r in enumerate(rows) if 0 < r["n_jumps"] < r["n_cycles"] / 2]
-    if usable:
-        i = max(usable, key=lambda j: rows[j]["n_jumps"])
-        rec = records.cycle_records(thetas[i], jump_angle=JUMP_ANGLE)
-        try:
-            jp = compare.jump_precursor(rec)
-            text.append(f"jumps vs largest fluctuation (A = {rows[i]['A']:.3g}, f_s = "
-                        f"{rows[i]['f_s']:g} Hz): AUC same cycle {jp.auc_same:.3f} (p = "
-                        f"{jp.p_same:.2g}), previous cycle {jp.auc_previous:.3f} (p = "
-                        f"{jp.p_previous:.2g}), {jp.n_jumps} jumps in {jp.n_cycles} cycles")
-        except ValueError as exc:
-            text.append(f"jump precursor: {exc}")
-    # activity time: 1 / (f_s <dtheta^2>), error of ln from sqrt(2/n) of a mean square
-    tau_act = 1.0 / (f * act**2)
-    for name, tau, err in (("activity time 1/(f_s <dtheta^2>)", tau_act,
-                            np.sqrt(2.0 / ncyc)),):
+    # jumps against the largest fluctuation: every run with jumps on some cycles but not most
+    for r in rows:
+        rec = r["records"]
+        if 10 <= r["n_jumps"] < r["n_cycles"] / 2:
+            try:
+                jp = compare.jump_precursor(rec)
+            except ValueError as exc:
+                text.append(f"jump precursor (bed {r['bed']}, a_s {r['a_s']:.2g} m, "
+                            f"{r['f_s']:g} Hz): {exc}")
+                continue
+            text.append(f"jumps vs largest fluctuation (bed {r['bed']}, a_s = {r['a_s']:.2g} m,"
+                        f" f_s = {r['f_s']:g} Hz): AUC same cycle {jp.auc_same:.2f} "
+                        f"(p = {jp.p_same:.2g}), previous cycle {jp.auc_previous:.2f} "
+                        f"(p = {jp.p_previous:.2g}), {jp.n_jumps} jumps in {jp.n_cycles} cycles")
+    # the collapses, in seconds (kappa = 0: tau as a clock measures it) and per cycle
+    # (kappa = 1: attempts once per shaking cycle, as the model's); 0: a_s controls, 2: Gamma
+    tau_act = np.exp(np.array([p["ln_tau_activity"] for p in pts]))
+    err = np.array([p["ln_tau_activity_stderr"] for p in pts])
+    frames = ((0.0, "in seconds"), (1.0, "per cycle (kappa = 1)"))
+    for kappa, frame in frames:
         for law in ("vft", "arrhenius"):
             try:
-                res = fit.collapse(a, f, tau, sigma=err, law=law)
-                text.append(f"collapse of the {name} ({law}): mu/lambda = "
-                            f"{res.mu_over_lambda:.3g} +/- {res.mu_over_lambda_stderr:.2g} "
-                            f"(0: a_s controls, 2: Gamma); rms ln-residual Upsilon "
-                            f"{res.spread_upsilon:.3g}, Gamma {res.spread_gamma:.3g}; "
-                            f"AICc(Gamma) - AICc(Upsilon) = {res.delta_aicc:.3g}")
-                break
+                res = fit.collapse(a, f, tau_act, sigma=err, law=law, fixed={"kappa": kappa})
             except Exception as exc:  # noqa: BLE001 - report any failed fit, try the next law
-                text.append(f"collapse of the {name} ({law}) failed: {exc}")
-    for law in ("vft", "arrhenius"):
-        try:
-            res = compare.jump_rate_collapse(a, f, k, dur, law=law)
-            text.append(f"collapse of the time between jumps > {JUMP_ANGLE:g} rad ({law}, "
-                        f"{int((k > 0).sum())} points with jumps): mu/lambda = "
-                        f"{res.mu_over_lambda:.3g} +/- "
-                        f"{res.mu_over_lambda_stderr:.2g}; AICc(Gamma) - AICc(Upsilon) = "
+                text.append(f"collapse of the activity time ({law}, {frame}) failed: {exc}")
+                continue
+            text.append(f"collapse of the activity time 1/(f_s <dtheta^2>) {frame} ({law}, "
+                        f"errors from the scatter between beds): mu/lambda = "
+                        f"{res.mu_over_lambda:.3g} +/- {res.mu_over_lambda_stderr:.2g}; rms "
+                        f"ln-residual with a_s alone {res.spread_upsilon:.3g}, with Gamma "
+                        f"{res.spread_gamma:.3g}; AICc(Gamma) - AICc(a_s) = "
                         f"{res.delta_aicc:.3g}")
             break
-        except Exception as exc:  # noqa: BLE001 - report any failed fit, try the next law
-            text.append(f"collapse of the jump times ({law}) failed: {exc}")
+    for kappa, frame in frames:
+        for law in ("vft", "arrhenius"):
+            try:
+                res = compare.jump_rate_collapse(a, f, k, dur, law=law, fixed={"kappa": kappa})
+            except Exception as exc:  # noqa: BLE001 - report any failed fit, try the next law
+                text.append(f"collapse of the jump times ({law}, {frame}) failed: {exc}")
+                continue
+            text.append(f"collapse of the time between jumps > {JUMP_ANGLE * 1e6:g} urad "
+                        f"{frame} ({law}, {int((k > 0).sum())} points with jumps, Poisson "
+                        f"errors): mu/lambda = {res.mu_over_lambda:.3g} +/- "
+                        f"{res.mu_over_lambda_stderr:.2g}; rms ln-residual with a_s alone "
+                        f"{res.spread_upsilon:.3g}, with Gamma {res.spread_gamma:.3g}; "
+                        f"AICc(Gamma) - AICc(a_s) = {res.delta_aicc:.3g}")
+            break
 
     fig, ax = plt.subplots(2, 3, figsize=(14, 8))
     colors = ("tab:blue", "tab:orange", "tab:green", "tab:red")
@@ -187,37 +262,56 @@ def report(thetas: list[xr.DataArray], out: Path) -> str:
         o = np.argsort(a[s])
         lab = f"f_s = {fs:g} Hz"
         rate = np.where(k[s] > 0, k[s] / dur[s], np.nan)[o]
-        up = 1.0 / dur[s][o]   # one jump in the run: points with none sit below this
-        ax[0, 0].loglog(a[s][o], act[s][o], mk + "-", color=col, label=lab)
-        ax[0, 1].loglog(gam[s][o], act[s][o], mk + "-", color=col, label=lab)
-        ax[1, 0].loglog(a[s][o], rate, mk + "-", color=col, label=lab)
-        ax[1, 0].loglog(a[s][o], up, ":", color=col, alpha=0.4)
-        ax[1, 1].loglog(gam[s][o], rate, mk + "-", color=col, label=lab)
-        ax[0, 2].errorbar(a[s][o], sig[s][o], yerr=sig_e[s][o], fmt=mk, color=col, label=lab)
-        i = int(np.flatnonzero(s)[o][-1])
-        th = thetas[i]
-        ax[1, 2].plot(th["time"].values, 1e3 * (th.values - th.values[0]), color=col,
-                      label=f"A = {rows[i]['A']:.3g}, {lab}")
+        rate_e = np.where(k[s] > 0, np.sqrt(np.maximum(k[s], 1)) / dur[s], np.nan)[o]
+        # on log axes a lower error bar reaching zero is drawn down to a tenth of the mean
+        act_lo = np.minimum(act_e[s][o], 0.9 * act[s][o])
+        sig_lo = np.minimum(sig_e[s][o], 0.9 * sig[s][o])
+        ax[0, 0].errorbar(a[s][o], act[s][o], yerr=(act_lo, act_e[s][o]), fmt=mk + "-",
+                          color=col, label=lab, capsize=2)
+        ax[0, 1].errorbar(gam[s][o], act[s][o], yerr=(act_lo, act_e[s][o]), fmt=mk + "-",
+                          color=col, label=lab, capsize=2)
+        ax[1, 0].errorbar(a[s][o], rate, yerr=rate_e, fmt=mk + "-", color=col, label=lab,
+                          capsize=2)
+        ax[1, 0].loglog(a[s][o], 1.0 / dur[s][o], ":", color=col, alpha=0.4)
+        ax[1, 1].errorbar(gam[s][o], rate, yerr=rate_e, fmt=mk + "-", color=col, label=lab,
+                          capsize=2)
+        ax[0, 2].errorbar(a[s][o], sig[s][o], yerr=(sig_lo, sig_e[s][o]), fmt=mk, color=col,
+                          label=lab, capsize=2)
+        top = a[s].max()
+        for r in rows:
+            if r["f_s"] == fs and r["a_s"] == top:
+                th = [t for t in thetas if t.attrs["f_s"] == fs and t.attrs["a_s"] == top
+                      and int(t.attrs["bed_seed"]) == r["bed"]][0]
+                ax[1, 2].plot(th["time"].values, 1e3 * (th.values - th.values[0]), color=col,
+                              lw=0.8, label=f"{lab}, bed {r['bed']}")
+    ax[1, 2].axvline(WAIT, color="k", ls=":", lw=0.8)
     if sl is not None:
         xx = np.geomspace(max(sl.a0 * 1.01, a.min() / 2), a.max() * 1.5, 100)
         ax[0, 2].plot(xx, np.sqrt(sl.slope * (xx - sl.a0)), "k--",
-                      label=f"sqrt(c (a_s - a0)), a0 = {sl.a0:.2e} m")
-    ax[0, 2].set_xscale("log")
-    ax[0, 2].set_yscale("log")
+                      label=f"sqrt(c (a_s - a0)), a0 = {sl.a0:.2e} m "
+                            f"(chi2/dof = {sl.chisqr:.3g}/{sl.dof})")
+    from matplotlib.ticker import NullFormatter
+
+    for x_ in (ax[0, 0], ax[0, 1], ax[1, 0], ax[1, 1], ax[0, 2]):
+        x_.set_xscale("log")
+        x_.set_yscale("log")
+        x_.xaxis.set_minor_formatter(NullFormatter())
     ax[0, 0].set(xlabel="a_s [m]", ylabel="rms change of theta per cycle [rad]",
                  title="activity vs amplitude")
     ax[0, 1].set(xlabel="Gamma", ylabel="rms change of theta per cycle [rad]",
                  title="activity vs Gamma")
     ax[1, 0].set(xlabel="a_s [m]", ylabel="jumps per second",
-                 title=f"jump rate (|change| > {JUMP_ANGLE:g} rad); dotted: 1 jump per run")
+                 title=f"jump rate (|change| > {JUMP_ANGLE * 1e6:g} urad); dotted: 1 per run")
     ax[1, 1].set(xlabel="Gamma", ylabel="jumps per second", title="jump rate vs Gamma")
     ax[0, 2].set(xlabel="a_s [m]", ylabel="sigma [rad]",
-                 title="intra-cycle spread sigma (reversible part removed)")
-    ax[1, 2].set(xlabel="time [s]", ylabel="theta - theta(0) [mrad]",
-                 title="theta(t) at the largest a_s")
+                 title="spread sigma within a cycle (reversible part off)")
+    ax[1, 2].set(xlabel="time after the ramp [s]", ylabel="theta - theta(0) [mrad]",
+                 title=f"theta(t), largest a_s (dotted: end of the {WAIT:g} s wait)")
     for x_ in ax.ravel():
         x_.legend(fontsize=7)
-    fig.suptitle("granex.dem: 150 disks, probe 10 d deep, 1 mm glass, lab frame")
+    ax[1, 2].legend(fontsize=6, ncol=2)
+    fig.suptitle(f"granex.dem: {BED['n_grains']} disks, probe ~10 d deep, 1 mm glass, lab "
+                 f"frame; {len(beds)} beds, means +/- standard error between beds")
     fig.tight_layout()
     fig.savefig(out / "dem_scan.png", dpi=110)
     body = "\n".join(text)
