@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+
 from granex import dem, fit, units
 from granex.dem import compare, records
 from granex.errors import DEMWarning
