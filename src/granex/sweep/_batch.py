@@ -87,7 +87,10 @@ class BatchReport:
     done, failed : int
         Points evaluated now, stored as done / as failed.
     kept : int
-        Points of this batch already stored and kept (a batch run again for retry_failed).
+        Points of this batch already stored and kept (a batch run again for retry_failed, or
+        an attempt run again after an earlier one committed the batch and lost its worker).
+    kept_failed : int
+        Those of them stored as failed.
     reused : int
         Points copied from an earlier grid's group instead of evaluated.
     failures : list of (str, str)
@@ -107,6 +110,7 @@ class BatchReport:
     failures: list[tuple[str, str]]
     n_failures: int
     seconds: float
+    kept_failed: int = 0
 
 
 @dataclass(frozen=True)
@@ -377,6 +381,7 @@ def run_batch(plan: BatchPlan, index: int) -> BatchReport:
                             strings, keep)
         todo[copied] = False
     kept = int((~todo).sum())
+    kept_failed = int(np.count_nonzero(statuses[~todo] == 2))
     for source in plan.sources:
         if not todo.any():
             break
@@ -461,7 +466,8 @@ def run_batch(plan: BatchPlan, index: int) -> BatchReport:
     data.update({name: strings[name].reshape(sizes) for name in STRING_VARIABLES})
     write_block(path, block, data, statuses.reshape(sizes))
     return BatchReport(index=index, points=n, done=len(computed) - n_failures,
-                       failed=n_failures, kept=kept, reused=reused, failures=failures,
+                       failed=n_failures, kept=kept, kept_failed=kept_failed,
+                       reused=reused, failures=failures,
                        n_failures=n_failures, seconds=time.perf_counter() - t0)
 
 

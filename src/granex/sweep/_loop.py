@@ -10,6 +10,7 @@ plan again and resubmit).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from dataclasses import dataclass
@@ -27,6 +28,7 @@ __all__ = ["MAX_RESUBMIT", "BatchOutcome", "run_batches"]
 #: submitted again, with the plan scattered anew, before it counts as lost.
 MAX_RESUBMIT = 3
 
+
 @dataclass(frozen=True)
 class BatchOutcome:
     """What happened to one batch in a run (passed to ``run_sweep``'s ``callback``).
@@ -42,7 +44,9 @@ class BatchOutcome:
     points : int
         Points of the batch.
     report : BatchReport or None
-        The worker's report of a stored batch (done, failed, failures, ...).
+        The worker's report of a stored batch (done, failed, failures, ...); rebuilt from the
+        store's status (no failure messages, ``seconds`` NaN) when the worker's report died
+        with it after the commit.
     error : str
         ``Type: message`` of a lost batch.
     """
@@ -101,6 +105,12 @@ def _outcome(future, fetched, plan: BatchPlan, index: int, points: int, killed_w
     ``fetched``: the report of a finished task, or the exception fetching it raised."""
     if future.status == "finished":
         if isinstance(fetched, BatchReport):
+            if fetched.kept and not plan.retry_failed:
+                # a pending batch held nothing when the run began: what this attempt kept,
+                # an earlier attempt of this run committed before its worker died
+                fetched = dataclasses.replace(
+                    fetched, done=fetched.done + fetched.kept - fetched.kept_failed,
+                    failed=fetched.failed + fetched.kept_failed, kept=0, kept_failed=0)
             return BatchOutcome(index, "stored", points, report=fetched)
         error = f"{type(fetched).__name__}: {fetched}"  # its report lost with its worker
     elif future.status == "cancelled":
@@ -117,7 +127,11 @@ def _outcome(future, fetched, plan: BatchPlan, index: int, points: int, killed_w
 
 
 def run_batches(client, plan, pending, shape, chunks, present, total, progress, callback,
-                 window, as_completed, killed_worker) -> dict:
+                window, as_completed, killed_worker) -> dict:
+    """Run the ``pending`` batches (indices) of ``plan`` on ``client``, ``window`` at a time;
+    the counts of what became of them (done, failed, lost and reused points, the first
+    failures). ``as_completed`` and ``killed_worker`` are distributed's (passed in: this module
+    imports no Dask)."""
     counts = {"done": 0, "failed": 0, "lost": 0, "reused": 0, "failures": []}
     if not len(pending):
         return counts

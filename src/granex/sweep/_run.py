@@ -533,7 +533,7 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
             pending = _pending_batches(codes, chunks, retry_failed)
             del codes
             summary = run_batches(client, plan, pending, shape, chunks, present, total,
-                                   progress, callback, window, as_completed, KilledWorker)
+                                  progress, callback, window, as_completed, KilledWorker)
             if not summary["lost"] and previous:
                 codes = store.read_status(group["name"])
                 if codes.all():  # complete: the earlier grids are no longer needed
