@@ -136,15 +136,18 @@ def test_shaking_on_two_ranks(parallel):
 
 
 @needs_mpi
-def test_mpiexec_without_mpi4py_names_it():
-    code = ("import sys; sys.modules['mpi4py'] = None\n"        # mpi4py not importable
+def test_mpiexec_without_mpi4py_names_it(tmp_path):
+    # each rank writes its own file (their stdout lines may interleave through mpiexec)
+    code = ("import os, sys; sys.modules['mpi4py'] = None\n"        # mpi4py not importable
             "from granex.dem import lammps_env\n"
-            "try:\n    lammps_env.new_instance()\n"
-            "except lammps_env.DEMUnavailableError as e:\n    print('refused:', e)\n")
+            "try:\n    lammps_env.new_instance()\n    text = 'no error'\n"
+            "except lammps_env.DEMUnavailableError as e:\n    text = f'refused: {e}'\n"
+            f"open(os.path.join({str(tmp_path)!r}, f'rank-{{os.getpid()}}.txt'), 'w')"
+            ".write(text)\n")
     proc = subprocess.run([MPIEXEC, "-n", "2", sys.executable, "-c", code], env=_env(),
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    lines = proc.stdout.strip().splitlines()
-    assert len(lines) == 2
+    texts = [p.read_text() for p in sorted(tmp_path.glob("rank-*.txt"))]
+    assert len(texts) == 2
     assert all(re.search(r"refused: LAMMPS runs on 2 MPI ranks but mpi4py is not installed",
-                         line) for line in lines)
+                         text) for text in texts), texts
