@@ -160,6 +160,27 @@ def combine(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
+def _collapses(what: str, errors: str, fitter) -> list[str]:
+    """One line per frame: the collapse of ``what`` in seconds (kappa = 0: tau as a clock
+    measures it) and per cycle (kappa = 1: attempts once per shaking cycle, as the model's),
+    law "vft", or "arrhenius" where it fails; mu/lambda = 0 when a_s controls, 2 when Gamma."""
+    lines = []
+    for kappa, frame in ((0.0, "in seconds"), (1.0, "per cycle (kappa = 1)")):
+        for law in ("vft", "arrhenius"):
+            try:
+                res = fitter(law, {"kappa": kappa})
+            except Exception as exc:  # noqa: BLE001 - report any failed fit, try the next law
+                lines.append(f"collapse of {what} ({law}, {frame}) failed: {exc}")
+                continue
+            lines.append(f"collapse of {what} {frame} ({law}, {errors}): mu/lambda = "
+                         f"{res.mu_over_lambda:.3g} +/- {res.mu_over_lambda_stderr:.2g}; rms "
+                         f"ln-residual with a_s alone {res.spread_upsilon:.3g}, with Gamma "
+                         f"{res.spread_gamma:.3g}; AICc(Gamma) - AICc(a_s) = "
+                         f"{res.delta_aicc:.3g}")
+            break
+    return lines
+
+
 def report(thetas: list[xr.DataArray], out: Path) -> str:
     """Figure (dem_scan.png in out) and the numbers as text (dem_scan.md in out)."""
     import matplotlib
@@ -222,39 +243,16 @@ def report(thetas: list[xr.DataArray], out: Path) -> str:
                         f" f_s = {r['f_s']:g} Hz): AUC same cycle {jp.auc_same:.2f} "
                         f"(p = {jp.p_same:.2g}), previous cycle {jp.auc_previous:.2f} "
                         f"(p = {jp.p_previous:.2g}), {jp.n_jumps} jumps in {jp.n_cycles} cycles")
-    # the collapses, in seconds (kappa = 0: tau as a clock measures it) and per cycle
-    # (kappa = 1: attempts once per shaking cycle, as the model's); 0: a_s controls, 2: Gamma
     tau_act = np.exp(np.array([p["ln_tau_activity"] for p in pts]))
     err = np.array([p["ln_tau_activity_stderr"] for p in pts])
-    frames = ((0.0, "in seconds"), (1.0, "per cycle (kappa = 1)"))
-    for kappa, frame in frames:
-        for law in ("vft", "arrhenius"):
-            try:
-                res = fit.collapse(a, f, tau_act, sigma=err, law=law, fixed={"kappa": kappa})
-            except Exception as exc:  # noqa: BLE001 - report any failed fit, try the next law
-                text.append(f"collapse of the activity time ({law}, {frame}) failed: {exc}")
-                continue
-            text.append(f"collapse of the activity time 1/(f_s <dtheta^2>) {frame} ({law}, "
-                        f"errors from the scatter between beds): mu/lambda = "
-                        f"{res.mu_over_lambda:.3g} +/- {res.mu_over_lambda_stderr:.2g}; rms "
-                        f"ln-residual with a_s alone {res.spread_upsilon:.3g}, with Gamma "
-                        f"{res.spread_gamma:.3g}; AICc(Gamma) - AICc(a_s) = "
-                        f"{res.delta_aicc:.3g}")
-            break
-    for kappa, frame in frames:
-        for law in ("vft", "arrhenius"):
-            try:
-                res = compare.jump_rate_collapse(a, f, k, dur, law=law, fixed={"kappa": kappa})
-            except Exception as exc:  # noqa: BLE001 - report any failed fit, try the next law
-                text.append(f"collapse of the jump times ({law}, {frame}) failed: {exc}")
-                continue
-            text.append(f"collapse of the time between jumps > {JUMP_ANGLE * 1e6:g} urad "
-                        f"{frame} ({law}, {int((k > 0).sum())} points with jumps, Poisson "
-                        f"errors): mu/lambda = {res.mu_over_lambda:.3g} +/- "
-                        f"{res.mu_over_lambda_stderr:.2g}; rms ln-residual with a_s alone "
-                        f"{res.spread_upsilon:.3g}, with Gamma {res.spread_gamma:.3g}; "
-                        f"AICc(Gamma) - AICc(a_s) = {res.delta_aicc:.3g}")
-            break
+    text += _collapses("the activity time 1/(f_s <dtheta^2>)",
+                       "errors from the scatter between beds",
+                       lambda law, fixed: fit.collapse(a, f, tau_act, sigma=err, law=law,
+                                                       fixed=fixed))
+    text += _collapses(f"the time between jumps > {JUMP_ANGLE * 1e6:g} urad",
+                       f"{int((k > 0).sum())} points with jumps, Poisson errors",
+                       lambda law, fixed: compare.jump_rate_collapse(a, f, k, dur, law=law,
+                                                                     fixed=fixed))
 
     fig, ax = plt.subplots(2, 3, figsize=(14, 8))
     colors = ("tab:blue", "tab:orange", "tab:green", "tab:red")
