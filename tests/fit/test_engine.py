@@ -89,3 +89,18 @@ def test_root_finder_that_runs_out_of_iterations_warns():
         warnings.simplefilter("error", ConvergenceWarning)
         root = _illinois(step, 0.0, -1.0, 1.0, 1.0, xtol=0.0, maxiter=100)
     assert root == pytest.approx(1.0 / 3.0, abs=1e-9)
+
+
+def test_delta_variance_is_g_c_g_over_the_free_parameters():
+    rng = np.random.default_rng(11)
+    u = np.linspace(0.6e-3, 2e-3, 25)
+    ln_tau = np.log(1e-3) + 4e-3 / (u - 1.5e-4)
+    res = fit.fit_law(u, np.exp(ln_tau + 0.05 * rng.standard_normal(u.size)), "vft",
+                      sigma=0.05, profile=False)
+    grad = {"A": 2.0, "B": -3.0, "not_a_parameter": 7.0}
+    keys = [k for k in ("A", "B") if k in res.free]
+    i = [res.free.index(k) for k in keys]
+    g = np.array([grad[k] for k in keys])
+    expected = float(g @ res.covariance[np.ix_(i, i)] @ g)  # written out here
+    np.testing.assert_allclose(res.delta_variance(grad), expected, rtol=1e-12)
+    assert res.delta_variance({"not_a_parameter": 1.0}) == 0.0

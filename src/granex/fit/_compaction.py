@@ -304,17 +304,9 @@ def fit_compaction_arrays(t: NDArray, y: NDArray, sigma: NDArray | None, law: _l
 def _derived(law: _laws.Law, res: FitResult) -> tuple[dict[str, float], dict[str, float]]:
     """delta_rho (and mean_tau for kww) with delta-method errors from the covariance."""
     p = res.params
-    idx = {k: i for i, k in enumerate(res.free)}
 
     def se_of(grad: Mapping[str, float]) -> float:
-        keys = [k for k in grad if k in idx]
-        if not keys:
-            return 0.0
-        g = np.array([grad[k] for k in keys])
-        sub = res.covariance[np.ix_([idx[k] for k in keys], [idx[k] for k in keys])]
-        if not np.all(np.isfinite(sub)):
-            return math.inf
-        return math.sqrt(max(float(g @ sub @ g), 0.0))
+        return math.sqrt(res.delta_variance(grad))
 
     out = {"delta_rho": p["rho_inf"] - p["rho_0"]}
     se = {"delta_rho": se_of({"rho_inf": 1.0, "rho_0": -1.0})}

@@ -8,7 +8,6 @@ from dataclasses import dataclass, field, fields, replace
 from types import MappingProxyType
 from typing import Literal
 
-import numpy as np
 from numpy.typing import ArrayLike
 
 from granex import evt
@@ -128,17 +127,7 @@ def fit_model(upsilon: ArrayLike, tau: ArrayLike,
     res = fit_law_logs(u, y, s, law, fx, bounds, profile=profile, confidence=conf)
     p = res.params
     c = math.sqrt(2.0 * math.log(nn))
-    idx = {k: i for i, k in enumerate(res.free)}
-
-    def var_of(grad: Mapping[str, float]) -> float:
-        keys = [k for k in grad if k in idx]
-        if not keys:
-            return 0.0
-        g = np.array([grad[k] for k in keys])
-        sub = res.covariance[np.ix_([idx[k] for k in keys], [idx[k] for k in keys])]
-        if not np.all(np.isfinite(sub)):
-            return math.inf
-        return float(max(g @ sub @ g, 0.0))
+    var_of = res.delta_variance
 
     u0, b, a = p["upsilon0"], p["B"], p["A"]
     tau0 = a * nn**2 / math.sqrt(4.0 * math.pi * math.log(nn))

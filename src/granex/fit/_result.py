@@ -142,6 +142,20 @@ class FitResult:
         xx = self.x if x is None else np.asarray(x, dtype=np.float64)
         return self._predict(xx, self.params)
 
+    def delta_variance(self, grad: Mapping[str, float]) -> float:
+        """Variance of a derived quantity by the delta method: ``g C g`` for its gradient
+        ``grad`` (parameter -> derivative; fixed parameters and unknown names contribute
+        nothing), >= 0; inf where the covariance of those parameters is not finite."""
+        idx = {k: i for i, k in enumerate(self.free)}
+        keys = [k for k in grad if k in idx]
+        if not keys:
+            return 0.0
+        g = np.array([grad[k] for k in keys])
+        sub = self.covariance[np.ix_([idx[k] for k in keys], [idx[k] for k in keys])]
+        if not np.all(np.isfinite(sub)):
+            return math.inf
+        return float(max(g @ sub @ g, 0.0))
+
     def correlation(self) -> NDArray:
         """Correlation matrix of the free parameters (order of ``free``)."""
         d = np.sqrt(np.diag(self.covariance))
