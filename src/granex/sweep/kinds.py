@@ -37,9 +37,28 @@ from granex.workflows.materials import MATERIAL_PARAMETERS, PARENT_PARAMETERS, b
 
 __all__ = ["MATERIAL_PARAMETERS", "PARENT_PARAMETERS", "SHAKING_PARAMETERS",
            "SIMULATION_PARAMETERS", "ANALYSIS_PARAMETERS", "FIT_PARAMETERS", "build_model",
-           "model_batch", "model_point", "simulate_point", "fit_point", "dem_point"]
+           "model_values", "model_batch", "model_point", "simulate_point", "fit_point",
+           "dem_point"]
 
 SHAKING_PARAMETERS = ("a_s", "f_s")
+
+
+def model_values(m: Any, a_s: Any, f_s: Any, method: str = "exact") -> dict[str, Any]:
+    """The results of kind ``"model"`` at ``(a_s, f_s)`` (scalars or arrays that broadcast).
+
+    The one evaluator of :func:`model_point` and :func:`model_batch`: ``f_s`` goes to every
+    method that takes it (the rate coupling needs it for ``S_n`` and ``n``).
+    """
+    return {
+        "log_tau": m.log_tau(a_s, f_s, method=method),
+        "log_fracture_probability": m.log_fracture_probability(a_s, method=method, f_s=f_s),
+        "regime": m.regime(a_s, f_s),
+        "sigma": m.sigma(a_s),
+        "threshold": m.threshold(a_s),
+        "n_fluctuations": m.n_fluctuations(a_s, f_s),
+        "gamma": m.gamma(a_s, f_s),
+        "upsilon": units.upsilon(a_s, g=m.g),
+    }
 
 
 def model_batch(columns: Mapping[str, Any], seeds) -> dict[str, np.ndarray]:
@@ -65,19 +84,8 @@ def model_batch(columns: Mapping[str, Any], seeds) -> dict[str, np.ndarray]:
         first = index[0]
         params = {k: (v[first].item() if isinstance(v, np.ndarray) else v)
                   for k, v in columns.items() if k not in SHAKING_PARAMETERS}
-        m = build_model(params)
         a, f = a_s[index], f_s[index]
-        method = params.get("method", "exact")
-        values = {
-            "log_tau": m.log_tau(a, f, method=method),
-            "log_fracture_probability": m.log_fracture_probability(a, method=method),
-            "regime": m.regime(a, f),
-            "sigma": m.sigma(a),
-            "threshold": m.threshold(a),
-            "n_fluctuations": m.n_fluctuations(a),
-            "gamma": m.gamma(a, f),
-            "upsilon": units.upsilon(a, g=m.g),
-        }
+        values = model_values(build_model(params), a, f, params.get("method", "exact"))
         for name, value in values.items():
             value = np.broadcast_to(np.asarray(value), (len(index),))
             if name not in out:
@@ -102,19 +110,9 @@ def model_point(params: Mapping[str, Any], seed: np.random.SeedSequence) -> dict
     ``method`` ("exact" default, "gumbel" or "paper") selects the form of ``S_n`` for
     ``log_tau`` and ``log_fracture_probability``. Deterministic: ``seed`` is unused.
     """
-    m = build_model(params)
-    a_s, f_s = params["a_s"], params["f_s"]
-    method = params.get("method", "exact")
-    return {
-        "log_tau": m.log_tau(a_s, f_s, method=method),
-        "log_fracture_probability": m.log_fracture_probability(a_s, method=method, f_s=f_s),
-        "regime": str(m.regime(a_s, f_s)),
-        "sigma": m.sigma(a_s),
-        "threshold": m.threshold(a_s),
-        "n_fluctuations": m.n_fluctuations(a_s, f_s),
-        "gamma": m.gamma(a_s, f_s),
-        "upsilon": units.upsilon(a_s, g=m.g),
-    }
+    values = model_values(build_model(params), params["a_s"], params["f_s"],
+                          params.get("method", "exact"))
+    return {**values, "regime": str(values["regime"])}
 
 
 SIMULATION_PARAMETERS = ("duration", "sample_rate", "jump", "sensor_noise", "method",

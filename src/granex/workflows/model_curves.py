@@ -141,7 +141,7 @@ def _log_tau(m: Any, a_s: np.ndarray, f_s: float, method: str,
     if method == "exact":
         val, warn = quiet(m.log_tau, a_s, f_s, method=method)
         return np.asarray(val, dtype=float), warn
-    n = np.asarray(m.n_fluctuations(a_s), dtype=float)
+    n = np.asarray(m.n_fluctuations(a_s, f_s), dtype=float)
     ok = n > 1.0
     out = np.where(np.isposinf(exact), math.inf, math.nan)
     warn: list[str] = []
@@ -156,14 +156,14 @@ def _log_tau(m: Any, a_s: np.ndarray, f_s: float, method: str,
 
 
 def _paper_form(m: Any, f_s: float) -> dict[str, Any]:
-    """The closed-form (A [s], B, Upsilon0 [m^1/2]) at f_s; None for the walk coupling.
+    """The closed-form (A [s], B, Upsilon0 [m^1/2]) at f_s; None unless coupling "fixed".
 
-    With ``coupling = "walk"`` the number of fluctuations per cycle varies with the amplitude
-    and tau has no closed form: the record says so instead of failing.
+    The model's closed form needs a fixed ``n`` (the walk's varies with the amplitude, the
+    rate's is rate/f_s): for another coupling the record says so instead of failing.
     """
     if m.coupling != "fixed":
         return {"A": None, "B": None, "upsilon0": None,
-                "note": f"no closed form for coupling {m.coupling!r} (n = N(a_s) varies)"}
+                "note": f"no closed form for coupling {m.coupling!r} (it needs a fixed n)"}
     A, B, ups0 = m.vft_parameters(f_s)
     return {"A": float(A), "B": float(B), "upsilon0": float(ups0)}
 

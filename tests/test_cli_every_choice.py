@@ -1,0 +1,81 @@
+"""Every registered coupling and parent through every command that takes it (model, simulate).
+
+The choices come from the registries (:data:`granex.model.COUPLINGS`,
+:data:`granex.evt.PARENTS`), not from a list here, so a new coupling or parent is driven
+through the commands as soon as it is registered: a copy of a word list that forgets it (a
+``--coupling`` choice, an evaluator that drops ``f_s``) fails here. The sweep kinds are driven
+in ``tests/sweep/test_every_choice.py``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from granex import cli, evt, model
+
+#: what a coupling needs besides its name (an assumption of this test: a new coupling that
+#: needs another parameter fails below until it is added here)
+COUPLING_FLAGS = {"rate": ["--rate", "2kHz"]}
+#: a valid value of each parent shape (the shape names come from the parent's fields)
+SHAPE_VALUES = {"beta": "0.9", "nu": "5"}
+
+
+def material_cases() -> list[tuple[str, str]]:
+    """(coupling, parent) pairs covering every coupling and every parent at least once."""
+    couplings, parents = list(model.COUPLINGS), list(evt.PARENTS)
+    size = max(len(couplings), len(parents))
+    return list(itertools.islice(zip(itertools.cycle(couplings), itertools.cycle(parents)),
+                                 size))
+
+
+def shapes(parent: str) -> dict[str, str]:
+    """A valid value of each shape the parent takes (its dataclass fields)."""
+    return {f.name: SHAPE_VALUES[f.name] for f in dataclasses.fields(evt.PARENTS[parent])
+            if f.init}
+
+
+def material_flags(coupling: str, parent: str) -> list[str]:
+    flags = ["--coupling", coupling, *COUPLING_FLAGS.get(coupling, []), "--parent", parent]
+    for name, value in shapes(parent).items():
+        flags += [f"--{name}", value]
+    return flags
+
+
+def _run(*args: str):
+    return CliRunner().invoke(cli.main, list(args), catch_exceptions=False)
+
+
+def test_the_cases_cover_every_registered_coupling_and_parent():
+    cases = material_cases()
+    assert {c for c, _ in cases} == set(model.COUPLINGS)
+    assert {p for _, p in cases} == set(evt.PARENTS)
+
+
+@pytest.mark.parametrize(("coupling", "parent"), material_cases())
+def test_model_command_takes_every_coupling_and_parent(tmp_path, coupling, parent):
+    out = tmp_path / "m"
+    res = _run("model", *material_flags(coupling, parent), "-f", "113Hz", "--points", "5",
+               "--out", str(out))
+    assert res.exit_code == 0, res.output
+    record = json.loads((out / "model.json").read_text())
+    material = record["material"]
+    assert (material["coupling"], material["parent"]) == (coupling, parent)
+    for name, value in shapes(parent).items():
+        assert material[f"parent_{name}"] == pytest.approx(float(value))
+
+
+@pytest.mark.parametrize(("coupling", "parent"), material_cases())
+def test_simulate_command_takes_every_coupling_and_parent(tmp_path, coupling, parent):
+    xr = pytest.importorskip("xarray")
+    path = tmp_path / "s.nc"
+    res = _run("simulate", "-a", "0.6um", "-f", "113Hz", "-d", "1s", "--seed", "1",
+               *material_flags(coupling, parent), "-o", str(path))
+    assert res.exit_code == 0, res.output
+    ds = xr.load_dataset(path)
+    assert ds.sizes["time"] == 113
+    assert (ds.attrs["model_coupling"], ds.attrs["model_parent"]) == (coupling, parent)
