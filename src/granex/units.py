@@ -278,7 +278,8 @@ _MICRO = ("u", "\u00b5", "\u03bc")  # ASCII u, micro sign, Greek small mu
 
 #: The angle units of a measured series, and the factor that turns a value in each into rad
 #: (the one angle-unit table of granex: :mod:`granex.io` and :mod:`granex.analysis` use it).
-ANGLE_UNITS: dict[str, float] = {"rad": 1.0, "mrad": 1e-3, "urad": 1e-6, "deg": math.pi / 180}
+ANGLE_UNITS: dict[str, float] = {"rad": 1.0, "mrad": 1e-3, "urad": 1e-6, "nrad": 1e-9,
+                                 "deg": math.pi / 180}
 
 #: Length units and the factor to m (amplitudes a_s; also Upsilon's m^1/2 as their square root).
 LENGTH_UNITS: dict[str, float] = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "nm": 1e-9,
@@ -315,7 +316,7 @@ _BASE_UNITS: dict[str, tuple[str, dict[str, int | float]]] = {
     "m": ("a length", _with_micro(LENGTH_UNITS)),
     "Hz": ("a frequency", _with_micro(FREQUENCY_UNITS)),
     "s": ("a time", _with_micro(TIME_UNITS)),
-    "rad": ("an angle", {**_with_micro(ANGLE_UNITS), "nrad": -9}),
+    "rad": ("an angle", _with_micro(ANGLE_UNITS)),
 }
 
 UNITS: dict[str, tuple[str, ...]] = {k: tuple(v[1]) for k, v in _BASE_UNITS.items()}

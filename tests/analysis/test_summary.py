@@ -121,3 +121,13 @@ def test_nonuniform_time_coordinate_is_refused():
     )
     with pytest.raises(ValueError, match="not uniformly sampled"):
         analysis.summarize(da)
+
+
+@pytest.mark.parametrize("unit", ["nrad", "urad", "deg"])
+def test_summary_takes_every_angle_unit_its_docstring_lists(walk, summary, unit):
+    # one table of angle units (granex.units.ANGLE_UNITS): what granex analyze --units takes,
+    # summarize takes too; the factor to rad written out here, not read from granex
+    to_rad = {"nrad": 1e-9, "urad": 1e-6, "deg": np.pi / 180}[unit]
+    s = analysis.summarize(walk.values * 1e-3 / to_rad, FS, units=unit, lag_range=(0.01, 0.1))
+    assert s.units == unit
+    np.testing.assert_allclose(s.diffusion.D, summary.diffusion.D, rtol=1e-9, atol=0)

@@ -19,7 +19,7 @@ __all__ = [
     "resolve_units",
 ]
 
-AngleUnits = Literal["rad", "mrad", "urad", "deg"]
+AngleUnits = Literal["rad", "mrad", "urad", "nrad", "deg"]
 #: the angle units an analysis accepts: those of granex.units' one table
 #: (:data:`granex.units.ANGLE_UNITS`, factors to rad)
 SERIES_UNITS: tuple[str, ...] = tuple(ANGLE_UNITS)
