@@ -50,6 +50,10 @@ __all__ = [
     "parse_quantity",
     "UNITS",
     "ANGLE_UNITS",
+    "C_UNITS",
+    "PAPER_C",
+    "PAPER_JUMP",
+    "REFERENCE_FREQUENCY",
     "LENGTH_UNITS",
     "TIME_UNITS",
     "FREQUENCY_UNITS",
@@ -280,6 +284,22 @@ _MICRO = ("u", "\u00b5", "\u03bc")  # ASCII u, micro sign, Greek small mu
 #: (the one angle-unit table of granex: :mod:`granex.io` and :mod:`granex.analysis` use it).
 ANGLE_UNITS: dict[str, float] = {"rad": 1.0, "mrad": 1e-3, "urad": 1e-6, "nrad": 1e-9,
                                  "deg": math.pi / 180}
+
+#: The units of a calibration C (of 1/|theta(f)|^2 = C tau_x) and the factor to rad^-2 s: a
+#: level in rad^2/Hz is this many of C's level unit (the one C-unit table of granex).
+C_UNITS: dict[str, float] = {"mrad^-2 s": 1e6, "rad^-2 s": 1.0}
+
+#: Frequency [Hz] at which C is defined: the fitted 1/f^2 law's level there gives tau_x.
+REFERENCE_FREQUENCY: float = 1.0
+
+#: The paper's calibration constant C ~ 2 pi 1500 mrad^-2 s at REFERENCE_FREQUENCY (D'Anna et
+#: al., EPL 61, 60, 2003), in C_units "mrad^-2 s": granex's one copy of it.
+PAPER_C: float = 2.0 * math.pi * 1500.0
+
+#: The rms jump [rad] for which a compound-Poisson walk has the paper's C: a walk of jumps of
+#: rms J every tau_x has |theta(f)|^2 = J^2 / (2 pi^2 f^2 tau_x), so C = 2 pi^2 f_ref^2 / J^2.
+PAPER_JUMP: float = math.sqrt(2.0 * math.pi**2 * REFERENCE_FREQUENCY**2
+                              / (PAPER_C * C_UNITS["mrad^-2 s"]))
 
 #: Length units and the factor to m (amplitudes a_s; also Upsilon's m^1/2 as their square root).
 LENGTH_UNITS: dict[str, float] = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "nm": 1e-9,

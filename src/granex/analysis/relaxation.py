@@ -53,6 +53,7 @@ from granex._validation import (
 )
 from granex.analysis.powerlaw import NoiseLevel
 from granex.errors import FitError
+from granex.units import C_UNITS, PAPER_C, PAPER_JUMP, REFERENCE_FREQUENCY
 
 __all__ = [
     "PAPER_C",
@@ -64,25 +65,14 @@ __all__ = [
     "SusceptibilityCalibration",
 ]
 
-#: The paper's calibration constant, 2 pi 1500, in C_units "mrad^-2 s", at REFERENCE_FREQUENCY.
-PAPER_C: float = 2.0 * np.pi * 1500.0
-
-#: Frequency [Hz] at which the fitted 1/f^2 law gives the level of tau_x = 1/(C |theta(f)|^2).
-REFERENCE_FREQUENCY: float = 1.0
-
-#: The rms jump [rad] for which a compound-Poisson walk has the paper's C at 1 Hz.
-PAPER_JUMP: float = float(np.sqrt(2.0 * np.pi**2 * REFERENCE_FREQUENCY**2 / (PAPER_C * 1e6)))
-
 LevelUnits = Literal["rad^2/Hz", "mrad^2/Hz"]
 CUnits = Literal["mrad^-2 s", "rad^-2 s"]
 LEVEL_UNITS: tuple[str, ...] = ("rad^2/Hz", "mrad^2/Hz")
-C_UNITS: tuple[str, ...] = ("mrad^-2 s", "rad^-2 s")
 _LEVEL_TO_RAD2 = {"rad^2/Hz": 1.0, "mrad^2/Hz": 1e-6}
-_C_LEVEL_FACTOR = {"mrad^-2 s": 1e6, "rad^-2 s": 1.0}  # level [rad^2/Hz] -> C's level unit
 
 
 def _level_in_c_units(level_rad2, c_units: str):
-    return level_rad2 * _C_LEVEL_FACTOR[c_units]
+    return level_rad2 * C_UNITS[c_units]
 
 
 def _level_rad2(noise_level, units: str) -> tuple[NDArray[np.float64], float | None]:
@@ -129,7 +119,7 @@ def calibration_from_jump(
     f = check_scalar("reference_frequency", reference_frequency, positive=True)
     check_choice("C_units", C_units, C_UNITS)
     c_rad = 2.0 * np.pi**2 * f * f / (j * j)
-    return float(c_rad / _C_LEVEL_FACTOR[C_units])
+    return float(c_rad / C_UNITS[C_units])
 
 
 def relaxation_time(

@@ -96,7 +96,7 @@ def _calibration(theta: Any, C: float | None, C_units: str, calibration: str, at
                 "calibration='jump' needs a series with a positive 'jump' attribute (rms jump "
                 f"[rad], as granex.simulate writes), got {jump!r}"
             )
-    c = PAPER_C if C_units == "mrad^-2 s" else PAPER_C * 1e6
+    c = PAPER_C * C_UNITS["mrad^-2 s"] / C_UNITS[C_units]
     return c, C_units, "paper (2 pi 1500 mrad^-2 s at 1 Hz)"
 
 

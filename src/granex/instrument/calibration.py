@@ -48,6 +48,7 @@ from granex.instrument.langevin import Drive
 from granex.instrument.lockin import lock_in
 from granex.instrument.losspeak import LossPeakFit, fit_loss_peak
 from granex.instrument.oscillator import TorsionOscillator
+from granex.units import C_UNITS
 
 __all__ = [
     "C_UNITS",
@@ -62,9 +63,6 @@ __all__ = [
 ]
 
 CUnits = Literal["mrad^-2 s", "rad^-2 s"]
-C_UNITS: tuple[str, ...] = ("mrad^-2 s", "rad^-2 s")
-# A level in rad^2/Hz is this many of C's level unit.
-_LEVEL_FACTOR = {"mrad^-2 s": 1e6, "rad^-2 s": 1.0}
 # omega_ref tau below this, or f_ref above this fraction of the resonance: C is not constant.
 _MIN_X_REF = 5.0
 _MAX_F_OVER_F0 = 1.0 / 3.0
@@ -73,7 +71,7 @@ _LEVEL_POINTS = 4
 
 
 def _c_from(level_rad2: float, tau: float, c_units: str) -> float:
-    return 1.0 / (tau * level_rad2 * _LEVEL_FACTOR[c_units])
+    return 1.0 / (tau * level_rad2 * C_UNITS[c_units])
 
 
 @dataclass(frozen=True)
@@ -147,7 +145,7 @@ def predicted_C(osc: TorsionOscillator, *, reference_frequency: float = 1.0,
     K, kg = osc.stiffness, osc.medium_stiffness
     w = 2.0 * math.pi * f_ref
     c_rad = w * w * (K + kg) ** 2 / (4.0 * T * kg)
-    c = c_rad / _LEVEL_FACTOR[C_units]
+    c = c_rad / C_UNITS[C_units]
     tau = osc.medium_tau
     if math.isfinite(tau):
         c_exact = _c_from(float(osc.thermal_psd(f_ref, T)), tau, C_units)
@@ -269,7 +267,7 @@ class ScanCalibration:
     def tau_from_level(self, level: ArrayLike) -> NDArray[np.float64]:
         """``tau = 1 / (C S1)`` [s] from levels S1(f_ref) in rad^2/Hz."""
         lv = as_float_array("level", level)
-        return 1.0 / (self.C * lv * _LEVEL_FACTOR[self.C_units])
+        return 1.0 / (self.C * lv * C_UNITS[self.C_units])
 
 
 def calibrate_C(a_s: ArrayLike, tan_phi: ArrayLike, level: ArrayLike, *,

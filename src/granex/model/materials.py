@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import math
-
 from granex import evt
 from granex.laws import PAPER_FIG1B
 from granex.model.extreme_event import ExtremeEventModel
+from granex.units import PAPER_JUMP
 
 __all__ = ["default_material", "paper_material"]
 
@@ -23,8 +22,8 @@ _DEFAULT_ATTEMPT = 1.035718644524838e-03  # s
 #: (:func:`granex.simulate.vibration`'s default ``jump``) that makes the paper's calibration
 #: C = 2 pi 1500 mrad^-2 s hold at the analysis' reference frequency (1 Hz): a walk of jumps of
 #: rms J every tau_x has |theta(f)|^2 = J^2 / (2 pi^2 f^2 tau_x), so C = 2 pi^2 f_ref^2 / J^2,
-#: J = sqrt(2 pi^2 (1 Hz)^2 / (2 pi 1500e6 rad^-2 s^-2)) (:data:`granex.analysis.PAPER_JUMP`).
-_DEFAULT_THETA_F = math.sqrt(2.0 * math.pi**2 / (2.0 * math.pi * 1500.0 * 1e6))
+#: J = sqrt(2 pi^2 (1 Hz)^2 / (2 pi 1500e6 rad^-2 s^-2)) (:data:`granex.units.PAPER_JUMP`).
+_DEFAULT_THETA_F = PAPER_JUMP
 
 #: The paper's own Gaussian reading (:func:`paper_material`).
 _PAPER_N = 3.0
