@@ -385,7 +385,7 @@ def fit_compaction(t: ArrayLike, rho: ArrayLike, law: str | _laws.Law = "kww",
 
 
 def compare_compaction(t: ArrayLike, rho: ArrayLike,
-                       laws: Sequence[str | _laws.Law] = ("kww", "knight_log"),
+                       laws: Sequence[str | _laws.Law] = _laws.DEFAULT_LAWS["rho"],
                        sigma: ArrayLike | None = None,
                        fixed: Mapping[str, Mapping[str, float]] | None = None, *,
                        packing_fraction: bool = True) -> Comparison:

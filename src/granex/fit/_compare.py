@@ -142,7 +142,7 @@ class Comparison:
 
 
 def compare_laws(upsilon: ArrayLike, tau: ArrayLike,
-                 laws: Sequence[str | _laws.Law] = ("vft", "vft_p", "arrhenius", "sqrt_vft"),
+                 laws: Sequence[str | _laws.Law] = _laws.DEFAULT_LAWS["tau"],
                  sigma: ArrayLike | None = None,
                  fixed: Mapping[str, Mapping[str, float]] | None = None) -> Comparison:
     """Fit several laws to the same data and rank them by AICc.

@@ -68,7 +68,7 @@ added there is tested at once.
 
 from granex.laws.compaction import knight_log, kww
 from granex.laws.diffusion import diffusion, diffusion_gamma
-from granex.laws.registry import COMPACTION_LAWS, LAWS, Law, get_law, laws_for
+from granex.laws.registry import COMPACTION_LAWS, DEFAULT_LAWS, LAWS, Law, get_law, laws_for
 from granex.laws.tau import (
     MODEL_N,
     PAPER_FIG1B,
@@ -83,6 +83,7 @@ from granex.laws.tau import (
 
 __all__ = [
     "COMPACTION_LAWS",
+    "DEFAULT_LAWS",
     "LAWS",
     "MODEL_N",
     "PAPER_FIG1B",

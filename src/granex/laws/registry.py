@@ -36,7 +36,7 @@ from granex.laws.tau import (
     vft_p,
 )
 
-__all__ = ["COMPACTION_LAWS", "LAWS", "Law", "get_law", "laws_for"]
+__all__ = ["COMPACTION_LAWS", "DEFAULT_LAWS", "LAWS", "Law", "get_law", "laws_for"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -245,6 +245,15 @@ def laws_for(observable: str) -> Mapping[str, Law]:
 
 #: The compaction laws rho(t) of the registry (``laws_for("rho")``).
 COMPACTION_LAWS: Mapping[str, Law] = laws_for("rho")
+
+#: The laws compared when none are named, per observable (the one default list of
+#: :func:`granex.fit.compare_laws`, :func:`granex.fit.compare_compaction`, ``granex fit`` and
+#: ``granex reproduce``).
+DEFAULT_LAWS: Mapping[str, tuple[str, ...]] = MappingProxyType({
+    "tau": ("vft", "vft_p", "arrhenius", "sqrt_vft"),
+    "rho": ("kww", "knight_log"),
+    "D": ("diffusion",),
+})
 
 
 def get_law(name: str | Law) -> Law:

@@ -34,13 +34,10 @@ MIN_POINTS_PER_FREQUENCY = 5
 #: (:class:`granex.errors.PoorFitWarning`)
 POOR_FIT_P = 1e-3
 
-#: The laws fitted when none are named, per kind of table.
-DEFAULT_LAWS: dict[str, tuple[str, ...]] = {
-    "tau": ("vft", "vft_p", "arrhenius", "sqrt_vft"),
-    "compaction": ("kww", "knight_log"),
-    "diffusion": ("diffusion",),
-}
+#: The laws fitted when none are named, per kind of table (:data:`granex.laws.DEFAULT_LAWS`).
 _OBSERVABLE = {"tau": "tau", "compaction": "rho", "diffusion": "D"}
+DEFAULT_LAWS: dict[str, tuple[str, ...]] = {kind: laws.DEFAULT_LAWS[observable]
+                                            for kind, observable in _OBSERVABLE.items()}
 
 
 @dataclass(frozen=True)

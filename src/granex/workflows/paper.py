@@ -23,8 +23,8 @@ from granex.workflows.records import ranked_fit_records
 __all__ = ["LAW_NAMES", "DISCRIMINATION_NOISE", "DISCRIMINATION_TAU_MAX", "paper_side",
            "paper_discrimination"]
 
-#: Law names compared throughout (registry keys of :mod:`granex.laws`).
-LAW_NAMES: tuple[str, ...] = ("vft", "vft_p", "arrhenius", "sqrt_vft")
+#: Law names compared throughout (:data:`granex.laws.DEFAULT_LAWS` of tau).
+LAW_NAMES: tuple[str, ...] = laws.DEFAULT_LAWS["tau"]
 
 
 def paper_side(n_points: int, frequencies: Sequence[float]) -> tuple[dict[str, Any], dict]:
