@@ -79,3 +79,26 @@ def test_simulate_command_takes_every_coupling_and_parent(tmp_path, coupling, pa
     ds = xr.load_dataset(path)
     assert ds.sizes["time"] == 113
     assert (ds.attrs["model_coupling"], ds.attrs["model_parent"]) == (coupling, parent)
+
+
+def test_every_command_of_the_table_loads_with_its_own_one_line_help():
+    # granex --help shows the table's one-line helps without importing the commands: each is
+    # the first line of the command's own help
+    for name, (path, short) in cli.group.COMMANDS.items():
+        command = cli.main.get_command(None, name)
+        assert command.name == name, path
+        if name == "sweep" and "not installed" in (command.help or ""):
+            continue  # no Dask here: the command says what to install instead
+        assert command.help.splitlines()[0].strip() == short, name
+
+
+def test_model_command_prints_its_json_warnings_on_stderr(tmp_path):
+    # the asymptotic methods leave their validity near the elastic threshold: model.json
+    # lists the warnings, stderr says the same, once each
+    out = tmp_path / "m"
+    res = _run("model", "--coupling", "walk", "-f", "113Hz", "--points", "5", "--out", str(out))
+    assert res.exit_code == 0, res.output
+    warnings = json.loads((out / "model.json").read_text())["warnings"]
+    assert warnings and any("outside its validity" in w for w in warnings)
+    assert res.stderr.splitlines() == [f"granex: warning: {w}" for w in warnings]
+    assert "warning" not in res.stdout.lower()

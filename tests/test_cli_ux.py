@@ -184,18 +184,12 @@ def test_simulate_csv_states_every_unit_consistently(tmp_path):
 # --------------------------------------------------------------------------- start-up
 
 
-@pytest.mark.parametrize("argv", [
-    ["--help"], ["fit", "--help"], ["analyze", "--help"], ["simulate", "--help"],
-    ["model", "--help"], ["reproduce", "--help"], ["report", "--help"],
-    ["fit"], ["analyze", "MISSING.csv"], ["fit", "MISSING.csv"], ["report", "MISSING"],
-    ["simulate", "-o", "x.nc"],
-    ["simulate", "-a", "1um", "-f", "1Hz", "-d", "1s", "-o", "x.txt"],
-    ["nosuchcommand"],
-])
-def test_help_and_usage_errors_import_no_heavy_module(argv, tmp_path):
-    # numpy (0.1 s) is allowed where a unit string is parsed (granex.units)
-    heavy = ("scipy", "xarray", "matplotlib", "granex.workflows.analyze", "granex.io",
-             *(() if "-a" in argv else ("numpy",)))
+@pytest.mark.parametrize("argv", [["--help"], ["--version"], ["nosuchcommand"]])
+def test_group_help_and_usage_errors_import_no_heavy_module(argv, tmp_path):
+    # the commands are lazy (granex.cli.group.COMMANDS): a command's module and its workflow
+    # are imported when it runs (its --help included), the group's help imports none
+    heavy = ("numpy", "scipy", "xarray", "matplotlib", "granex.workflows.analyze", "granex.io",
+             "granex.cli.data_commands", "granex.cli.model_commands", "dask")
     code = ("import sys\nfrom granex import cli\n"
             f"rc = cli.main({argv!r}, standalone_mode=False)\n"
             f"heavy = sorted(m for m in {heavy!r} if m in sys.modules)\n"

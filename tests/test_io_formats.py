@@ -498,12 +498,12 @@ def test_cli_implausible_scale_is_one_warning_line_and_recorded(tmp_path):
     x = _walk(4000, scale=0.05)   # mrad values in a file that states no unit
     path = _write_rows(tmp_path / "w.csv", "time,theta", [np.arange(4000) / 100.0, x])
     res = _analyze([str(path), "--out", str(tmp_path / "o")])
-    warn = [ln for ln in res.output.splitlines() if "outside the 1e-09..0.1 rad" in ln]
-    assert len(warn) == 1 and warn[0].startswith("WARNING: ")
+    warn = [ln for ln in res.stderr.splitlines() if "outside the 1e-09..0.1 rad" in ln]
+    assert len(warn) == 1 and warn[0].startswith("granex: warning: ")
     assert "UnitPlausibilityWarning" not in res.output + res.stderr   # no Python format
     rec = json.loads((tmp_path / "o" / "analysis.json").read_text())
     assert {"code": "UnitPlausibilityWarning",
-            "message": warn[0][len("WARNING: "):]} in rec["warnings"]
+            "message": warn[0][len("granex: warning: "):]} in rec["warnings"]
 
 
 def test_cli_nan_dropouts_follow_the_analysis(tmp_path):

@@ -156,9 +156,11 @@ def test_analysis_warnings_are_one_line_each_and_in_the_json(tmp_path):
     rec = json.loads((tmp_path / "white-analysis" / "analysis.json").read_text())
     codes = [w["code"] for w in rec["warnings"]]
     assert "alpha" in codes
-    lines = [ln for ln in res.output.splitlines() if ln.startswith("WARNING: ")]
+    # the one warning channel: each on stderr as granex: warning: ..., none on stdout
+    lines = [ln for ln in res.stderr.splitlines() if ln.startswith("granex: warning: ")]
     assert len(lines) == len(rec["warnings"])
     for line, w in zip(lines, rec["warnings"], strict=True):
-        assert line == "WARNING: " + w["message"]
+        assert line == "granex: warning: " + w["message"]
+    assert "WARNING" not in res.stdout
     assert "AnalysisWarning" not in res.output and "warnings.warn" not in res.output
     assert "AnalysisWarning" not in res.stderr

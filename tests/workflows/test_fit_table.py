@@ -220,8 +220,8 @@ def test_fit_that_fits_nothing_is_not_called_best_silently(tmp_path):
     assert comp["best_fits"] is False and comp["p_best"] == pytest.approx(p_ref, rel=1e-9)
     assert any("no law fits within the error bars" in w["message"] for w in rec["warnings"])
     assert {w["code"] for w in rec["warnings"]} == {"PoorFitWarning"}
-    assert [ln for ln in res.output.splitlines()
-            if ln.startswith("WARNING: all points: no law fits")]
+    assert [ln for ln in res.stderr.splitlines()
+            if ln.startswith("granex: warning: all points: no law fits")]
     assert "PoorFitWarning" not in res.output + res.stderr
     with pytest.warns(PoorFitWarning, match=f"the best, {ref.best}, has chi2/dof"):
         wf_fit_table(bad, ("vft", "arrhenius"), out=tmp_path / "api")

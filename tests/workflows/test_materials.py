@@ -131,7 +131,7 @@ def test_file_and_flags_mean_the_same_in_model_simulate_and_sweep(tmp_path):
 
     # a sweep point with the same parameters (the file's values, the flag's override)
     params = {k: v for k, v in read_material_file(path).items()
-              if k not in ("amplitude", "frequency", "duration", "seed")}
+              if k not in ("a_s", "f_s", "duration", "seed")}
     params["theta_f"] = 9e-4
     sweep = Sweep(kind="model", axes={"a_s": [a_s]}, fixed={**params, "f_s": f_s},
                   root_seed=1)
@@ -167,4 +167,9 @@ def test_build_model_defaults_overrides_and_errors(tmp_path):
     (tmp_path / "seed.toml").write_text("[shaking]\nseed = 1.5\n")
     with pytest.raises(InputFileError, match="seed must be an integer, got 1.5"):
         read_material_file(tmp_path / "seed.toml")
-    assert math.isclose(read_material_file(path)["amplitude"], 0.64e-6, rel_tol=1e-15)
+    # [shaking] amplitude and frequency are the aliases of a_s and f_s (a sweep's names)
+    assert math.isclose(read_material_file(path)["a_s"], 0.64e-6, rel_tol=1e-15)
+    assert read_material_file(path)["f_s"] == 113.0
+    (tmp_path / "twice.toml").write_text('[shaking]\na_s = "1um"\namplitude = "2um"\n')
+    with pytest.raises(InputFileError, match="gives a_s twice"):
+        read_material_file(tmp_path / "twice.toml")

@@ -119,8 +119,9 @@ class AnalysisSummary:
     def _n_jumps(self) -> float:
         return float("nan") if self.jumps is None else self.jumps.n_jumps
 
-    def report(self) -> str:
-        """A text summary: what was chosen, what was measured, what failed."""
+    def report(self, warnings: bool = True) -> str:
+        """A text summary: what was chosen, what was measured, what failed (``warnings``: one
+        ``WARNING: ...`` line per failed cross-check; the CLI prints them on stderr instead)."""
         lines = [
             f"theta: {self.n_samples} samples at {self.sample_rate:g} Hz "
             f"({self.n_samples / self.sample_rate:g} s), input in {self.units}"
@@ -151,8 +152,7 @@ class AnalysisSummary:
             j = self.jumps
             lines.append(f"jumps: about {j.n_jumps:.3g} (N_eff = {j.n_eff:.3g}, kurtosis "
                          f"{j.kurtosis:.3g}, {j.kurtosis_source}; increments at {j.lag:.3g} s)")
-        for w in self.warnings:
-            lines.append(f"WARNING: {w}")
+        lines += [f"WARNING: {w}" for w in self.warnings] if warnings else []
         return "\n".join(lines)
 
     def to_dataset(self) -> Any:

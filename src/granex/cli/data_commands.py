@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import warnings
-from collections.abc import Sequence
 
 import click
 
-from granex.cli.group import _one_line
-from granex.cli.options import _FORCE, ANGLE, FREQ, _csv_list, _input_file, _workflow
+from granex.cli.group import echo_warnings
+from granex.cli.options import _FORCE, ANGLE, FREQ, _csv_list
 from granex.errors import GranexWarning
+from granex.units import ANGLE_UNITS
+from granex.workflows import analyze as analyze_workflow
+from granex.workflows import fit_table as fit_workflow
+from granex.workflows import susceptibility as susceptibility_workflow
 
 __all__ = ["analyze", "chi_cmd", "fit_cmd", "teff"]
 
@@ -20,7 +23,7 @@ __all__ = ["analyze", "chi_cmd", "fit_cmd", "teff"]
 @click.command()
 @click.argument("file", type=click.Path(dir_okay=False))
 @click.option("--sample-rate", type=FREQ, help="Sample rate when FILE has no time axis.")
-@click.option("--units", help="Unit of the angles in FILE: rad, mrad, urad, nrad or deg "
+@click.option("--units", help=f"Unit of the angles in FILE: {', '.join(ANGLE_UNITS)} "
                                "(default: the unit FILE states, e.g. a header 'theta [mrad]' "
                                "or a netCDF units attribute; else rad, and analysis.json says "
                                "it was assumed).")
@@ -57,18 +60,14 @@ def analyze(file: str, sample_rate: float | None, units: str | None, column: str
       granex analyze theta.csv --sample-rate 113Hz --units mrad --out results/
       granex analyze example_series.csv --jump 0.76mrad
     """
-    if C is not None and jump is not None:
-        raise click.UsageError("give --C or --jump, not both")
-    if jump is not None and not jump > 0:
-        raise click.BadParameter(f"must be > 0, got {jump!r} rad", param_hint="--jump")
-    _input_file(file)
-    with warnings.catch_warnings():  # the result's text prints granex's warnings, one line each
+    with warnings.catch_warnings():  # printed from the result, the list its JSON holds
         warnings.simplefilter("ignore", GranexWarning)
-        result = _workflow("analyze").analyze_file(file, sample_rate=sample_rate, units=units,
-                                                   column=column, C=C, jump=jump, out=out,
-                                                   time_column=time_column,
-                                                   time_units=time_units, force=force)
+        result = analyze_workflow.analyze_file(file, sample_rate=sample_rate, units=units,
+                                               column=column, C=C, jump=jump, out=out,
+                                               time_column=time_column, time_units=time_units,
+                                               force=force)
     click.echo(result.text())
+    echo_warnings(result.record["warnings"])
 
 
 # --------------------------------------------------------------------------- fit
@@ -78,8 +77,8 @@ def analyze(file: str, sample_rate: float | None, units: str | None, column: str
 @click.argument("file", type=click.Path(dir_okay=False))
 @click.option("--laws", default=None,
               help="Comma-separated laws to compare (granex.laws.LAWS); default by table: "
-                   "vft,vft_p,arrhenius,sqrt_vft (tau), kww,knight_log (compaction), "
-                   "diffusion (D).")
+                   + ", ".join(f"{','.join(names)} ({kind})"
+                               for kind, names in fit_workflow.DEFAULT_LAWS.items()) + ".")
 @click.option("--fit-kappa/--no-fit-kappa", default=True, show_default=True,
               help="Collapse: also fit the attempt-time exponent kappa (tau ~ f_s^-kappa; one "
                    "attempt per cycle gives kappa = 1). --no-fit-kappa holds kappa at 0.")
@@ -118,27 +117,17 @@ def fit_cmd(file: str, laws: str | None, fit_kappa: bool, tau_column: str | None
       granex fit tau.csv --laws vft,arrhenius --out fits/
       granex fit compaction.csv
     """
-    _input_file(file)
-    wf = _workflow("fit_table")
-    names = None
-    if laws is not None:
-        try:
-            names = wf.check_law_names(s.strip() for s in laws.split(",") if s.strip())
-        except ValueError as exc:
-            raise click.BadParameter(str(exc), param_hint="--laws") from exc
-    with warnings.catch_warnings():  # the result's text prints granex's warnings, one line each
+    names = None if laws is None else [s.strip() for s in laws.split(",") if s.strip()]
+    with warnings.catch_warnings():  # printed from the result, the list its JSON holds
         warnings.simplefilter("ignore", GranexWarning)
-        result = wf.fit_table(file, names, fit_kappa=fit_kappa, out=out, tau_column=tau_column,
-                              error_column=error_column, force=force)
+        result = fit_workflow.fit_table(file, names, fit_kappa=fit_kappa, out=out,
+                                        tau_column=tau_column, error_column=error_column,
+                                        force=force)
     click.echo(result.text())
+    echo_warnings(result.record.get("warnings", []))
 
 
 # --------------------------------------------------------------------------- instrument
-
-
-def _echo_warnings(messages: Sequence[str]) -> None:
-    for msg in messages:
-        click.echo(f"granex: warning: {_one_line(msg)}", err=True)
 
 
 @click.command()
@@ -146,7 +135,7 @@ def _echo_warnings(messages: Sequence[str]) -> None:
 @click.option("--chi", "chi", required=True, type=click.Path(dir_okay=False),
               help="CSV table of the susceptibility: f [Hz], chi_real, chi_imag [rad/(N m)].")
 @click.option("--sample-rate", type=FREQ, help="Sample rate when SERIES has no time axis.")
-@click.option("--units", type=click.Choice(["rad", "mrad", "urad", "deg"]),
+@click.option("--units", type=click.Choice(list(ANGLE_UNITS)),
               help="Unit of the angles in SERIES (default rad, or the file's units attribute).")
 @click.option("--column", help="Name of the angle column/variable when not 'theta'.")
 @click.option("--band", nargs=2, type=FREQ, help="Frequency band, e.g. --band 0.5Hz 20Hz.")
@@ -169,10 +158,10 @@ def teff(series: str, chi: str, sample_rate: float | None, units: str | None,
       granex teff theta.csv --sample-rate 200Hz --chi chi.csv --band 0.5Hz 20Hz --out teff/
       granex teff driven.nc --chi chi.csv --exclude 0.2Hz
     """
-    result = _workflow("susceptibility").effective_temperature_file(
+    result = susceptibility_workflow.effective_temperature_file(
         series, chi, sample_rate=sample_rate, units=units, column=column,
         band=band or None, exclude=exclude or None, out=out, force=force)
-    _echo_warnings(result.warnings)
+    echo_warnings(result.warnings)
     click.echo(result.text())
 
 
@@ -205,8 +194,8 @@ def chi_cmd(table: str, drive_frequency: float | None, stiffness: float | None,
       granex chi loss_vs_amplitude.csv --drive-frequency 0.2Hz
       granex chi chi.csv --stiffness 0.05 --inertia 3.2e-6
     """
-    result = _workflow("susceptibility").susceptibility_file(
+    result = susceptibility_workflow.susceptibility_file(
         table, drive_frequency=drive_frequency, stiffness=stiffness, inertia=inertia,
         damping=damping, offset=offset, out=out, force=force)
-    _echo_warnings(result.warnings)
+    echo_warnings(result.warnings)
     click.echo(result.text())

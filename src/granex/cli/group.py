@@ -3,8 +3,8 @@
 An error prints one line, ``granex: error: WHAT (HINT)``, on stderr and exits with status
 :data:`ERROR_EXIT` (no traceback unless ``granex --debug``); a warning prints one line,
 ``granex: warning: WHAT``; SIGTERM unwinds through the writers, which remove their temporaries.
-The commands are added by :mod:`granex.cli`; ``sweep`` is resolved lazily from
-:mod:`granex.sweep`.
+The commands are click's documented lazy subcommands (:data:`COMMANDS`): each one's module is
+imported when the command runs, with its workflow, so that ``granex --help`` imports none.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import click
 from granex import __version__
 from granex.errors import FitError, GranexWarning, InputFileError
 
-__all__ = ["ERROR_EXIT", "main"]
+__all__ = ["COMMANDS", "ERROR_EXIT", "main"]
 
 
 #: Exit status of every user-facing error.
@@ -38,6 +38,14 @@ _HELP_HINT = "see 'granex {cmd} --help'"
 
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
+
+
+def echo_warnings(messages: Sequence[str | dict[str, Any]]) -> None:
+    """Print the warnings of a command's result (its JSON's ``warnings``: messages, or records
+    with a ``message``) as ``granex: warning: WHAT`` on stderr: the one warning channel."""
+    for w in messages:
+        click.echo(f"granex: warning: {_one_line(w['message'] if isinstance(w, dict) else w)}",
+                   err=True)
 
 
 def _format_error(exc: BaseException, command: str | None) -> str:
@@ -72,40 +80,58 @@ def _format_error(exc: BaseException, command: str | None) -> str:
     return text
 
 
-class _GranexGroup(click.Group):
-    """A click group that turns errors into one stderr line and exit status 2.
+#: Every command: ``module:attribute`` of its click command (imported when the command runs),
+#: and its one-line help for ``granex --help`` (tests/test_cli.py checks that it is the
+#: command's own).
+COMMANDS: dict[str, tuple[str, str]] = {
+    "analyze": ("granex.cli.data_commands:analyze",
+                "Analyse a measured series: spectrum, noise level, tau_x, structure factor, D."),
+    "chi": ("granex.cli.data_commands:chi_cmd",
+            "Loss-peak (Zener) fit of a measured susceptibility or tan(phi) table."),
+    "dem": ("granex.cli.model_commands:dem_cmd",
+            "Shake a grain-level bed (LAMMPS, the 'dem' extra) and record the probe's angle."),
+    "fit": ("granex.cli.data_commands:fit_cmd",
+            "Fit and compare laws on a table: tau (with the Upsilon-vs-Gamma collapse), rho, "
+            "or D."),
+    "model": ("granex.cli.model_commands:model_cmd",
+              "The model's tau_x(Upsilon) for a material: regimes, exact vs asymptotic methods."),
+    "report": ("granex.cli.paper_commands:report",
+               "Rebuild DIRECTORY/report.html from a results folder (summary.json and figures)."),
+    "reproduce": ("granex.cli.paper_commands:reproduce",
+                  "Reproduce the paper end to end: figures, data, summary.json and report.html "
+                  "in OUT."),
+    "simulate": ("granex.cli.model_commands:simulate",
+                 "Simulate a torsion-oscillator series theta(t) for one shaking condition."),
+    "sweep": ("granex.sweep:sweep_command",
+              "Run the parameter sweep described by the TOML file SPEC on Dask."),
+    "teff": ("granex.cli.data_commands:teff",
+             "FDT effective temperature k_B T_eff(f) = pi f S1 / (2 |Im chi|) of a record."),
+}
 
-    ``sweep`` is resolved lazily from :mod:`granex.sweep` so that Dask is imported only when a
-    sweep is run.
+
+class _GranexGroup(click.Group):
+    """Click's lazy-loading group (its documentation's ``LazyGroup``) over :data:`COMMANDS`,
+    turning errors into one stderr line and exit status 2.
+
+    A command's module, with its workflow (numpy, scipy, xarray: seconds) or Dask, is imported
+    when the command is invoked; ``granex --help`` shows the one-line helps of the table.
     """
 
-    _LAZY = {"sweep": ("granex.sweep", "sweep_command")}
-    #: the one-line help of the lazy commands, so that ``granex --help`` imports none of them
-    _LAZY_HELP = {"sweep": "Run the parameter sweep described by the TOML file SPEC on Dask."}
-
     def list_commands(self, ctx: click.Context) -> list[str]:
-        return sorted({*super().list_commands(ctx), *self._LAZY})
+        return sorted({*super().list_commands(ctx), *COMMANDS})
 
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
         names = self.list_commands(ctx)
         limit = formatter.width - 6 - max(len(n) for n in names)
-        rows = []
-        for name in names:
-            if name in self._LAZY and super().get_command(ctx, name) is None:
-                short = click.Command(name, help=self._LAZY_HELP[name]).get_short_help_str(limit)
-                rows.append((name, short))
-                continue
-            cmd = self.get_command(ctx, name)
-            if cmd is not None and not cmd.hidden:
-                rows.append((name, cmd.get_short_help_str(limit)))
+        rows = [(name, click.Command(name, help=COMMANDS[name][1]).get_short_help_str(limit))
+                for name in names]
         with formatter.section("Commands"):
             formatter.write_dl(rows)
 
     def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
-        cmd = super().get_command(ctx, name)
-        if cmd is not None or name not in self._LAZY:
-            return cmd
-        module, attr = self._LAZY[name]
+        if name not in COMMANDS:
+            return super().get_command(ctx, name)
+        module, attr = COMMANDS[name][0].split(":")
         try:
             return getattr(importlib.import_module(module), attr)
         except ImportError as exc:
@@ -113,7 +139,7 @@ class _GranexGroup(click.Group):
             if missing == module:
                 return _unavailable(name, f"granex {name} is not available in this version", "")
             return _unavailable(name, f"granex {name} needs {missing!r}, which is not installed",
-                                "pip install 'granex[sweep]'")
+                                "pip install 'granex[sweep]'" if name == "sweep" else "")
         except AttributeError:
             return _unavailable(name, f"granex {name} is not available in this version", "")
 

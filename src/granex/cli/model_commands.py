@@ -2,34 +2,69 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+import dataclasses
 from typing import Any
 
 import click
 
-from granex.cli.options import (
-    _FORCE,
-    ANGLE,
-    FREQ,
-    LENGTH,
-    TIME,
-    UPSILON,
-    _csv_list,
-    _input_file,
-    _material_flags,
-    _material_options,
-    _workflow,
-)
+from granex import evt, model
+from granex.cli.group import echo_warnings
+from granex.cli.options import _FORCE, ANGLE, FREQ, LENGTH, TIME, UPSILON, _csv_list
+from granex.workflows import dem as dem_workflow
+from granex.workflows import model_curves as model_workflow
+from granex.workflows import simulate_file as simulate_workflow
+from granex.workflows.materials import MATERIAL_KEYS, PARENT_PARAMETERS, build_model
 
 __all__ = ["dem_cmd", "model_cmd", "simulate"]
+
+
+# --------------------------------------------------------------------------- material
+
+
+def _material_options(f):
+    """The material flags: the keys of :data:`~granex.workflows.materials.MATERIAL_KEYS` that
+    ``granex model`` and ``simulate`` take, the choices those of the model's registries."""
+    shapes = {shape: [name for name, parent in evt.PARENTS.items()  # shape -> its parents
+                      if shape in {f.name for f in dataclasses.fields(parent)}]
+              for shape in PARENT_PARAMETERS[1:]}
+    opts = [
+        click.option("--material", "material_file", type=click.Path(dir_okay=False),
+                     help="TOML material file ([material] table); flags override it."),
+        click.option("--a0", type=LENGTH, help="Elastic threshold a0, e.g. 18.8nm."),
+        click.option("--theta-el", type=ANGLE, help="Elementary rotation, e.g. 0.05mrad."),
+        click.option("--theta-f", type=ANGLE, help="Fracture threshold, e.g. 1mrad."),
+        click.option("--n-fluctuations", "n", type=float,
+                     help="Fluctuations per cycle n (default: the material's)."),
+        click.option("--parent", type=click.Choice(list(evt.PARENTS)),
+                     help="Parent distribution of the fluctuations."),
+        *(click.option(f"--{shape}", type=float,
+                       help=f"Shape {shape} of the {' or '.join(names)} parent.")
+          for shape, names in shapes.items()),
+        click.option("--coupling", type=click.Choice(list(model.COUPLINGS)),
+                     help="n fixed (the paper's formula), n = N(a_s) walk steps, or "
+                          "n = rate/f_s (fluctuations at a fixed rate in time)."),
+        click.option("--rate", type=FREQ,
+                     help="Fluctuations per second for --coupling rate, e.g. 2kHz."),
+    ]
+    for opt in reversed(opts):
+        f = opt(f)
+    return f
+
+
+def _material_flags(kw: dict[str, Any]) -> tuple[dict[str, Any], str | None]:
+    """Pop the material flags from ``kw``: (the flags given, the material file or None)."""
+    flags = {k: kw.pop(k) for k in MATERIAL_KEYS if k in kw}
+    return {k: v for k, v in flags.items() if v is not None}, kw.pop("material_file", None)
 
 
 # --------------------------------------------------------------------------- simulate
 
 
 @click.command()
-@click.option("--amplitude", "-a", type=LENGTH, help="Shaking amplitude a_s, e.g. 1um.")
-@click.option("--frequency", "-f", type=FREQ, help="Shaking frequency f_s, e.g. 113Hz.")
+@click.option("--amplitude", "-a", "a_s", type=LENGTH,
+              help="Shaking amplitude a_s, e.g. 1um ([shaking] a_s in a material file).")
+@click.option("--frequency", "-f", "f_s", type=FREQ,
+              help="Shaking frequency f_s, e.g. 113Hz ([shaking] f_s in a material file).")
 @click.option("--duration", "-d", type=TIME, help="Duration, e.g. 10min.")
 @click.option("--sample-rate", type=FREQ,
               help="Samples per second (default: once per cycle, stroboscopic).")
@@ -54,19 +89,8 @@ def simulate(output: str, **kw: Any) -> None:
     """
     material, file = _material_flags(kw)
     method = kw.pop("method")
-    # refused before the simulator is imported (seconds); the workflow checks the same with
-    # a material file, whose [shaking] table may give them
-    if file is None:
-        for key in ("amplitude", "frequency", "duration"):
-            if kw.get(key) is None:
-                raise click.UsageError(f"missing --{key} (or a [shaking] {key} in the "
-                                       "material file)")
-    else:
-        _input_file(file)
-    if Path(output).suffix.lower() not in (".nc", ".csv"):
-        raise click.BadParameter(f"{output!r} must end in .nc or .csv", param_hint="--output")
-    click.echo(_workflow("simulate_file").simulate_file(output, material, file=file,
-                                                        shaking=kw, method=method))
+    click.echo(simulate_workflow.simulate_file(output, material, file=file, shaking=kw,
+                                               method=method))
 
 
 # --------------------------------------------------------------------------- model
@@ -97,10 +121,10 @@ def model_cmd(frequencies: tuple[float, ...] | None, upsilon_range: tuple[float,
       granex model --parent stretched_exponential --beta 0.95 -f 113Hz --out model-se/
     """
     material, file = _material_flags(kw)
-    m = _workflow("materials").build_model(material, file=file)
-    wf = _workflow("model_curves")
-    rec = wf.write_model(m, out, frequencies, upsilon_range, points, force=force)
-    click.echo(wf.model_text(rec, out))
+    m = build_model(material, file=file)
+    rec = model_workflow.write_model(m, out, frequencies, upsilon_range, points, force=force)
+    click.echo(model_workflow.model_text(rec, out))
+    echo_warnings(rec["warnings"])
 
 
 # --------------------------------------------------------------------------- dem
@@ -136,6 +160,6 @@ def dem_cmd(output: str, seed: int | None, **kw: Any) -> None:
       granex dem -a 300nm -f 800Hz --cycles 200 --seed 1 -o dem.nc
     """
     params = {k: v for k, v in kw.items() if v is not None}
-    line = _workflow("dem").dem_file(output, params, seed=seed)
+    line = dem_workflow.dem_file(output, params, seed=seed)
     if line is not None:  # None on MPI ranks other than 0
         click.echo(line)

@@ -1,11 +1,9 @@
-"""What the commands share: quantities with units, the material and ``--force`` options, the
-check of an input file and the workflow imported when a command runs."""
+"""What the commands share: quantities with units and the ``--force`` option (light: the
+group imports it, so ``granex --help`` imports no numpy)."""
 
 from __future__ import annotations
 
-import importlib
 import re
-from pathlib import Path
 from typing import Any
 
 import click
@@ -99,63 +97,3 @@ def _csv_list(kind: Quantity):
         return tuple(items)
 
     return callback
-
-
-# --------------------------------------------------------------------------- material
-
-
-def _material_options(f):
-    opts = [
-        click.option("--material", "material_file", type=click.Path(dir_okay=False),
-                     help="TOML material file ([material] table); flags override it."),
-        click.option("--a0", type=LENGTH, help="Elastic threshold a0, e.g. 18.8nm."),
-        click.option("--theta-el", type=ANGLE, help="Elementary rotation, e.g. 0.05mrad."),
-        click.option("--theta-f", type=ANGLE, help="Fracture threshold, e.g. 1mrad."),
-        click.option("--n-fluctuations", "n", type=float,
-                     help="Fluctuations per cycle n (default: the material's)."),
-        click.option("--parent", type=click.Choice(["gaussian", "stretched_exponential",
-                                                    "laplace", "student_t"]),
-                     help="Parent distribution of the fluctuations."),
-        click.option("--beta", type=float, help="Shape of the stretched-exponential parent."),
-        click.option("--nu", type=float, help="Degrees of freedom of the Student-t parent."),
-        click.option("--coupling", type=click.Choice(["fixed", "walk", "rate"]),
-                     help="n fixed (the paper's formula), n = N(a_s) walk steps, or "
-                          "n = rate/f_s (fluctuations at a fixed rate in time)."),
-        click.option("--rate", type=FREQ,
-                     help="Fluctuations per second for --coupling rate, e.g. 2kHz."),
-    ]
-    for opt in reversed(opts):
-        f = opt(f)
-    return f
-
-
-_MATERIAL_FLAGS = ("a0", "theta_el", "theta_f", "n", "parent", "beta", "nu", "coupling",
-                   "rate")
-
-
-def _material_flags(kw: dict[str, Any]) -> tuple[dict[str, Any], str | None]:
-    """Pop the material flags from ``kw``: (the flags given, the material file or None)."""
-    flags = {k: kw.pop(k) for k in _MATERIAL_FLAGS if kw.get(k) is not None}
-    for k in _MATERIAL_FLAGS:
-        kw.pop(k, None)
-    return flags, kw.pop("material_file", None)
-
-
-def _input_file(path: str) -> str:
-    """``path`` if it is an existing file: checked before a workflow is imported (numpy, scipy,
-    xarray: seconds), so that a mistyped name is refused at once."""
-    p = Path(path)
-    if not p.exists():
-        raise FileNotFoundError(2, "No such file or directory", path)
-    if p.is_dir():
-        raise IsADirectoryError(21, "Is a directory", path)
-    return path
-
-
-def _workflow(name: str) -> Any:
-    """The module ``granex.workflows.NAME``.
-
-    Imported when a command runs, not when the CLI starts: the workflows load numpy, scipy,
-    xarray and the core (seconds), which ``granex --help`` and usage errors do not need.
-    """
-    return importlib.import_module(f"granex.workflows.{name}")

@@ -6,7 +6,10 @@ import sys
 
 import click
 
-from granex.cli.options import _FORCE, _workflow
+from granex.cli.group import echo_warnings
+from granex.cli.options import _FORCE
+from granex.workflows import report as report_workflow
+from granex.workflows import reproduce as reproduce_workflow
 
 __all__ = ["report", "reproduce"]
 
@@ -30,10 +33,11 @@ def reproduce(out: str, quick: bool, seed: int, no_progress: bool, force: bool) 
       granex reproduce --out granex-results
       granex reproduce --quick --out /tmp/quick --seed 1
     """
-    wf = _workflow("reproduce")
-    result = wf.reproduce(out, quick=quick, seed=seed,
-                          progress=not no_progress and sys.stderr.isatty(), force=force)
-    click.echo(wf.summary_text(result.summary))
+    result = reproduce_workflow.reproduce(out, quick=quick, seed=seed,
+                                          progress=not no_progress and sys.stderr.isatty(),
+                                          force=force)
+    click.echo(reproduce_workflow.summary_text(result.summary))
+    echo_warnings(result.summary["warnings"])
     click.echo(f"wrote {len(result.files)} files to {out}/ (open {out}/report.html)")
     if result.replaced:
         click.echo(f"replaced {len(result.replaced)} file(s) of the previous granex output in "
@@ -52,4 +56,4 @@ def report(directory: str) -> None:
     Example:
       granex report granex-results
     """
-    click.echo(f"wrote {_workflow('report').write_report(directory)}")
+    click.echo(f"wrote {report_workflow.write_report(directory)}")

@@ -33,14 +33,20 @@ import numpy as np
 from granex import analysis, fit, simulate, units
 from granex.sweep.points import register_point
 from granex.workflows import dem as _dem_workflow
-from granex.workflows.materials import MATERIAL_PARAMETERS, PARENT_PARAMETERS, build_model
+from granex.workflows.materials import (
+    MATERIAL_PARAMETERS,
+    PARENT_PARAMETERS,
+    SHAKING_KEYS,
+    build_model,
+)
 
 __all__ = ["MATERIAL_PARAMETERS", "PARENT_PARAMETERS", "SHAKING_PARAMETERS",
            "SIMULATION_PARAMETERS", "ANALYSIS_PARAMETERS", "FIT_PARAMETERS", "build_model",
            "model_values", "model_batch", "model_point", "simulate_point", "fit_point",
            "dem_point"]
 
-SHAKING_PARAMETERS = ("a_s", "f_s")
+#: the shaking condition (the first two of :data:`~granex.workflows.materials.SHAKING_KEYS`)
+SHAKING_PARAMETERS = tuple(SHAKING_KEYS)[:2]
 
 
 def model_values(m: Any, a_s: Any, f_s: Any, method: str = "exact") -> dict[str, Any]:
@@ -115,8 +121,7 @@ def model_point(params: Mapping[str, Any], seed: np.random.SeedSequence) -> dict
     return {**values, "regime": str(values["regime"])}
 
 
-SIMULATION_PARAMETERS = ("duration", "sample_rate", "jump", "sensor_noise", "method",
-                         "ou_cycles")
+SIMULATION_PARAMETERS = (*tuple(SHAKING_KEYS)[2:], "method", "ou_cycles")
 ANALYSIS_PARAMETERS = ("psd_method", "nperseg", "band", "at", "C", "C_units", "max_lag",
                        "lag_range")
 

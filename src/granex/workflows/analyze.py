@@ -43,10 +43,9 @@ class AnalyzeResult:
     replaced: tuple[str, ...] = ()
 
     def text(self) -> str:
-        """The lines ``granex analyze`` prints: the report (each AnalysisWarning on one line,
-        ``WARNING: ...``), how the file was read, and what was written."""
-        lines = [self.summary.report(), _input_line(self.record)]
-        lines += [f"WARNING: {w}" for w in self.read_warnings]
+        """The lines ``granex analyze`` prints on stdout: the report, how the file was read,
+        and what was written (the warnings, ``record["warnings"]``, go to stderr)."""
+        lines = [self.summary.report(warnings=False), _input_line(self.record)]
         lines.append(f"wrote {self.out}/analysis.json, analysis.nc, spectrum.png/svg, "
                      f"structure_factor.png/svg (open {self.out}/report.html)")
         note = replaced_note(self.out, self.replaced)
@@ -125,10 +124,11 @@ def analyze_file(file: str | os.PathLike, *, sample_rate: float | None = None,
     -------
     AnalyzeResult
         ``record["warnings"]``: the reader's warnings (e.g. a
-        :class:`~granex.errors.UnitPlausibilityWarning`), also printed by ``text()``.
+        :class:`~granex.errors.UnitPlausibilityWarning`) and the analysis' failed
+        cross-checks, which ``granex analyze`` prints on stderr.
     """
     if C is not None and jump is not None:
-        raise ValueError("give C or jump, not both")
+        raise ValueError("give C or jump (granex analyze --C or --jump), not both")
     if jump is not None and not jump > 0:
         raise ValueError(f"jump must be > 0, got {jump!r} rad")
     out_dir = Path(out) if out else default_output_dir(file, "-analysis")

@@ -95,7 +95,6 @@ class FitTableResult:
                 k = c["params"]["kappa"]
                 lines.append(f"collapse: kappa = {k['value']:.3g} +- {k['stderr']:.2g} "
                              "(tau ~ f_s^-kappa; 1: one attempt per cycle)")
-        lines += [f"WARNING: {w['message']}" for w in rec.get("warnings", [])]
         lines.append(f"wrote {self.out}/fit.json, figures and {self.out}/report.html")
         note = replaced_note(self.out, self.replaced)
         if note:

@@ -17,7 +17,10 @@ name mean the same thing:
   (n = rate/f_s) and, unless ``attempt`` is given, sets the per-cycle attempt it needs.
 
 In a file, lengths, angles and times may carry units (``"18.8nm"``, ``"0.1mrad"``); an
-optional ``[shaking]`` table gives the shaking condition of ``granex simulate``.
+optional ``[shaking]`` table gives the shaking condition of ``granex simulate``
+(:data:`SHAKING_KEYS`: ``a_s``, ``f_s``, the names of the core and of a sweep file; the
+spellings of ``granex simulate``'s flags, ``amplitude`` and ``frequency``, are accepted as
+aliases, :data:`SHAKING_ALIASES`).
 """
 
 from __future__ import annotations
@@ -34,23 +37,29 @@ from granex import evt, io, model
 from granex.errors import InputFileError
 from granex.units import parse_quantity
 
-__all__ = ["MATERIAL_KEYS", "MATERIAL_PARAMETERS", "PARENT_PARAMETERS", "SHAKING_KEYS",
-           "read_material_file", "build_model"]
+__all__ = ["MATERIAL_KEYS", "MATERIAL_PARAMETERS", "PARENT_PARAMETERS", "SHAKING_ALIASES",
+           "SHAKING_KEYS", "read_material_file", "build_model"]
 
-#: parameters of :class:`granex.model.ExtremeEventModel` a material may override
-MATERIAL_PARAMETERS: tuple[str, ...] = ("a0", "theta_el", "theta_f", "n", "coupling",
-                                        "attempt", "gamma_f", "g", "rate")
-#: the parent law by name and its shape
-PARENT_PARAMETERS: tuple[str, ...] = ("parent", "beta", "nu")
-
-#: keys of a material file's ``[material]`` table -> SI unit of a quantity (None: as is)
-MATERIAL_KEYS: dict[str, str | None] = {
-    "a0": "m", "theta_el": "rad", "theta_f": "rad", "n": None, "parent": None, "beta": None,
-    "nu": None, "coupling": None, "attempt": "s", "gamma_f": None, "g": None, "rate": "Hz",
+#: parameters of :class:`granex.model.ExtremeEventModel` a material may override -> SI unit of
+#: a quantity (None: as is)
+_MODEL_KEYS: dict[str, str | None] = {
+    "a0": "m", "theta_el": "rad", "theta_f": "rad", "n": None, "coupling": None,
+    "attempt": "s", "gamma_f": None, "g": None, "rate": "Hz",
 }
-#: keys of a material file's ``[shaking]`` table -> SI unit (``seed`` is an integer)
-SHAKING_KEYS: dict[str, str] = {"amplitude": "m", "frequency": "Hz", "duration": "s",
+MATERIAL_PARAMETERS: tuple[str, ...] = tuple(_MODEL_KEYS)
+#: the parent law by name and its shapes (the fields of the parents of :data:`granex.evt.PARENTS`)
+PARENT_PARAMETERS: tuple[str, ...] = ("parent", *dict.fromkeys(
+    f.name for parent in evt.PARENTS.values() for f in dataclasses.fields(parent) if f.init))
+
+#: keys of a material file's ``[material]`` table (the material parameters of ``granex model``,
+#: ``granex simulate`` and a sweep) -> SI unit of a quantity (None: as is)
+MATERIAL_KEYS: dict[str, str | None] = {**_MODEL_KEYS, **dict.fromkeys(PARENT_PARAMETERS)}
+#: keys of a material file's ``[shaking]`` table, the same as a sweep's parameters and the
+#: core's arguments -> SI unit (``seed`` is an integer)
+SHAKING_KEYS: dict[str, str] = {"a_s": "m", "f_s": "Hz", "duration": "s",
                                 "sample_rate": "Hz", "jump": "rad", "sensor_noise": "rad"}
+#: other spellings a ``[shaking]`` table accepts (those of ``granex simulate``'s flags)
+SHAKING_ALIASES: dict[str, str] = {"amplitude": "a_s", "frequency": "f_s"}
 
 
 def read_material_file(path: str | os.PathLike) -> dict[str, Any]:
@@ -61,8 +70,9 @@ def read_material_file(path: str | os.PathLike) -> dict[str, Any]:
     ``"stretched_exponential"`` with ``beta``, ``"laplace"``, ``"student_t"`` with ``nu``),
     ``coupling`` (``"fixed"``/``"walk"``/``"rate"``), ``rate`` (fluctuations per second, e.g.
     ``"2kHz"``, for coupling ``"rate"``), ``attempt`` (``"cycle"`` or a time), ``gamma_f``,
-    ``g``. An optional ``[shaking]`` table may give ``amplitude``, ``frequency``, ``duration``,
-    ``sample_rate``, ``jump``, ``sensor_noise``, ``seed`` for ``granex simulate``.
+    ``g``. An optional ``[shaking]`` table may give ``a_s`` (alias ``amplitude``), ``f_s``
+    (alias ``frequency``), ``duration``, ``sample_rate``, ``jump``, ``sensor_noise``, ``seed``
+    for ``granex simulate``.
 
     Returns
     -------
@@ -101,6 +111,11 @@ def read_material_file(path: str | os.PathLike) -> dict[str, Any]:
         else:
             out[key] = value
     for key, value in shaking.items():
+        key = SHAKING_ALIASES.get(key, key)
+        if key in out:
+            raise InputFileError(f"{str(p)!r}: [shaking] gives {key} twice (an alias: "
+                                 f"{', '.join(f'{a} = {k}' for a, k in SHAKING_ALIASES.items())})",
+                                 f"keep one {key}")
         if key == "seed":
             if isinstance(value, bool) or not isinstance(value, int):
                 raise InputFileError(f"{str(p)!r}: seed must be an integer, got {value!r}",
@@ -109,10 +124,11 @@ def read_material_file(path: str | os.PathLike) -> dict[str, Any]:
         elif key in SHAKING_KEYS:
             out[key] = parse_quantity(value, SHAKING_KEYS[key], name=key)
         else:
-            close = difflib.get_close_matches(key, [*SHAKING_KEYS, "seed"], n=1)
+            known = [*SHAKING_KEYS, "seed", *SHAKING_ALIASES]
+            close = difflib.get_close_matches(key, known, n=1)
             raise InputFileError(f"{str(p)!r}: unknown shaking key {key!r}"
                                  + (f" (did you mean {close[0]!r}?)" if close else ""),
-                                 f"known keys: {', '.join([*SHAKING_KEYS, 'seed'])}")
+                                 f"known keys: {', '.join(known)}")
     return out
 
 
@@ -180,7 +196,7 @@ def build_model(params: Mapping[str, Any] | None = None, *,
         changes["attempt"] = "cycle"  # the rate counts fluctuations per cycle
     if any(k in given for k in PARENT_PARAMETERS):
         shape = {}
-        for key in ("beta", "nu"):
+        for key in PARENT_PARAMETERS[1:]:
             if key in given:
                 value = given[key]
                 if isinstance(value, bool) or not isinstance(value, (int, float)):

@@ -228,6 +228,9 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
             "compaction": compaction,
         }
         summary["synthetic"]["truth"] = truth
+        # every part's warnings in one list: the page's, summary.json's and the CLI's
+        summary["warnings"] = sorted({w for part in (paper, synth, calibration, compaction)
+                                      for w in (part or {}).get("warnings", [])})
         curves = {"paper": paper_curve, "fracture": fracture_curve}
         plots.use_file_backend()
         figs = figures(summary, curves, synth, m, fig1a)

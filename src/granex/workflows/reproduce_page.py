@@ -220,8 +220,7 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
     if extra:
         sections.append(Section("other-figures", "Other figures",
                                 _figures(*(fig(s) for s in extra))))
-    warn = sorted(set(paper.get("warnings", []) + synth.get("warnings", [])
-                      + (cal or {}).get("warnings", []) + (comp or {}).get("warnings", [])))
+    warn = summary.get("warnings", [])
     files = summary.get("files", [])
     if files or warn:
         body = _warnings_html(warn)

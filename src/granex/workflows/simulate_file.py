@@ -10,7 +10,12 @@ from typing import Any, Literal
 
 from granex import __version__, io, simulate
 from granex.workflows._support import available_memory
-from granex.workflows.materials import build_model, read_material_file
+from granex.workflows.materials import (
+    SHAKING_ALIASES,
+    SHAKING_KEYS,
+    build_model,
+    read_material_file,
+)
 
 __all__ = ["SHAKING_PARAMETERS", "CSV_ATTRIBUTE_UNITS", "BYTES_PER_SAMPLE", "MEMORY_FRACTION",
            "simulate_file",
@@ -66,8 +71,7 @@ def check_footprint(output: str | os.PathLike, duration: float, sample_rate: flo
                          f"{_gb(free)} free in {str(parent)!r}: {fix}")
 
 #: the shaking condition and simulation settings a material file's [shaking] table may give
-SHAKING_PARAMETERS: tuple[str, ...] = ("amplitude", "frequency", "duration", "sample_rate",
-                                       "jump", "sensor_noise", "seed")
+SHAKING_PARAMETERS: tuple[str, ...] = (*SHAKING_KEYS, "seed")
 
 
 #: the unit written after each scalar metadata value of a simulated CSV (SI, angles in rad; the
@@ -97,9 +101,9 @@ def simulate_file(output: str | os.PathLike, material: Mapping[str, Any] | None 
     file : path-like, optional
         A TOML material file; its ``[shaking]`` table gives defaults for ``shaking``.
     shaking : mapping, optional
-        :data:`SHAKING_PARAMETERS` in SI units (amplitude [m], frequency [Hz], duration [s],
-        sample_rate [Hz], jump [rad], sensor_noise [rad], seed); None values are not given.
-        amplitude, frequency and duration are required (here or in the file).
+        :data:`SHAKING_PARAMETERS` in SI units (a_s [m], f_s [Hz], duration [s], sample_rate
+        [Hz], jump [rad], sensor_noise [rad], seed); None values are not given. a_s, f_s and
+        duration are required (here or in the file).
     method : {"event", "cycle"}
         The simulator's event-driven fast path or its per-cycle reference.
 
@@ -118,9 +122,11 @@ def simulate_file(output: str | os.PathLike, material: Mapping[str, Any] | None 
     m = build_model({**options, **{k: v for k, v in (material or {}).items() if v is not None}})
     params = {k: options.get(k) for k in SHAKING_PARAMETERS}
     params.update({k: v for k, v in (shaking or {}).items() if v is not None})
-    for key in ("amplitude", "frequency", "duration"):
+    flags = {k: a for a, k in SHAKING_ALIASES.items()}  # the flags of granex simulate
+    for key in ("a_s", "f_s", "duration"):
         if params[key] is None:
-            raise ValueError(f"missing --{key} (or a [shaking] {key} in the material file)")
+            raise ValueError(f"missing --{flags.get(key, key)} (or a [shaking] {key} in the "
+                             "material file)")
     call: dict[str, Any] = dict(sample_rate=params["sample_rate"], seed=params["seed"],
                                 method=method)
     for key in ("jump", "sensor_noise"):
@@ -129,10 +135,10 @@ def simulate_file(output: str | os.PathLike, material: Mapping[str, Any] | None 
     suffix = Path(output).suffix.lower()
     if suffix not in (".nc", ".csv"):
         raise ValueError(f"output {str(output)!r} must end in .nc or .csv")
-    rate = params["sample_rate"] if params["sample_rate"] is not None else params["frequency"]
+    rate = params["sample_rate"] if params["sample_rate"] is not None else params["f_s"]
     if all(isinstance(v, (int, float)) and v > 0 for v in (rate, params["duration"])):
         check_footprint(output, params["duration"], rate)  # the core checks the values
-    args = (m, params["amplitude"], params["frequency"], params["duration"])
+    args = (m, params["a_s"], params["f_s"], params["duration"])
     if suffix == ".nc":
         ds = simulate.vibration_dataset(*args, **call)
         io.write_netcdf(output, ds)
