@@ -153,7 +153,6 @@ def test_no_import_cycles():
         " <-> ".join(c) for c in cycles)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 24: model/vft.py imports granex.fit today")
 def test_imports_point_down():
     upward = sorted(
         f"{module} -> {target}"

@@ -125,8 +125,8 @@ CASES = [
     ("from_vft_parameters A",
      lambda v: model.ExtremeEventModel.from_vft_parameters(v, 0.007, 1.37e-4, 3, f_s=100.0),
      r"\bA\b", ""),
-    ("effective_vft upsilon_range", lambda v: M.effective_vft(v, 113.0), "upsilon_range", ""),
-    ("effective_vft f_s", lambda v: M.effective_vft((4e-4, 1e-3), v), "f_s", ""),
+    ("effective_vft upsilon_range", lambda v: fit.effective_vft(M, v, 113.0), "upsilon_range", ""),
+    ("effective_vft f_s", lambda v: fit.effective_vft(M, (4e-4, 1e-3), v), "f_s", ""),
     # laws
     ("laws.vft upsilon", lambda v: laws.vft(v, 6.5e-4, 3e-3, 1.37e-4), "upsilon",
      "neg zero " + ARRAYS),

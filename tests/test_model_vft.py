@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.optimize import curve_fit
 
-from granex import evt
+from granex import evt, fit
 from granex.errors import AsymptoticValidityWarning
 from granex.model import (
     EffectiveVFT,
@@ -222,7 +222,7 @@ def test_asymptotic_methods_for_other_parents_use_quantile_constants():
 
 # ------------------------------------------------------------------ effective VFT exponent
 
-# The exponents recorded in ExtremeEventModel.effective_vft's docstring (default material with
+# The exponents recorded in granex.fit.effective_vft's docstring (default material with
 # the parent swapped, 113 Hz, Upsilon 4e-4 .. 1e-3 m^1/2).
 RECORDED = {"gaussian": 1.60, "laplace": 0.95, "stretched_exponential": 0.91}
 
@@ -237,7 +237,7 @@ def _vft_p(u, ln_a, b, u0, p):
 )
 def test_effective_vft_exponents_are_those_recorded(parent):
     m = dataclasses.replace(paper_material(), parent=parent)
-    r = m.effective_vft((4e-4, 1e-3), 113.0)
+    r = fit.effective_vft(m, (4e-4, 1e-3), 113.0)
     assert isinstance(r, EffectiveVFT)
     assert r.p == pytest.approx(RECORDED[parent.name], abs=0.005)
     # the fitted law reproduces the model's curve to the recorded residual
@@ -260,7 +260,7 @@ def test_effective_vft_of_the_paper_method():
     m = ExtremeEventModel.from_vft_parameters(6.5e-4, 0.0072, 1.37e-4, f_s=113.0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", AsymptoticValidityWarning)
-        r = m.effective_vft((4e-4, 1.2e-3), 113.0, method="paper")
+        r = fit.effective_vft(m, (4e-4, 1.2e-3), 113.0, method="paper")
         ref = m.log_tau(r.upsilon**2, 113.0, method="paper")
     assert r.method == "paper"
     np.testing.assert_allclose(r.log_tau, ref, rtol=1e-14)
@@ -271,12 +271,12 @@ def test_effective_vft_of_the_paper_method():
 def test_effective_vft_errors():
     m = paper_material()
     with pytest.raises(ValueError, match="fracture probability per cycle reaches 0.382"):
-        m.effective_vft((4e-4, 2e-3), 113.0)
+        fit.effective_vft(m, (4e-4, 2e-3), 113.0)
     with pytest.raises(ValueError, match="must start above Upsilon0"):
-        m.effective_vft((1e-4, 1e-3), 113.0)
+        fit.effective_vft(m, (1e-4, 1e-3), 113.0)
     with pytest.raises(ValueError, match="must be increasing"):
-        m.effective_vft((1e-3, 5e-4), 113.0)
+        fit.effective_vft(m, (1e-3, 5e-4), 113.0)
     with pytest.raises(ValueError, match=r"must be \(low, high\)"):
-        m.effective_vft((4e-4, 6e-4, 1e-3), 113.0)
+        fit.effective_vft(m, (4e-4, 6e-4, 1e-3), 113.0)
     with pytest.raises(ValueError, match="n_points must be >= 5"):
-        m.effective_vft((4e-4, 1e-3), 113.0, n_points=3)
+        fit.effective_vft(m, (4e-4, 1e-3), 113.0, n_points=3)

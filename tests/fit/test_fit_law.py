@@ -292,7 +292,7 @@ def test_profile_interval_coverage(sigma):
 
 def test_fit_vft_p_of_a_vft_curve_recovers_it():
     # A synthetic check with known truth: fit the paper's own law through the VFT-p fitter that
-    # ExtremeEventModel.effective_vft uses (fit.fit_vft_p)
+    # fit.effective_vft uses (fit.fit_vft_p)
     u = np.linspace(4e-4, 2e-3, 150)
     y = math.log(6.5e-4) + 0.0072 / (u - 1.37e-4) ** 0.95
     best = fit.fit_vft_p(u, y).params

@@ -9,6 +9,7 @@
 - :func:`discrimination`: how far the range must extend before two laws can be told apart;
 - :func:`collapse`: tau = f_s^-kappa g(a_s^lambda omega_s^mu), the control-parameter test;
 - :func:`fit_model`: the exact extreme-event model, identifiable combinations and material;
+  :func:`effective_vft`: the VFT-p law a model's own exact curve looks like;
 - :func:`fit_compaction`, :func:`compare_compaction`, :func:`compaction_discrimination`: the
   compaction laws rho(t) (``kww``, ``knight_log``) fitted in rho, ranked, and how long one must
   tap to tell them apart;
@@ -39,7 +40,7 @@ from granex.fit._compare import (
 )
 from granex.fit._diffusion import fit_diffusion
 from granex.fit._law_fit import fit_law, fit_vft_p
-from granex.fit._model_fit import ModelFit, fit_model
+from granex.fit._model_fit import ModelFit, effective_vft, fit_model
 from granex.fit._result import FitResult
 
 __all__ = [
@@ -59,6 +60,7 @@ __all__ = [
     "compare_compaction",
     "compare_laws",
     "discrimination",
+    "effective_vft",
     "fit_compaction",
     "fit_diffusion",
     "fit_law",

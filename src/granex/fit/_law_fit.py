@@ -256,8 +256,7 @@ def fit_vft_p(upsilon: ArrayLike, ln_tau: ArrayLike) -> FitResult:
     All four parameters free within the law's bounds, no ``sigma`` (unweighted least squares in
     ``ln tau``), no profile intervals: what ``fit_law(upsilon, tau, "vft_p", profile=False)``
     computes, from ``ln tau`` (which may exceed ln of the largest double). It is the one VFT-p
-    fitter of granex; :meth:`granex.model.ExtremeEventModel.effective_vft` fits the model's own
-    curve with it.
+    fitter of granex; :func:`effective_vft` fits a model's own curve with it.
 
     Parameters
     ----------

@@ -1,4 +1,5 @@
-"""fit_model: the exact extreme-event model fitted to tau(Upsilon)."""
+"""fit_model: the exact extreme-event model fitted to tau(Upsilon); effective_vft: a VFT-p law
+fitted to the model's own curve."""
 
 from __future__ import annotations
 
@@ -8,22 +9,24 @@ from dataclasses import dataclass, field, fields, replace
 from types import MappingProxyType
 from typing import Literal
 
+import numpy as np
 from numpy.typing import ArrayLike
 
 from granex import evt
 from granex import laws as _laws
-from granex._validation import check_choice, check_scalar
+from granex._validation import as_float_array, check_choice, check_scalar
 from granex.fit._checks import (
     ONE_SIGMA,
     check_confidence,
     check_data,
     check_fixed,
 )
-from granex.fit._law_fit import fit_law_logs
+from granex.fit._law_fit import fit_law_logs, fit_vft_p
 from granex.fit._result import FitResult
-from granex.model import ExtremeEventModel
+from granex.model import EffectiveVFT, ExtremeEventModel
+from granex.model.fracture import Method
 
-__all__ = ["ModelFit", "fit_model"]
+__all__ = ["ModelFit", "fit_model", "effective_vft"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -145,3 +148,90 @@ def fit_model(upsilon: ArrayLike, tau: ArrayLike,
     base = {fl.name: getattr(res, fl.name) for fl in fields(FitResult)}
     return ModelFit(**base, n=nn, parent=parent, material=MappingProxyType(material),
                     material_stderr=MappingProxyType(mse))
+
+
+def effective_vft(model: ExtremeEventModel, upsilon_range: tuple[float, float], f_s: float,
+                  method: Method = "exact", n_points: int = 200,
+                  max_probability: float = 0.1) -> EffectiveVFT:
+    """Fit ``tau = A exp[B/(Upsilon - Upsilon0)^p]`` to a model's own ``tau_x``.
+
+    Which exponent ``p`` does the model predict for a given parent? The model's
+    ``ln tau_x`` on ``n_points`` equally spaced ``Upsilon = sqrt(a_s)`` is fitted by least
+    squares in ``ln tau`` with all four parameters free (``0 <= Upsilon0 <`` the lower end
+    of the range, ``0.05 <= p <= 20``) by :func:`fit_vft_p`, the fitter of
+    ``fit_law(..., "vft_p")`` (variable projection from a grid of starts).
+
+    Results for the :func:`granex.model.paper_material` (n = 3, theta_f/theta_el = 15.2,
+    ``a0 = (1.37e-4)^2`` m, so ``sqrt(a0) = 1.37e-4``) with its parent swapped, at 113 Hz,
+    method "exact", over ``Upsilon = 4e-4 .. 1e-3 m^1/2`` (200 points; there ``S <= 0.075``
+    per cycle for all three; tau falls from 2.0e5 s, 15 s and 11 s to about 0.15 s):
+
+    =============================  =====  ==========  =========  =========  ==========
+    parent                         p      Upsilon0    A [s]      B          rms ln tau
+    =============================  =====  ==========  =========  =========  ==========
+    Gaussian                       1.60   9.8e-5      8.9e-3     4.1e-5     7e-4
+    Laplace                        0.95   6.6e-5      6.4e-3     3.9e-3     4e-4
+    stretched exp., beta = 0.95    0.91   6.5e-5      6.2e-3     5.0e-3     4e-4
+    =============================  =====  ==========  =========  =========  ==========
+
+    ``p`` depends on the window: a lower end of 3e-4 or 5e-4 instead gives 1.55 / 1.63
+    (Gaussian), 0.86 / 1.01 (Laplace), 0.83 / 0.98 (stretched exponential); extending the
+    window to 2e-3 (``S`` up to 0.4, ``max_probability=1``) gives 1.69, 1.09 and 1.06. So
+    the exact Gaussian model is *not* a VFT law: its apparent exponent is about 1.6, above
+    the paper's 0.95, and its apparent ``Upsilon0`` is not ``sqrt(a0)``; exponential-like
+    tails give ``p`` close to 1. (The Gaussian paper material still matches the paper's
+    p = 0.95 curve to 0.45 rms in ``ln tau``: four-parameter laws over six decades barely
+    constrain ``p``.)
+
+    Parameters
+    ----------
+    model : granex.model.ExtremeEventModel
+    upsilon_range : (float, float)
+        ``(low, high)`` [m^1/2], ``sqrt(a0) < low < high``.
+    f_s : float
+        Frequency [Hz].
+    method : {"exact", "gumbel", "paper"}
+        The model curve to fit.
+    n_points : int
+        Points of the grid, >= 5.
+    max_probability : float
+        Largest fracture probability per cycle allowed in the range (the fit is meant for
+        rare events); a ValueError names the value when it is exceeded.
+
+    Returns
+    -------
+    granex.model.EffectiveVFT
+        ``A, B, upsilon0, p``, the rms and largest residual in ``ln tau``, and the fitted
+        grid and curve.
+    """
+    lo_hi = as_float_array("upsilon_range", upsilon_range)
+    if lo_hi.shape != (2,):
+        raise ValueError(f"upsilon_range must be (low, high), got shape {lo_hi.shape}")
+    u_lo, u_hi = (float(v) for v in lo_hi)
+    if not u_lo > model.upsilon0:
+        raise ValueError(
+            f"upsilon_range must start above Upsilon0 = sqrt(a0) = {model.upsilon0:.6g}, "
+            f"got {u_lo!r} (tau is infinite at and below it)"
+        )
+    if not u_hi > u_lo:
+        raise ValueError(f"upsilon_range must be increasing, got ({u_lo!r}, {u_hi!r})")
+    f = check_scalar("f_s", f_s, positive=True)
+    n_points = int(check_scalar("n_points", n_points, minimum=5.0))
+    max_probability = check_scalar("max_probability", max_probability, positive=True)
+    u = np.linspace(u_lo, u_hi, n_points)
+    a_s = u**2
+    log_s = model.log_fracture_probability(a_s, "exact", f_s=f)
+    if float(log_s.max()) > math.log(max_probability):
+        raise ValueError(
+            f"the fracture probability per cycle reaches {math.exp(float(log_s.max())):.3g} > "
+            f"max_probability = {max_probability:g} at Upsilon = {u_hi:.4g}: the range is not "
+            "one of rare events; lower its upper end"
+        )
+    y = model.log_tau(a_s, f, method)
+    best = fit_vft_p(u, y).params
+    b, u0, p = float(best["B"]), float(best["upsilon0"]), float(best["p"])
+    ln_a = math.log(best["A"])
+    res = ln_a + b / (u - u0) ** p - y
+    return EffectiveVFT(A=math.exp(ln_a), B=b, upsilon0=u0, p=p,
+                        rms=float(np.sqrt(np.mean(res**2))), max_abs=float(np.abs(res).max()),
+                        upsilon=u, log_tau=y, method=method, f_s=f)

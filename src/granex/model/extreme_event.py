@@ -1,8 +1,8 @@
 """The extreme-event model: :class:`ExtremeEventModel` (see :mod:`granex.model`).
 
 The class orchestrates; its parameter checks are in :mod:`granex.model._parameters`, its
-fracture probability by method in :mod:`granex.model.fracture`, its closed form and effective VFT
-law in :mod:`granex.model.vft` and its crossover in :mod:`granex.model.crossover`.
+fracture probability by method in :mod:`granex.model.fracture`, its closed form in
+:mod:`granex.model.vft` and its crossover in :mod:`granex.model.crossover`.
 """
 
 from __future__ import annotations
@@ -31,8 +31,7 @@ from granex.model.fracture import (
     Method,
     log_fracture,
 )
-from granex.model.results import Crossover, EffectiveVFT, VFTParameters
-from granex.model.vft import effective_vft as _effective_vft
+from granex.model.results import Crossover, VFTParameters
 from granex.model.vft import from_vft_parameters as _from_vft_parameters
 from granex.model.vft import norming_kind_of
 from granex.model.vft import vft_parameters as _vft_parameters
@@ -473,61 +472,6 @@ class ExtremeEventModel:
             For coupling ``"walk"`` (``n`` depends on ``a_s``: no closed form) or ``n <= 1``.
         """
         return _vft_parameters(self, f_s)
-
-    def effective_vft(self, upsilon_range: tuple[float, float], f_s: float,
-                      method: Method = "exact", n_points: int = 200,
-                      max_probability: float = 0.1) -> EffectiveVFT:
-        """Fit ``tau = A exp[B/(Upsilon - Upsilon0)^p]`` to the model's own ``tau_x``.
-
-        Which exponent ``p`` does the model predict for a given parent? The model's
-        ``ln tau_x`` on ``n_points`` equally spaced ``Upsilon = sqrt(a_s)`` is fitted by least
-        squares in ``ln tau`` with all four parameters free (``0 <= Upsilon0 <`` the lower end
-        of the range, ``0.05 <= p <= 20``) by :func:`granex.fit.fit_vft_p`, the fitter of
-        ``fit_law(..., "vft_p")`` (variable projection from a grid of starts).
-
-        Results for the :func:`paper_material` (n = 3, theta_f/theta_el = 15.2,
-        ``a0 = (1.37e-4)^2`` m, so ``sqrt(a0) = 1.37e-4``) with its parent swapped, at 113 Hz,
-        method "exact", over ``Upsilon = 4e-4 .. 1e-3 m^1/2`` (200 points; there ``S <= 0.075``
-        per cycle for all three; tau falls from 2.0e5 s, 15 s and 11 s to about 0.15 s):
-
-        =============================  =====  ==========  =========  =========  ==========
-        parent                         p      Upsilon0    A [s]      B          rms ln tau
-        =============================  =====  ==========  =========  =========  ==========
-        Gaussian                       1.60   9.8e-5      8.9e-3     4.1e-5     7e-4
-        Laplace                        0.95   6.6e-5      6.4e-3     3.9e-3     4e-4
-        stretched exp., beta = 0.95    0.91   6.5e-5      6.2e-3     5.0e-3     4e-4
-        =============================  =====  ==========  =========  =========  ==========
-
-        ``p`` depends on the window: a lower end of 3e-4 or 5e-4 instead gives 1.55 / 1.63
-        (Gaussian), 0.86 / 1.01 (Laplace), 0.83 / 0.98 (stretched exponential); extending the
-        window to 2e-3 (``S`` up to 0.4, ``max_probability=1``) gives 1.69, 1.09 and 1.06. So
-        the exact Gaussian model is *not* a VFT law: its apparent exponent is about 1.6, above
-        the paper's 0.95, and its apparent ``Upsilon0`` is not ``sqrt(a0)``; exponential-like
-        tails give ``p`` close to 1. (The Gaussian paper material still matches the paper's
-        p = 0.95 curve to 0.45 rms in ``ln tau``: four-parameter laws over six decades barely
-        constrain ``p``.)
-
-        Parameters
-        ----------
-        upsilon_range : (float, float)
-            ``(low, high)`` [m^1/2], ``sqrt(a0) < low < high``.
-        f_s : float
-            Frequency [Hz].
-        method : {"exact", "gumbel", "paper"}
-            The model curve to fit.
-        n_points : int
-            Points of the grid, >= 5.
-        max_probability : float
-            Largest fracture probability per cycle allowed in the range (the fit is meant for
-            rare events); a ValueError names the value when it is exceeded.
-
-        Returns
-        -------
-        EffectiveVFT
-            ``A, B, upsilon0, p``, the rms and largest residual in ``ln tau``, and the fitted
-            grid and curve.
-        """
-        return _effective_vft(self, upsilon_range, f_s, method, n_points, max_probability)
 
     @classmethod
     def from_vft_parameters(

@@ -98,7 +98,7 @@ def paper_material() -> ExtremeEventModel:
     30 Hz: its per-cycle attempt makes tau scale as ``1/f_s`` (at fixed Upsilon its 30 Hz curve
     lies 3.8 times above the 113 Hz one), which contradicts the paper's first fact, and its
     Gaussian tail gives an effective VFT exponent of about 1.6, not 0.95
-    (:meth:`ExtremeEventModel.effective_vft`). Kept as the contrast that it is.
+    (:func:`granex.fit.effective_vft`). Kept as the contrast that it is.
 
     Returns
     -------

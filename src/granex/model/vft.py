@@ -1,8 +1,9 @@
-"""The closed form of the extreme-event model and the VFT laws fitted to its exact curve.
+"""The closed form of the extreme-event model.
 
-The closed form's parameters (:meth:`ExtremeEventModel.vft_parameters`), the material behind a
-closed form (:meth:`ExtremeEventModel.from_vft_parameters`) and the effective VFT-p law of the
-exact curve (:meth:`ExtremeEventModel.effective_vft`); the class methods delegate here.
+The closed form's parameters (:meth:`ExtremeEventModel.vft_parameters`) and the material behind a
+closed form (:meth:`ExtremeEventModel.from_vft_parameters`); the class methods delegate here. The
+VFT-p law fitted to the exact curve is :func:`granex.fit.effective_vft` (fit sits above the
+model).
 """
 
 from __future__ import annotations
@@ -14,12 +15,12 @@ import numpy as np
 from scipy import optimize
 
 from granex import evt
-from granex._validation import as_float_array, check_scalar, scalar_or_array
+from granex._validation import check_scalar, scalar_or_array
 from granex.evt.parents import check_parent
-from granex.model.results import EffectiveVFT, VFTParameters
+from granex.model.results import VFTParameters
 from granex.units import G
 
-__all__ = ["norming_kind_of", "vft_parameters", "from_vft_parameters", "effective_vft"]
+__all__ = ["norming_kind_of", "vft_parameters", "from_vft_parameters"]
 
 
 def norming_kind_of(parent: evt.Parent) -> Literal["galambos", "quantile"]:
@@ -120,44 +121,3 @@ def _solve_n(ratio_c_d, target: float) -> float | None:
         xtol=1e-14, rtol=1e-14,
     )
     return float(np.exp(root))
-
-
-def effective_vft(model: Any, upsilon_range, f_s, method: str, n_points: int,
-                  max_probability: float) -> EffectiveVFT:
-    """:meth:`granex.model.ExtremeEventModel.effective_vft` (see there)."""
-    lo_hi = as_float_array("upsilon_range", upsilon_range)
-    if lo_hi.shape != (2,):
-        raise ValueError(f"upsilon_range must be (low, high), got shape {lo_hi.shape}")
-    u_lo, u_hi = (float(v) for v in lo_hi)
-    if not u_lo > model.upsilon0:
-        raise ValueError(
-            f"upsilon_range must start above Upsilon0 = sqrt(a0) = {model.upsilon0:.6g}, "
-            f"got {u_lo!r} (tau is infinite at and below it)"
-        )
-    if not u_hi > u_lo:
-        raise ValueError(f"upsilon_range must be increasing, got ({u_lo!r}, {u_hi!r})")
-    f = check_scalar("f_s", f_s, positive=True)
-    n_points = int(check_scalar("n_points", n_points, minimum=5.0))
-    max_probability = check_scalar("max_probability", max_probability, positive=True)
-    u = np.linspace(u_lo, u_hi, n_points)
-    a_s = u**2
-    rate_f = np.full(a_s.shape, f) if model.coupling == "rate" else None
-    log_s = model._log_fracture(a_s, "exact", stacklevel=4, f=rate_f)
-    if float(log_s.max()) > math.log(max_probability):
-        raise ValueError(
-            f"the fracture probability per cycle reaches {math.exp(float(log_s.max())):.3g} > "
-            f"max_probability = {max_probability:g} at Upsilon = {u_hi:.4g}: the range is not "
-            "one of rare events; lower its upper end"
-        )
-    y = model._log_tau(a_s, f, method, stacklevel=4)
-    # Imported here: fit sits above the model in the core (its ModelFit.to_model builds one),
-    # so the model reaches granex's one VFT-p fitter only when this method runs.
-    from granex.fit import fit_vft_p
-
-    best = fit_vft_p(u, y).params
-    b, u0, p = float(best["B"]), float(best["upsilon0"]), float(best["p"])
-    ln_a = math.log(best["A"])
-    res = ln_a + b / (u - u0) ** p - y
-    return EffectiveVFT(A=math.exp(ln_a), B=b, upsilon0=u0, p=p,
-                        rms=float(np.sqrt(np.mean(res**2))), max_abs=float(np.abs(res).max()),
-                        upsilon=u, log_tau=y, method=method, f_s=f)

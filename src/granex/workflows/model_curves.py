@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from granex import io, laws, plots, units
+from granex import fit, io, laws, plots, units
 from granex.workflows._support import clip_tau_axis, quiet, rare_event_range, replaced_note
 from granex.workflows.records import material_record
 
@@ -77,7 +77,7 @@ def model_curves(m: Any, frequencies: Sequence[float],
     }
     try:
         lo_e, hi_e = rare_event_range(m, f_top)
-        eff, _ = quiet(m.effective_vft, (max(lo, lo_e), min(hi, hi_e)), f_top, "exact")
+        eff, _ = quiet(fit.effective_vft, m, (max(lo, lo_e), min(hi, hi_e)), f_top, "exact")
         record["effective_vft"] = {"A": eff.A, "B": eff.B, "upsilon0": eff.upsilon0,
                                    "p": eff.p, "rms": eff.rms, "f_s": f_top}
     except (ValueError, RuntimeError) as exc:  # reported, not fatal: the curves stand alone

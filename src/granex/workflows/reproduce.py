@@ -54,7 +54,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from granex import __version__, io, model, plots, simulate
+from granex import __version__, fit, io, model, plots, simulate
 from granex.workflows import report as rep
 from granex.workflows._support import (
     close_all,
@@ -198,14 +198,14 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
         u_fig = upsilon_for_tau(m, 3.0, pl.law_frequency)
         fig1a, _ = quiet(simulate.vibration, m, u_fig**2, pl.law_frequency, 60.0,
                          seed=synth["_seed_fig1a"])
-        eff, _ = quiet(m.effective_vft, rare_event_range(m, pl.law_frequency),
+        eff, _ = quiet(fit.effective_vft, m, rare_event_range(m, pl.law_frequency),
                        pl.law_frequency, "exact")
         A, B, y0 = m.vft_parameters(pl.law_frequency)
         truth = {
             "description": (
                 "Ground truth of the synthetic experiment: the model's closed-form "
                 f"(paper-form) parameters at {pl.law_frequency:g} Hz, and the VFT-p law fitted "
-                "to the model's own exact curve (granex.model.ExtremeEventModel.effective_vft)."),
+                "to the model's own exact curve (granex.fit.effective_vft)."),
             "paper_form_A": float(A), "paper_form_B": float(B),
             "paper_form_upsilon0": float(y0),
             "effective_A": eff.A, "effective_B": eff.B, "effective_upsilon0": eff.upsilon0,
