@@ -21,7 +21,7 @@ from granex.errors import FluidRegimeWarning
 from granex.simulate.engine import METHODS, Engine, Method, SeedLike
 
 __all__ = ["shaking_engine"]
-# The other functions here (shaking_parameters, make_plan, Plan, seed_sequence, seed_attrs,
+# The other functions here (shaking_parameters, make_plan, SeriesPlan, seed_sequence, seed_attrs,
 # model_attrs, common_attrs, time_axis, theta_array, check_fits_in_memory, PARAMETERS_DOC)
 # are shared by the modules of this package only.
 
@@ -187,7 +187,7 @@ def common_attrs() -> dict[str, Any]:
 
 
 @dataclass(frozen=True)
-class Plan:
+class SeriesPlan:
     engine: Engine
     n_samples: int
     sample_rate: float
@@ -196,7 +196,7 @@ class Plan:
 
 
 def make_plan(model, a_s, f_s, duration, sample_rate, jump, sensor_noise, seed, method,
-              ou_cycles, theta0) -> Plan:
+              ou_cycles, theta0) -> SeriesPlan:
     duration = check_scalar("duration", duration, positive=True)
     f_s_value = check_scalar("f_s", f_s, positive=True)
     rate = f_s_value if sample_rate is None else check_scalar("sample_rate", sample_rate,
@@ -218,7 +218,7 @@ def make_plan(model, a_s, f_s, duration, sample_rate, jump, sensor_noise, seed, 
         **seed_attrs(ss),
         **model_attrs(model),
     }
-    return Plan(engine, n, rate, ss, attrs)
+    return SeriesPlan(engine, n, rate, ss, attrs)
 
 
 def time_axis(start: int, stop: int, sample_rate: float,
@@ -270,7 +270,7 @@ PARAMETERS_DOC = """model : granex.model.ExtremeEventModel
         Initial configuration angle [rad]."""
 
 
-def check_fits_in_memory(plan: Plan) -> None:
+def check_fits_in_memory(plan: SeriesPlan) -> None:
     """Fail before drawing any event when theta and its time axis cannot be allocated.
 
     ``np.empty`` does not touch the pages, so this costs nothing for a series that fits; for

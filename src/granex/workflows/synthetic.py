@@ -18,7 +18,7 @@ attribute gives ``C = 2 pi^2 f_ref^2 / jump^2``, and every point says which it u
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -27,10 +27,8 @@ from granex import analysis, fit, simulate, units
 from granex.errors import FitError
 from granex.workflows._support import quiet, upsilon_for_tau
 from granex.workflows.paper import LAW_NAMES
+from granex.workflows.plan import Plan
 from granex.workflows.records import collapse_truth_record, ranked_fit_records
-
-if TYPE_CHECKING:  # the plan is defined with the orchestration, which imports this module
-    from granex.workflows.reproduce import Plan
 
 __all__ = ["synthetic_grid", "series_plan", "analyse_series", "synthetic_experiment"]
 
