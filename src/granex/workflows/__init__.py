@@ -17,9 +17,10 @@ the sweep kinds do. One concept per module:
   oscillator's chi table: FDT effective temperature, loss-peak fit).
 - :mod:`~granex.workflows.calibration`: C measured on the simulated material by a loss-peak
   scan of the simulated torsion oscillator (``granex reproduce``).
-- :mod:`~granex.workflows.reproduce` (plan, orchestration, summary) with its parts
-  :mod:`~granex.workflows.paper`, :mod:`~granex.workflows.facts` (the attempt mechanisms
-  against the paper's curve at every frequency), :mod:`~granex.workflows.synthetic`,
+- :mod:`~granex.workflows.reproduce` (orchestration, summary) with its parts
+  :mod:`~granex.workflows.plan`, :mod:`~granex.workflows.paper`,
+  :mod:`~granex.workflows.facts` (the attempt mechanisms against the paper's curve at every
+  frequency), :mod:`~granex.workflows.synthetic`,
   :mod:`~granex.workflows.fracture`, :mod:`~granex.workflows.figures`, and
   :mod:`~granex.workflows.report` (``report.html``: the pages of
   :mod:`~granex.workflows.reproduce_page` and :mod:`~granex.workflows.analyze_fit_pages`, on
@@ -37,8 +38,8 @@ from typing import Any
 
 _SUBMODULES = ("materials", "records", "analyze", "fit_table", "simulate_file",
                "model_curves", "paper", "facts", "synthetic", "fracture", "figures",
-               "reproduce", "report", "reproduce_page", "analyze_fit_pages", "page", "compaction",
-               "susceptibility", "dem", "calibration")
+               "reproduce", "plan", "report", "reproduce_page", "analyze_fit_pages", "page",
+               "compaction", "susceptibility", "dem", "calibration")
 
 __all__ = list(_SUBMODULES)
 
