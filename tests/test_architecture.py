@@ -201,7 +201,6 @@ def _model_class() -> ast.ClassDef:
                 and n.name == "ExtremeEventModel")
 
 
-@pytest.mark.xfail(strict=True, reason="issue 24: fracture, crossover, vft call its privates today")
 def test_the_model_class_is_whole():
     # STYLE 17: the class's private hooks are called only inside it.
     cls = _model_class()
@@ -218,7 +217,6 @@ def test_the_model_class_is_whole():
         outside)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 24: 32 places today")
 @pytest.mark.parametrize("name", ["model", "m"])
 def test_the_model_is_never_typed_any(name):
     typed_any = sorted(

@@ -48,6 +48,7 @@ from granex.instrument.langevin import Drive
 from granex.instrument.lockin import lock_in
 from granex.instrument.losspeak import LossPeakFit, fit_loss_peak
 from granex.instrument.oscillator import TorsionOscillator
+from granex.model import ExtremeEventModel
 
 __all__ = [
     "C_UNITS",
@@ -393,7 +394,7 @@ class SimulatedCalibration:
     n_jumps: NDArray[np.int64]
 
 
-def simulated_calibration(model: Any, f_s: float, a_s: ArrayLike, *, inertia: float,
+def simulated_calibration(model: ExtremeEventModel, f_s: float, a_s: ArrayLike, *, inertia: float,
                           stiffness: float, medium_stiffness: float, damping: float = 0.0,
                           drive_frequency: float, torque_amplitude: float, duration: float,
                           sample_rate: float, reference_frequency: float,

@@ -65,6 +65,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from granex._validation import as_float_array, check_choice, check_scalar, scalar_or_array
 from granex.instrument import langevin, statespace
+from granex.model import ExtremeEventModel
 
 __all__ = [
     "MEDIA",
@@ -229,7 +230,7 @@ class TorsionOscillator:
 
     # ---------------------------------------------------------------------------------------
     @classmethod
-    def in_shaken_medium(cls, model: Any, a_s: float, f_s: float, *, inertia: float,
+    def in_shaken_medium(cls, model: ExtremeEventModel, a_s: float, f_s: float, *, inertia: float,
                          stiffness: float, medium_stiffness: float, damping: float = 0.0,
                          jump: float | None = None, jumps: bool = True,
                          method: str = "exact") -> TorsionOscillator:

@@ -20,11 +20,12 @@ from numpy.typing import ArrayLike
 from granex import units
 from granex._validation import as_float_array, check_scalar
 from granex.instrument.oscillator import TorsionOscillator
+from granex.model import ExtremeEventModel
 
 __all__ = ["peak_amplitude", "susceptibility_scan"]
 
 
-def peak_amplitude(model: Any, f_s: float, drive_frequency: float, delta: float,
+def peak_amplitude(model: ExtremeEventModel, f_s: float, drive_frequency: float, delta: float,
                    method: str = "exact") -> float:
     """The amplitude a_s [m] where ``omega_p tau_x(a_s, f_s) = (1 + Delta)^(-1/2)``.
 
@@ -51,9 +52,10 @@ def peak_amplitude(model: Any, f_s: float, drive_frequency: float, delta: float,
     return float(scipy.optimize.brentq(g, lo, hi, xtol=1e-14 * a0, rtol=1e-13))
 
 
-def susceptibility_scan(model: Any, a_s: ArrayLike, f_s: float, drive_frequency: float, *,
-                        inertia: float, stiffness: float, medium_stiffness: float,
-                        damping: float = 0.0, method: str = "exact") -> xr.Dataset:
+def susceptibility_scan(model: ExtremeEventModel, a_s: ArrayLike, f_s: float,
+                        drive_frequency: float, *, inertia: float, stiffness: float,
+                        medium_stiffness: float, damping: float = 0.0, method: str = "exact"
+                        ) -> xr.Dataset:
     """chi, tan(phi) and tau_x at f_p over shaking amplitudes ``a_s``.
 
     Parameters

@@ -6,20 +6,22 @@ checks that ``n``, ``rate`` and ``attempt`` agree with the chosen one.
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Literal
 
 from granex._validation import check_choice, check_scalar
 from granex.evt.parents import check_parent
 
-__all__ = ["Coupling", "COUPLINGS", "check_parameters"]
+__all__ = ["Coupling", "COUPLINGS", "checked_parameters"]
 
 Coupling = Literal["fixed", "walk", "rate"]
 
 COUPLINGS: tuple[str, ...] = ("fixed", "walk", "rate")
 
 
-def check_parameters(model: Any) -> None:
-    """Check the fields of an :class:`~granex.model.ExtremeEventModel` and store them as floats.
+def checked_parameters(a0: object, theta_el: object, theta_f: object, n: object,
+                       parent: object, coupling: object, attempt: object, gamma_f: object,
+                       g: object, rate: object) -> dict[str, object]:
+    """The fields of an :class:`~granex.model.ExtremeEventModel`, checked, numbers as floats.
 
     Raises
     ------
@@ -28,43 +30,41 @@ def check_parameters(model: Any) -> None:
         ``rate`` given to (or missing from) a coupling, an attempt other than ``"cycle"`` or a
         positive number of seconds.
     """
-    set_ = object.__setattr__
-    set_(model, "a0", check_scalar("a0", model.a0, positive=True))
-    set_(model, "theta_el", check_scalar("theta_el", model.theta_el, positive=True))
-    set_(model, "theta_f", check_scalar("theta_f", model.theta_f, positive=True))
-    check_choice("coupling", model.coupling, COUPLINGS)
-    if model.coupling == "fixed":
-        if model.n is None:
+    out: dict[str, object] = {
+        "a0": check_scalar("a0", a0, positive=True),
+        "theta_el": check_scalar("theta_el", theta_el, positive=True),
+        "theta_f": check_scalar("theta_f", theta_f, positive=True),
+    }
+    check_choice("coupling", coupling, COUPLINGS)
+    if coupling == "fixed":
+        if n is None:
             raise ValueError("n (fluctuations per cycle) is required for coupling 'fixed'")
-        set_(model, "n", check_scalar("n", model.n, minimum=1.0))
-    elif model.n is not None:
-        sets = ("the walk sets N = (a_s - a0)/a0" if model.coupling == "walk"
+        out["n"] = check_scalar("n", n, minimum=1.0)
+    elif n is not None:
+        sets = ("the walk sets N = (a_s - a0)/a0" if coupling == "walk"
                 else "the rate sets n = rate/f_s")
-        raise ValueError(
-            f"n must be None for coupling {model.coupling!r} ({sets}), got n={model.n!r}"
-        )
-    if model.coupling == "rate":
-        if model.rate is None:
+        raise ValueError(f"n must be None for coupling {coupling!r} ({sets}), got n={n!r}")
+    if coupling == "rate":
+        if rate is None:
             raise ValueError("rate (fluctuations per second) is required for coupling "
                              "'rate'")
-        set_(model, "rate", check_scalar("rate", model.rate, positive=True))
-        if model.attempt != "cycle":
+        out["rate"] = check_scalar("rate", rate, positive=True)
+        if attempt != "cycle":
             raise ValueError("coupling 'rate' counts fluctuations per cycle and needs "
-                             f"attempt 'cycle', got attempt={model.attempt!r}")
-    elif model.rate is not None:
-        raise ValueError(f"rate is only used by coupling 'rate', got rate={model.rate!r} "
-                         f"with coupling {model.coupling!r}")
-    check_parent(model.parent)
-    if isinstance(model.attempt, str):
-        if model.attempt != "cycle":
+                             f"attempt 'cycle', got attempt={attempt!r}")
+    elif rate is not None:
+        raise ValueError(f"rate is only used by coupling 'rate', got rate={rate!r} "
+                         f"with coupling {coupling!r}")
+    check_parent(parent)
+    if isinstance(attempt, str):
+        if attempt != "cycle":
             raise ValueError(
-                f"attempt must be 'cycle' or a positive number of seconds, "
-                f"got {model.attempt!r}"
-            )
-    elif isinstance(model.attempt, bool):
+                f"attempt must be 'cycle' or a positive number of seconds, got {attempt!r}")
+    elif isinstance(attempt, bool):
         raise ValueError(f"attempt must be 'cycle' or a positive number of seconds, "
-                         f"got {model.attempt!r}")
+                         f"got {attempt!r}")
     else:
-        set_(model, "attempt", check_scalar("attempt", model.attempt, positive=True))
-    set_(model, "gamma_f", check_scalar("gamma_f", model.gamma_f, positive=True))
-    set_(model, "g", check_scalar("g", model.g, positive=True))
+        out["attempt"] = check_scalar("attempt", attempt, positive=True)
+    out["gamma_f"] = check_scalar("gamma_f", gamma_f, positive=True)
+    out["g"] = check_scalar("g", g, positive=True)
+    return out

@@ -1,29 +1,30 @@
 """The extreme-event model: :class:`ExtremeEventModel` (see :mod:`granex.model`).
 
-The class orchestrates; its parameter checks are in :mod:`granex.model._parameters`, its
-fracture probability by method in :mod:`granex.model.fracture`, its closed form in
-:mod:`granex.model.vft` and its crossover in :mod:`granex.model.crossover`.
+The class is whole: its private methods are called only inside it. Plain functions of plain
+arguments do the rest: the parameter checks (:mod:`granex.model._parameters`), ``S_n`` by method
+(:mod:`granex.model.fracture`) and the material behind a closed form (:mod:`granex.model.vft`).
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy import optimize
 
 from granex import evt
 from granex._validation import (
     check_choice,
     check_positive,
+    check_scalar,
     scalar_or_array,
 )
 from granex.errors import FluidRegimeWarning
-from granex.model._parameters import COUPLINGS, Coupling, check_parameters
-from granex.model.crossover import crossover as _crossover
+from granex.model._parameters import COUPLINGS, Coupling, checked_parameters
 from granex.model.fracture import (
     ASYMPTOTIC_MAX_DECADES,
     ASYMPTOTIC_Z_MIN,
@@ -32,9 +33,7 @@ from granex.model.fracture import (
     log_fracture,
 )
 from granex.model.results import Crossover, VFTParameters
-from granex.model.vft import from_vft_parameters as _from_vft_parameters
-from granex.model.vft import norming_kind_of
-from granex.model.vft import vft_parameters as _vft_parameters
+from granex.model.vft import norming_kind_of, vft_material
 from granex.units import G
 
 __all__ = ["ExtremeEventModel", "METHODS", "COUPLINGS", "ASYMPTOTIC_Z_MIN",
@@ -115,7 +114,9 @@ class ExtremeEventModel:
     rate: float | None = None
 
     def __post_init__(self) -> None:
-        check_parameters(self)
+        given = {f.name: getattr(self, f.name) for f in fields(self)}
+        for name, value in checked_parameters(**given).items():
+            object.__setattr__(self, name, value)
 
     # ------------------------------------------------------------------ inputs
 
@@ -265,7 +266,13 @@ class ExtremeEventModel:
 
     def _log_fracture(self, a: NDArray, method: str, stacklevel: int,
                       f: NDArray | None = None) -> NDArray[np.float64]:
-        return log_fracture(self, a, method, stacklevel + 1, f)
+        # Elastic points have x_f = +inf, for which every method gives ln S = -inf; n is
+        # clipped to 1 there for coupling "walk" (N = 0), which does not change that -inf.
+        if self.coupling == "rate" and f is not None:
+            a = self._broadcast(a, f)[0]
+        n = self.n if self.coupling == "fixed" else np.maximum(self._n(a, f), 1.0)
+        return log_fracture(self._threshold(a), n, a > self.a0, method, self.parent,
+                            self.norming_kind, stacklevel + 1)
 
     def log_fracture_probability(self, a_s: ArrayLike, method: Method = "exact",
                                  f_s: ArrayLike | None = None) -> NDArray[np.float64] | float:
@@ -435,7 +442,42 @@ class ExtremeEventModel:
         -------
         Crossover
         """
-        return _crossover(self, f_s, s_c)
+        fs = check_scalar("f_s", f_s, positive=True)
+        sc = check_scalar("s_c", s_c)
+        if not 0.0 < sc < 1.0:
+            raise ValueError(f"s_c must be in (0, 1), got {sc!r}")
+        if self.coupling == "fixed":
+            s_max = -math.expm1(self.n * float(self.parent.logcdf(0.0)))
+        else:
+            s_max = 1.0
+        ln_sc = math.log(sc)
+        # S per cycle depends on f_s only through the rate coupling (n = rate/f_s)
+        f = np.array([fs]) if self.coupling == "rate" else None
+
+        def excess(ln_a: float) -> float:
+            return float(self._log_fracture(np.array([math.exp(ln_a)]), "exact", 3, f=f)[0]
+                         ) - ln_sc
+
+        a_rare = math.inf
+        if sc < s_max:
+            lo = math.log(self.a0) + 1e-9
+            hi = math.log(self.a0) + 1.0
+            while excess(hi) < 0.0 and hi < math.log(self.a0) + 200.0:
+                lo, hi = hi, hi + 2.0
+            if excess(hi) >= 0.0:
+                a_rare = math.exp(optimize.brentq(excess, lo, hi, xtol=1e-14, rtol=1e-12))
+        omega2 = (2.0 * math.pi * fs) ** 2
+        gamma_rare = a_rare * omega2 / self.g
+        a_f = self.gamma_f * self.g / omega2
+        log_s_f = float(self._log_fracture(np.array([a_f]), "exact", 3, f=f)[0])
+        return Crossover(
+            f_s=fs, s_c=sc, a_rare=a_rare, upsilon_rare=math.sqrt(a_rare),
+            gamma_rare=gamma_rare, a_f=a_f, upsilon_f=math.sqrt(a_f), gamma_f=self.gamma_f,
+            log_s_at_gamma_f=log_s_f,
+            tau_ratio_at_gamma_f=math.exp(-log_s_f) if -log_s_f < 709.0 else math.inf,
+            s_max=s_max, gamma_boundary=min(gamma_rare, self.gamma_f),
+            limit="rare_events" if gamma_rare < self.gamma_f else "gamma_f",
+        )
 
     # ------------------------------------------------------------------ closed form
 
@@ -471,7 +513,24 @@ class ExtremeEventModel:
         ValueError
             For coupling ``"walk"`` (``n`` depends on ``a_s``: no closed form) or ``n <= 1``.
         """
-        return _vft_parameters(self, f_s)
+        if self.coupling != "fixed":
+            raise ValueError(
+                f"vft_parameters needs coupling 'fixed': with {self.coupling!r} n varies with "
+                "the shaking and tau has no closed form"
+            )
+        if self.n <= 1.0:
+            raise ValueError(f"vft_parameters needs n > 1 (the norming constants diverge at "
+                             f"n = 1), got n={self.n}")
+        f = None if f_s is None else self._frequency(f_s)
+        per_cycle = f is None and self.attempt == "cycle"
+        log_tau0 = 0.0 if per_cycle else self._log_tau0(f)
+        c_n, d_n = evt.norming_constants(self.n, self.parent, kind=self.norming_kind)
+        c_n, d_n = float(c_n), float(d_n)
+        A = np.exp(log_tau0 - c_n / d_n)
+        B = (self.theta_f / self.theta_el) * self.upsilon0 / d_n
+        A_out = float(A) if f_s is None else scalar_or_array(A, f_s)
+        return VFTParameters(A=A_out, B=float(B), upsilon0=self.upsilon0,
+                             time_unit="cycle" if per_cycle else "s")
 
     @classmethod
     def from_vft_parameters(
@@ -526,5 +585,5 @@ class ExtremeEventModel:
         ExtremeEventModel
             Coupling ``"fixed"``; ``vft_parameters(f_s)`` gives back ``(A, B, upsilon0)``.
         """
-        return _from_vft_parameters(cls, A, B, upsilon0, n, f_s=f_s, theta_el=theta_el,
-                                    parent=parent, gamma_f=gamma_f, g=g)
+        return cls(**vft_material(A, B, upsilon0, n, f_s=f_s, theta_el=theta_el, parent=parent),
+                   gamma_f=gamma_f, g=g)

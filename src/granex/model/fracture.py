@@ -8,7 +8,7 @@ the model calls them on its own ``x_f`` and ``n``.
 from __future__ import annotations
 
 import warnings
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -112,42 +112,38 @@ def check_asymptotic_validity(x: NDArray, n: NDArray, method: str, parent: evt.P
         )
 
 
-def log_fracture(model: Any, a: NDArray, method: str, stacklevel: int,
-                 f: NDArray | None = None) -> NDArray[np.float64]:
-    """``ln S`` per cycle of an :class:`~granex.model.ExtremeEventModel` at checked amplitudes.
+def log_fracture(x: NDArray, n: NDArray | float, plastic: NDArray, method: str,
+                 parent: evt.Parent, kind: Literal["galambos", "quantile"],
+                 stacklevel: int) -> NDArray[np.float64]:
+    """``ln S`` per cycle at reduced thresholds ``x`` (``+inf`` where elastic), by ``method``.
 
     Parameters
     ----------
-    model : ExtremeEventModel
-    a : ndarray
-        Amplitude [m], checked finite and >= 0.
+    x : ndarray
+        Reduced threshold ``x_f``, ``+inf`` at the elastic points.
+    n : ndarray or float
+        Fluctuations per cycle (>= 1), broadcast against ``x``.
+    plastic : ndarray of bool
+        Where the amplitude exceeds ``a0`` (same shape as ``x``).
     method : {"exact", "gumbel", "paper"}
         Checked.
+    parent, kind
+        As in :func:`log_s_n`.
     stacklevel : int
         Of the :class:`~granex.errors.AsymptoticValidityWarning` (see
         :func:`check_asymptotic_validity`), counted from this function's caller.
-    f : ndarray, optional
-        Frequency [Hz], used by coupling ``"rate"`` (and broadcast against ``a`` there).
 
     Returns
     -------
     ndarray
         ``-inf`` in the elastic regime, finite elsewhere.
     """
-    # Elastic points have x_f = +inf, for which every method gives ln S = -inf; n is
-    # clipped to 1 there for coupling "walk" (N = 0), which does not change that -inf.
-    if model.coupling == "rate" and f is not None:
-        a = model._broadcast(a, f)[0]
-    x = model._threshold(a)
-    n = model.n if model.coupling == "fixed" else np.maximum(model._n(a, f), 1.0)
     if method == "exact":
-        return log_s_n(x, n, method, model.parent, model.norming_kind)
-    plastic = a > model.a0
+        return log_s_n(x, n, method, parent, kind)
     if not plastic.any():
-        return np.full(a.shape, -np.inf)
-    n_plastic = np.broadcast_to(n, a.shape)[plastic]
-    out = log_s_n(x, np.where(plastic, n, 2.0), method, model.parent, model.norming_kind)
+        return np.full(plastic.shape, -np.inf)
+    n_plastic = np.broadcast_to(n, plastic.shape)[plastic]
+    out = log_s_n(x, np.where(plastic, n, 2.0), method, parent, kind)
     out = np.where(plastic, out, -np.inf)
-    check_asymptotic_validity(x[plastic], n_plastic, method, model.parent,
-                              model.norming_kind, stacklevel + 1)
+    check_asymptotic_validity(x[plastic], n_plastic, method, parent, kind, stacklevel + 1)
     return out

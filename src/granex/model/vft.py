@@ -1,26 +1,24 @@
 """The closed form of the extreme-event model.
 
-The closed form's parameters (:meth:`ExtremeEventModel.vft_parameters`) and the material behind a
-closed form (:meth:`ExtremeEventModel.from_vft_parameters`); the class methods delegate here. The
-VFT-p law fitted to the exact curve is :func:`granex.fit.effective_vft` (fit sits above the
-model).
+The norming constants' kind and the material behind a closed form
+(:meth:`ExtremeEventModel.from_vft_parameters` builds the model from it); the closed form's
+parameters are :meth:`ExtremeEventModel.vft_parameters`. The VFT-p law fitted to the exact curve
+is :func:`granex.fit.effective_vft` (fit sits above the model).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 from scipy import optimize
 
 from granex import evt
-from granex._validation import check_scalar, scalar_or_array
+from granex._validation import check_scalar
 from granex.evt.parents import check_parent
-from granex.model.results import VFTParameters
-from granex.units import G
 
-__all__ = ["norming_kind_of", "vft_parameters", "from_vft_parameters"]
+__all__ = ["norming_kind_of", "vft_material"]
 
 
 def norming_kind_of(parent: evt.Parent) -> Literal["galambos", "quantile"]:
@@ -28,37 +26,11 @@ def norming_kind_of(parent: evt.Parent) -> Literal["galambos", "quantile"]:
     return "galambos" if isinstance(parent, evt.Gaussian) else "quantile"
 
 
-def vft_parameters(model: Any, f_s: Any = None) -> VFTParameters:
-    """:meth:`granex.model.ExtremeEventModel.vft_parameters` (see there)."""
-    if model.coupling != "fixed":
-        raise ValueError(
-            f"vft_parameters needs coupling 'fixed': with {model.coupling!r} n varies with "
-            "the shaking and tau has no closed form"
-        )
-    if model.n <= 1.0:
-        raise ValueError(f"vft_parameters needs n > 1 (the norming constants diverge at "
-                         f"n = 1), got n={model.n}")
-    f = None if f_s is None else model._frequency(f_s)
-    per_cycle = f is None and model.attempt == "cycle"
-    log_tau0 = 0.0 if per_cycle else model._log_tau0(f)
-    c_n, d_n = _norming(model, model.n)
-    A = np.exp(log_tau0 - c_n / d_n)
-    B = (model.theta_f / model.theta_el) * model.upsilon0 / d_n
-    A_out = float(A) if f_s is None else scalar_or_array(A, f_s)
-    return VFTParameters(A=A_out, B=float(B), upsilon0=model.upsilon0,
-                         time_unit="cycle" if per_cycle else "s")
-
-
-def _norming(model: Any, n: float) -> tuple[float, float]:
-    c_n, d_n = evt.norming_constants(n, model.parent, kind=model.norming_kind)
-    return float(c_n), float(d_n)
-
-
-def from_vft_parameters(cls: Any, A: float, B: float, upsilon0: float, n: float | None = None,
-                        *, f_s: float | None = None, theta_el: float = 5.0e-5,
-                        parent: evt.Parent | None = None, gamma_f: float = 1.0,
-                        g: float = G) -> Any:
-    """:meth:`granex.model.ExtremeEventModel.from_vft_parameters` (see there)."""
+def vft_material(A: float, B: float, upsilon0: float, n: float | None = None, *,
+                 f_s: float | None = None, theta_el: float = 5.0e-5,
+                 parent: evt.Parent | None = None) -> dict[str, object]:
+    """The material fields (``a0``, ``theta_el``, ``theta_f``, ``n``, ``parent``, ``coupling``,
+    ``attempt``) of :meth:`granex.model.ExtremeEventModel.from_vft_parameters` (see there)."""
     A = check_scalar("A", A, positive=True)
     B = check_scalar("B", B, positive=True)
     upsilon0 = check_scalar("upsilon0", upsilon0, positive=True)
@@ -99,8 +71,8 @@ def from_vft_parameters(cls: Any, A: float, B: float, upsilon0: float, n: float 
         attempt = "cycle"
     _, d_n = evt.norming_constants(n, parent, kind=kind)
     theta_f = B * float(d_n) * theta_el / upsilon0
-    return cls(a0=upsilon0**2, theta_el=theta_el, theta_f=theta_f, n=n, parent=parent,
-               coupling="fixed", attempt=attempt, gamma_f=gamma_f, g=g)
+    return dict(a0=upsilon0**2, theta_el=theta_el, theta_f=theta_f, n=n, parent=parent,
+                coupling="fixed", attempt=attempt)
 
 
 

@@ -12,6 +12,7 @@ import xarray as xr
 from granex._validation import check_choice, check_int, check_scalar
 from granex.simulate.engine import Method, SeedLike, run_engine
 from granex.simulate.shaking import (
+    Model,
     common_attrs,
     make_plan,
     model_attrs,
@@ -25,7 +26,7 @@ from granex.simulate.shaking import (
 __all__ = ["annealing_schedule", "protocol", "tapping"]
 
 
-def tapping(model: Any, a_s: float, f_s: float, n_taps: int, *, cycles_per_tap: int = 1,
+def tapping(model: Model, a_s: float, f_s: float, n_taps: int, *, cycles_per_tap: int = 1,
             jump: float | None = None, sensor_noise: float = 0.0, seed: SeedLike = None,
             method: Method = "event", theta0: float = 0.0) -> xr.DataArray:
     """The static angle after each of ``n_taps`` taps.
@@ -143,7 +144,7 @@ def _check_schedule(schedule: object) -> list[tuple[float, float, float]]:
     return steps
 
 
-def protocol(model: Any, schedule: Sequence[tuple[float, float, float]], *,
+def protocol(model: Model, schedule: Sequence[tuple[float, float, float]], *,
              sample_rate: float | None = None, jump: float | None = None,
              sensor_noise: float = 0.0, seed: SeedLike = None, method: Method = "event",
              ou_cycles: float = 1.0, theta0: float = 0.0,

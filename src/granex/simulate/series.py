@@ -5,7 +5,6 @@
 from __future__ import annotations
 
 from collections.abc import Iterator
-from typing import Any
 
 import xarray as xr
 
@@ -13,6 +12,7 @@ from granex._validation import check_int
 from granex.simulate.engine import DEFAULT_CHUNK_SIZE, Method, SeedLike, iter_engine, run_engine
 from granex.simulate.shaking import (
     PARAMETERS_DOC,
+    Model,
     check_fits_in_memory,
     make_plan,
     theta_array,
@@ -22,7 +22,7 @@ from granex.simulate.shaking import (
 __all__ = ["iter_vibration", "vibration", "vibration_dataset"]
 
 
-def vibration(model: Any, a_s: float, f_s: float, duration: float,
+def vibration(model: Model, a_s: float, f_s: float, duration: float,
               sample_rate: float | None = None, *, jump: float | None = None,
               sensor_noise: float = 0.0, seed: SeedLike = None, method: Method = "event",
               chunk_size: int | None = None, ou_cycles: float = 1.0,
@@ -78,7 +78,7 @@ def _simulate_whole(model, a_s, f_s, duration, sample_rate, jump, sensor_noise, 
 vibration.__doc__ = vibration.__doc__.replace("{params}", PARAMETERS_DOC)
 
 
-def vibration_dataset(model: Any, a_s: float, f_s: float, duration: float,
+def vibration_dataset(model: Model, a_s: float, f_s: float, duration: float,
                       sample_rate: float | None = None, *, jump: float | None = None,
                       sensor_noise: float = 0.0, seed: SeedLike = None,
                       method: Method = "event", chunk_size: int | None = None,
@@ -112,7 +112,7 @@ def vibration_dataset(model: Any, a_s: float, f_s: float, duration: float,
     )
 
 
-def iter_vibration(model: Any, a_s: float, f_s: float, duration: float,
+def iter_vibration(model: Model, a_s: float, f_s: float, duration: float,
                    sample_rate: float | None = None, *, jump: float | None = None,
                    sensor_noise: float = 0.0, seed: SeedLike = None, method: Method = "event",
                    chunk_size: int = DEFAULT_CHUNK_SIZE, ou_cycles: float = 1.0,

@@ -8,7 +8,7 @@ import dataclasses
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import pandas as pd
@@ -20,10 +20,25 @@ from granex._validation import check_choice, check_int, check_scalar
 from granex.errors import FluidRegimeWarning
 from granex.simulate.engine import METHODS, Engine, Method, SeedLike
 
-__all__ = ["shaking_engine"]
+__all__ = ["Model", "shaking_engine"]
 # The other functions here (shaking_parameters, make_plan, SeriesPlan, seed_sequence, seed_attrs,
 # model_attrs, common_attrs, time_axis, theta_array, check_fits_in_memory, PARAMETERS_DOC)
 # are shared by the modules of this package only.
+
+
+class Model(Protocol):
+    """What the simulator reads of a model; :class:`granex.model.ExtremeEventModel` is one
+    (simulate sits below the model in the core, so it names the methods, not the class)."""
+
+    theta_f: float
+
+    def regime(self, a_s: float, f_s: float) -> object: ...
+    def sigma(self, a_s: float) -> object: ...
+    def threshold(self, a_s: float) -> object: ...
+    def tau0(self, f_s: float | None = None) -> object: ...
+    def n_fluctuations(self, a_s: float, f_s: float | None = None) -> object: ...
+    def log_fracture_probability(self, a_s: float, method: str = "exact",
+                                 f_s: float | None = None) -> object: ...
 
 
 def seed_sequence(seed: SeedLike) -> np.random.SeedSequence:
@@ -59,7 +74,7 @@ def _attr_value(value: Any) -> Any:
     return None
 
 
-def model_attrs(model: Any) -> dict[str, Any]:
+def model_attrs(model: Model) -> dict[str, Any]:
     attrs: dict[str, Any] = {"model": type(model).__name__}
     if not dataclasses.is_dataclass(model):
         return attrs
@@ -89,7 +104,7 @@ def _n_samples(duration: float, sample_rate: float) -> int:
     return int(n)
 
 
-def shaking_parameters(model: Any, a_s: object, f_s: object, *, sample_interval: float | None,
+def shaking_parameters(model: Model, a_s: object, f_s: object, *, sample_interval: float | None,
                        jump: float | None, sensor_noise: float, method: str, ou_cycles: float,
                        fluctuating: bool = True,
                        stacklevel: int = 3) -> tuple[Engine, dict[str, Any]]:
@@ -165,7 +180,7 @@ def shaking_parameters(model: Any, a_s: object, f_s: object, *, sample_interval:
     return engine, attrs
 
 
-def shaking_engine(model: Any, a_s: float, f_s: float, sample_rate: float | None = None, *,
+def shaking_engine(model: Model, a_s: float, f_s: float, sample_rate: float | None = None, *,
                    jump: float | None = None, sensor_noise: float = 0.0,
                    method: Method = "event", ou_cycles: float = 1.0) -> Engine:
     """The plain-number :class:`Engine` that :func:`vibration` runs for these parameters.

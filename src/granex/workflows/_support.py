@@ -20,6 +20,7 @@ from scipy.optimize import brentq
 import granex
 from granex import laws, units
 from granex.errors import GranexWarning
+from granex.model import ExtremeEventModel
 
 __all__ = ["NoBar", "progress_bar", "quiet", "close_all", "ln_tau_of", "upsilon_for_tau",
            "rare_event_range", "clip_tau_axis", "default_output_dir", "replaced_note",
@@ -71,7 +72,7 @@ def ln_tau_of(law: str, upsilon: np.ndarray, params: Mapping[str, float]) -> np.
     return np.asarray(laws.get_law(law)(upsilon, **dict(params)), dtype=float)
 
 
-def upsilon_for_tau(m: Any, tau: float, f_s: float) -> float:
+def upsilon_for_tau(m: ExtremeEventModel, tau: float, f_s: float) -> float:
     """The Upsilon [m^1/2] where the model's exact tau_x at f_s equals ``tau`` [s].
 
     ``log_tau`` is monotone in Upsilon, so a bracketing root finder between just above
@@ -90,7 +91,7 @@ def upsilon_for_tau(m: Any, tau: float, f_s: float) -> float:
     return brentq(h, lo, hi, xtol=1e-14, rtol=1e-12)
 
 
-def rare_event_range(m: Any, f_s: float) -> tuple[float, float]:
+def rare_event_range(m: ExtremeEventModel, f_s: float) -> tuple[float, float]:
     """Upsilon from 1.5 Upsilon0 up to where the fracture probability per cycle reaches 0.1."""
     tau0 = float(m.tau0(f_s))
     return 1.5 * math.sqrt(m.a0), upsilon_for_tau(m, tau0 / 0.1, f_s) * (1 - 1e-9)

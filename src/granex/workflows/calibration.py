@@ -28,6 +28,7 @@ import numpy as np
 
 from granex import instrument
 from granex.analysis import PAPER_C, REFERENCE_FREQUENCY
+from granex.model import ExtremeEventModel
 from granex.workflows._support import quiet
 
 __all__ = ["OSCILLATOR", "SCAN", "instrument_calibration"]
@@ -43,7 +44,7 @@ SCAN: dict[str, Any] = {"drive_frequency": 0.05, "torque_amplitude": 2e-5, "dura
                         "a_s": (3.4e-7, 8.6e-7), "n_amplitudes": 8}
 
 
-def instrument_calibration(m: Any, f_s: float, seed: Any, quick: bool = False
+def instrument_calibration(m: ExtremeEventModel, f_s: float, seed: Any, quick: bool = False
                            ) -> dict[str, Any]:
     """Measure C on the simulated material (a JSON-ready record; ``C`` in mrad^-2 s).
 

@@ -8,6 +8,7 @@ import numpy as np
 import xarray as xr
 
 from granex import plots
+from granex.model import ExtremeEventModel
 from granex.workflows._support import ln_tau_of
 
 __all__ = ["FIGURES", "CAPTIONS", "figures"]
@@ -18,8 +19,8 @@ FIGURES: tuple[str, ...] = ("fig1a_series", "spectrum_example", "structure_facto
                             "fracture_probability", "collapse_upsilon", "collapse_gamma")
 
 
-def figures(summary: dict[str, Any], curves: dict[str, Any], synth: dict[str, Any], m: Any,
-             fig1a: xr.DataArray) -> dict[str, Any]:
+def figures(summary: dict[str, Any], curves: dict[str, Any], synth: dict[str, Any],
+            m: ExtremeEventModel, fig1a: xr.DataArray) -> dict[str, Any]:
     figs: dict[str, Any] = {}
     fig, ax = plots.plot_series(fig1a, events=fig1a.attrs.get("fracture_time"))
     ax.set_title(f"Synthetic θ(t): a_s = {fig1a.attrs['a_s'] * 1e6:.3g} µm, "

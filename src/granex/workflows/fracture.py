@@ -7,12 +7,14 @@ from typing import Any
 
 import numpy as np
 
+from granex.model import ExtremeEventModel
 from granex.workflows._support import quiet
 
 __all__ = ["fracture_side"]
 
 
-def fracture_side(m: Any, f_s: float, n_grid: int = 300) -> tuple[dict[str, Any], dict]:
+def fracture_side(m: ExtremeEventModel, f_s: float, n_grid: int = 300
+                  ) -> tuple[dict[str, Any], dict]:
     """Exact vs Gumbel vs exponential-tail fracture probability per cycle."""
     y0 = math.sqrt(m.a0)
     u = np.linspace(1.5 * y0, 2.0e-3, n_grid)

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from granex import fit, io, laws, plots, units
+from granex.model import ExtremeEventModel
 from granex.workflows._support import clip_tau_axis, quiet, rare_event_range, replaced_note
 from granex.workflows.records import material_record
 
@@ -24,7 +25,7 @@ __all__ = ["DEFAULT_FREQUENCIES", "model_curves", "write_model", "model_text"]
 DEFAULT_FREQUENCIES: tuple[float, ...] = (30.0, 60.0, 113.0)
 
 
-def model_curves(m: Any, frequencies: Sequence[float],
+def model_curves(m: ExtremeEventModel, frequencies: Sequence[float],
                  upsilon_range: tuple[float, float] | None = None, points: int = 200):
     """tau_x(Upsilon) by method for ``granex model``: (record, table, figures).
 
@@ -107,7 +108,7 @@ def model_curves(m: Any, frequencies: Sequence[float],
     return record, cols, figures
 
 
-def _check_frequencies(m: Any, frequencies: Sequence[float]) -> None:
+def _check_frequencies(m: ExtremeEventModel, frequencies: Sequence[float]) -> None:
     """Refuse a frequency at which the model has no extreme-event regime to draw.
 
     The curves run up to Gamma = gamma_f, reached at a_s = gamma_f g / omega^2: that amplitude
@@ -129,7 +130,7 @@ def _check_frequencies(m: Any, frequencies: Sequence[float]) -> None:
                 f"regime to draw: give frequencies below {f_max:.4g} Hz (and above 1e-100 Hz)")
 
 
-def _log_tau(m: Any, a_s: np.ndarray, f_s: float, method: str,
+def _log_tau(m: ExtremeEventModel, a_s: np.ndarray, f_s: float, method: str,
              exact: np.ndarray | None) -> tuple[np.ndarray, list[str]]:
     """ln tau_x [ln s] by ``method``, and the warnings; asymptotic forms where they exist.
 
@@ -155,7 +156,7 @@ def _log_tau(m: Any, a_s: np.ndarray, f_s: float, method: str,
     return out, warn
 
 
-def _paper_form(m: Any, f_s: float) -> dict[str, Any]:
+def _paper_form(m: ExtremeEventModel, f_s: float) -> dict[str, Any]:
     """The closed-form (A [s], B, Upsilon0 [m^1/2]) at f_s; None for the walk coupling.
 
     With ``coupling = "walk"`` the number of fluctuations per cycle varies with the amplitude
@@ -168,7 +169,7 @@ def _paper_form(m: Any, f_s: float) -> dict[str, Any]:
     return {"A": float(A), "B": float(B), "upsilon0": float(ups0)}
 
 
-def write_model(m: Any, out: str | os.PathLike,
+def write_model(m: ExtremeEventModel, out: str | os.PathLike,
                 frequencies: Sequence[float] | None = None,
                 upsilon_range: tuple[float, float] | None = None,
                 points: int = 200, *, force: bool = False) -> dict[str, Any]:

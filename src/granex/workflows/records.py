@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
+from granex.model import ExtremeEventModel
 from granex.workflows._support import ln_tau_of
 
 __all__ = ["fit_record", "joint_distance", "comparison_record", "ranked_fit_records",
@@ -221,7 +222,7 @@ def analysis_record(summary: Any, input_units: str | None = None) -> dict[str, A
     }
 
 
-def material_record(m: Any) -> dict[str, Any]:
+def material_record(m: ExtremeEventModel) -> dict[str, Any]:
     """An ExtremeEventModel's parameters as a JSON-ready dict (parent shape as ``parent_*``)."""
     rec = {"a0": m.a0, "theta_el": m.theta_el, "theta_f": m.theta_f, "n": m.n,
            "parent": m.parent.name}

@@ -25,6 +25,7 @@ import xarray as xr
 
 from granex import analysis, fit, simulate, units
 from granex.errors import FitError
+from granex.model import ExtremeEventModel
 from granex.workflows._support import quiet, upsilon_for_tau
 from granex.workflows.paper import LAW_NAMES
 from granex.workflows.plan import Plan
@@ -33,7 +34,7 @@ from granex.workflows.records import collapse_truth_record, ranked_fit_records
 __all__ = ["synthetic_grid", "series_plan", "analyse_series", "synthetic_experiment"]
 
 
-def synthetic_grid(m: Any, pl: Plan) -> list[tuple[float, float]]:
+def synthetic_grid(m: ExtremeEventModel, pl: Plan) -> list[tuple[float, float]]:
     """(f_s, a_s) of the series: common Upsilon values, log-spaced in tau at law_frequency."""
     u_hi = upsilon_for_tau(m, pl.tau_range[0], pl.law_frequency)
     u_lo = upsilon_for_tau(m, pl.tau_range[1], pl.law_frequency)
@@ -50,7 +51,8 @@ def synthetic_grid(m: Any, pl: Plan) -> list[tuple[float, float]]:
     return grid
 
 
-def series_plan(m: Any, a_s: float, f_s: float, pl: Plan) -> tuple[float, float, float]:
+def series_plan(m: ExtremeEventModel, a_s: float, f_s: float, pl: Plan
+                ) -> tuple[float, float, float]:
     """(tau_plan, duration, sample_rate) of one series."""
     tau = float(m.tau(a_s, f_s))
     cycles_per_sample = max(1, int(math.floor(tau * f_s / pl.samples_per_tau)))
@@ -99,7 +101,7 @@ def analyse_series(theta: xr.DataArray, calibration: float | None = None) -> dic
     }
 
 
-def synthetic_experiment(m: Any, pl: Plan, seed: int, bar: Any,
+def synthetic_experiment(m: ExtremeEventModel, pl: Plan, seed: int, bar: Any,
                          calibration: float | None = None,
                          calibration_rel_err: float = 0.0) -> dict[str, Any]:
     """Simulate and analyse every series of the plan; fit the laws and the collapse.
