@@ -8,6 +8,7 @@
   runner-up fits at least as well and loses on its parameter count alone);
 - :func:`discrimination`: how far the range must extend before two laws can be told apart;
 - :func:`collapse`: tau = f_s^-kappa g(a_s^lambda omega_s^mu), the control-parameter test;
+- :func:`collapse_exponent`: PRE 64's test, the n that collapses tau on Gamma^n/(2 pi f_s);
 - :func:`fit_model`: the exact extreme-event model, identifiable combinations and material;
 - :func:`fit_compaction`, :func:`compare_compaction`, :func:`compaction_discrimination`: the
   compaction laws rho(t) (``kww``, ``knight_log``) fitted in rho, ranked, and how long one must
@@ -21,6 +22,7 @@ does not converge raises :class:`granex.errors.FitError`.
 
 from granex.fit._bootstrap import BootstrapResult, bootstrap
 from granex.fit._collapse import CollapseResult, collapse
+from granex.fit._collapse_exponent import PRE64_EXPONENT_RANGE, CollapseExponent, collapse_exponent
 from granex.fit._compaction import (
     CompactionFit,
     compaction_discrimination,
@@ -44,8 +46,10 @@ from granex.fit._result import FitResult
 
 __all__ = [
     "DECISIVE",
+    "PRE64_EXPONENT_RANGE",
     "WEAK",
     "BootstrapResult",
+    "CollapseExponent",
     "CollapseResult",
     "CompactionFit",
     "Comparison",
@@ -55,6 +59,7 @@ __all__ = [
     "ModelFit",
     "bootstrap",
     "collapse",
+    "collapse_exponent",
     "compaction_discrimination",
     "compare_compaction",
     "compare_laws",
