@@ -8,6 +8,7 @@
   runner-up fits at least as well and loses on its parameter count alone);
 - :func:`discrimination`: how far the range must extend before two laws can be told apart;
 - :func:`collapse`: tau = f_s^-kappa g(a_s^lambda omega_s^mu), the control-parameter test;
+- :func:`collapse_exponent`: PRE 64's test, the n that collapses tau on Gamma^n/(2 pi f_s);
 - :func:`fit_model`: the exact extreme-event model, identifiable combinations and material;
   :func:`effective_vft`: the VFT-p law a model's own exact curve looks like;
 - :func:`fit_compaction`, :func:`compare_compaction`, :func:`compaction_discrimination`: the
@@ -22,6 +23,7 @@ does not converge raises :class:`granex.errors.FitError`.
 
 from granex.fit._bootstrap import BootstrapResult, bootstrap
 from granex.fit._collapse import CollapseResult, collapse
+from granex.fit._collapse_exponent import PRE64_EXPONENT_RANGE, CollapseExponent, collapse_exponent
 from granex.fit._compaction import (
     CompactionFit,
     compaction_discrimination,
@@ -45,8 +47,10 @@ from granex.fit._result import FitResult
 
 __all__ = [
     "DECISIVE",
+    "PRE64_EXPONENT_RANGE",
     "WEAK",
     "BootstrapResult",
+    "CollapseExponent",
     "CollapseResult",
     "CompactionFit",
     "Comparison",
@@ -56,6 +60,7 @@ __all__ = [
     "ModelFit",
     "bootstrap",
     "collapse",
+    "collapse_exponent",
     "compaction_discrimination",
     "compare_compaction",
     "compare_laws",
