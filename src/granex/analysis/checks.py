@@ -8,8 +8,10 @@ The checks
 ----------
 - D <= 0 from the structure factor (``D_nonpositive``).
 - D from the structure factor and D from the spectrum (``pi^2 K``, K the 1/f^2 amplitude)
-  differ by more than 3 combined standard errors (``D_mismatch``); the spectrum's share of
-  the error is its spectral part only (both see the same jumps).
+  differ by more than 3 standard errors of their difference (``D_mismatch``): each carries
+  its whole error, and the share both see, the realised jumps' (relative variance
+  ``1/N_eff``, correlated between the two), is taken out of the difference's:
+  ``sigma^2 = s_D^2 + s_spec^2 - 2 D D_spec / N_eff``.
 - The free slope alpha lies more than 3 standard errors from 2 (``alpha``).
 - Fewer than :data:`MIN_BAND_POINTS` ordinates in the band (``band_points``).
 - The band reaches above a quarter of the resonance, or its narrowest form still departs
@@ -46,6 +48,7 @@ def cross_checks(
     D_stderr: float,
     D_spectrum: float,
     D_spectrum_stderr: float,
+    shared_relative_variance: float = 0.0,
     alpha: float,
     alpha_stderr: float,
     band: tuple[float, float],
@@ -69,7 +72,8 @@ def cross_checks(
             "or a line or the ring-down dominates); use a longer record or give lag_range",
         ))
     else:
-        sig = math.hypot(D_stderr, D_spectrum_stderr)
+        shared = 2.0 * D * D_spectrum * max(shared_relative_variance, 0.0)
+        sig = math.sqrt(max(D_stderr**2 + D_spectrum_stderr**2 - shared, 0.0))
         if sig > 0 and abs(D - D_spectrum) > 3.0 * sig:
             out.append(warning(
                 "D_mismatch",

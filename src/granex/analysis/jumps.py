@@ -60,6 +60,8 @@ def position_variance(
     *,
     detrend: str = "linear",
     n_positions: int = 32,
+    segment_valid: NDArray[np.bool_] | None = None,
+    n_samples: int | None = None,
 ) -> float:
     """Relative variance of a jump's weight in a segment-averaged spectral estimate.
 
@@ -85,6 +87,15 @@ def position_variance(
     detrend : {"linear", "constant", "none"}
     n_positions : int
         Places of the jump sampled over one segment step.
+    segment_valid : ndarray of bool, shape (n_segments,), optional
+        The record's segments (starts ``0, step, 2 step, ...``) and which entered the average
+        (False: skipped for a gap). Given, ``t0`` runs over the whole record of
+        ``n_samples`` samples: its end segments (covered once, not twice) and its skipped
+        ones count (a 15-segment Hann record has v = 0.12, not the interior's 1/18).
+        Without it, ``t0`` runs over one step of the interior.
+    n_samples : int, optional
+        The record's length [samples] with ``segment_valid`` (default: as far as its
+        segments reach); samples past the last segment hold no segment (weight 0).
     """
     step = int(step)
     k = None if bins is None else np.asarray(bins, dtype=np.int64) + 1
@@ -92,34 +103,59 @@ def position_variance(
         raise ValueError("window must be an array of the taper (nperseg,)")
     h = np.asarray(window, dtype=np.float64)
     n = h.size
+    scale = 1
     if k is not None and n > 2048 and n % 2048 == 0 and step % (n // 2048) == 0:
         # the same geometry on 2048-sample segments (taper resampled)
         r = n // 2048
         h = h[::r]
-        n, step = h.size, step // r
+        n, step, scale = h.size, step // r, r
+    per_step = int(np.ceil(n / step))
     if bins is None:
-        g = np.zeros(step)
-        for start in range(0, n, step):
-            part = h[start : start + step] ** 2
-            g[: part.size] += part
-        return float(np.var(g) / np.mean(g) ** 2)
+        # far above the lowest bins a segment passes a step at u with the weight h(u)^2
+        u = ((np.arange(n_positions * per_step) + 0.5) * step / n_positions).astype(np.int64)
+        inside = u < n
+        profile = np.where(inside, h[np.minimum(u, n - 1)] ** 2, 0.0)
+        return _over_record(profile, n_positions, step, n, segment_valid, n_samples, scale)
     a = np.asarray(weights, dtype=np.float64)
     top = max(1, n // 4)
     kk = np.minimum(k, top)
     a = a * (kk / k) ** 2  # far above the lowest bins a step's periodogram goes as 1/k^2
     k = kk
-    t0 = (np.arange(n_positions) + 0.5) * step / n_positions
-    places = (t0[:, None] + step * np.arange(int(np.ceil(n / step)))[None, :]).ravel()
-    places = places[places < n]
-    owner = np.repeat(np.arange(n_positions), int(np.ceil(n / step)))[: places.size]
-    w = np.zeros(n_positions)
+    # one segment's weight of a step at each place u across it (n_positions per step)
+    places = (np.arange(n_positions * per_step) + 0.5) * step / n_positions
+    profile = np.zeros(places.size)
     t = np.arange(n)
     for i in range(0, places.size, 16):
-        seg = (t[None, :] >= places[i : i + 16, None]).astype(np.float64)
+        chunk = places[i : i + 16]
+        seg = (t[None, :] >= chunk[:, None]).astype(np.float64)
         if detrend in ("linear", "constant"):
             seg = scipy.signal.detrend(seg, axis=-1, type=detrend)
         spec = np.fft.rfft(seg * h, axis=-1)[:, k]
-        np.add.at(w, owner[i : i + 16], (np.abs(spec) ** 2) @ a)
+        profile[i : i + chunk.size] = np.where(chunk < n, (np.abs(spec) ** 2) @ a, 0.0)
+    return _over_record(profile, n_positions, step, n, segment_valid, n_samples, scale)
+
+
+def _over_record(profile: NDArray[np.float64], n_positions: int, step: int, n: int,
+                 segment_valid: NDArray[np.bool_] | None, n_samples: int | None,
+                 scale: int) -> float:
+    """Var(w) / E[w]^2 of a step's total weight ``w(t0)``: the sum over the segments that
+    hold t0 of one segment's ``profile`` (sampled ``n_positions`` times per step), t0 over
+    one interior step (``segment_valid`` None) or over the whole record."""
+    per_step = profile.size // n_positions
+    if segment_valid is None:
+        w = profile.reshape(per_step, n_positions).sum(axis=0)
+        return float(np.var(w) / np.mean(w) ** 2)
+    valid = np.asarray(segment_valid, dtype=bool)
+    k = valid.size
+    length = (k - 1 + per_step) * n_positions
+    w = np.zeros(length)
+    for s in np.flatnonzero(valid):
+        w[s * n_positions : s * n_positions + profile.size] += profile
+    if n_samples is not None:
+        # samples past the last segment: in no segment (scale: the resampled geometry)
+        covered = ((k - 1) * step + n) * scale
+        extra = max(int(n_samples) - covered, 0) * n_positions / (step * scale)
+        w = np.concatenate([w, np.zeros(int(round(extra)))])
     return float(np.var(w) / np.mean(w) ** 2)
 
 

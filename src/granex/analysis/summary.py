@@ -76,6 +76,15 @@ def _blind_nperseg(x: NDArray[np.float64]) -> int:
     return seg
 
 
+def _segments_used(x: NDArray[np.float64], spectrum: Any) -> NDArray[np.bool_]:
+    """Which of the record's segments (starts 0, step, 2 step, ...) the spectrum averaged:
+    those without NaN (:func:`~granex.analysis.spectrum.power_spectrum`, ``gaps="skip"``)."""
+    seg = spectrum.nperseg
+    starts = np.arange(0, x.size - seg + 1, seg - spectrum.noverlap)
+    bad = np.concatenate(([0], np.cumsum(np.isnan(x))))
+    return (bad[starts + seg] - bad[starts]) == 0
+
+
 def _calibration(theta: Any, C: float | None, C_units: str, calibration: str, at: float):
     """(C, C_units, source) of :func:`summarize`."""
     check_choice("calibration", calibration, ("auto", "jump", "paper"))
@@ -175,8 +184,9 @@ def summarize(
     7. Jump statistics from increments past the ring-down (:mod:`granex.analysis.jumps`):
        the finite-jump term ``(1 + v)/N_eff`` is added to the level's relative variance (v
        from the jumps' random places in the tapered segments,
-       :func:`~granex.analysis.jumps.position_variance`), and D's error is at least
-       ``D / sqrt(N_eff)``.
+       :func:`~granex.analysis.jumps.position_variance`, over the record: its end
+       segments and skipped ones count), and D's error is at least ``D / sqrt(N_eff)``.
+       D from the spectrum, ``pi^2 K2``, carries K2's whole error.
     8. Cross-checks (:mod:`granex.analysis.checks`): each failed one is an AnalysisWarning,
        emitted (``warn=True``) and returned in ``summary.warnings``.
 
@@ -321,7 +331,8 @@ def summarize(
     taper = scipy.signal.get_window(spectrum.window, spectrum.nperseg) if isinstance(
         spectrum.window, str | tuple) else np.ones(spectrum.nperseg)
     v_pos = position_variance(taper, spectrum.nperseg - spectrum.noverlap, walk.bins,
-                              walk.weights, detrend=spectrum.detrend)
+                              walk.weights, detrend=spectrum.detrend,
+                              segment_valid=_segments_used(x, spectrum), n_samples=x.size)
     var_ln = var_spec + rel_jump * (1.0 + v_pos)
     log_level = log_k2 - 2.0 * np.log(f_ref)
     with np.errstate(over="ignore", under="ignore"):
@@ -344,11 +355,13 @@ def summarize(
         floor = diffusion.D * float(np.sqrt(rel_jump))
         if floor > diffusion.stderr:
             diffusion = dataclasses.replace(diffusion, stderr=floor)
+    # D from the spectrum is pi^2 K2: K2's whole error (spectral and finite-jump) is its own
     d_spec = float(np.pi**2 * k2)
-    d_spec_err = d_spec * float(np.sqrt(var_spec))
+    d_spec_err = d_spec * float(np.sqrt(var_ln))
     found += cross_checks(
         D=diffusion.D, D_stderr=diffusion.stderr, D_spectrum=d_spec,
-        D_spectrum_stderr=d_spec_err, alpha=fit.alpha, alpha_stderr=fit.alpha_stderr,
+        D_spectrum_stderr=d_spec_err, shared_relative_variance=rel_jump,
+        alpha=fit.alpha, alpha_stderr=fit.alpha_stderr,
         band=fband, band_points=n_band, band_limit=limit, slope_band=fit.band,
         resonance=None if resonance is None else resonance.frequency,
         n_jumps=jumps.n_jumps, curvature_z=diffusion.curvature_z,
