@@ -146,7 +146,6 @@ def test_the_graph_is_read():
     assert set(RANK) >= {_layer(m) for m in MODULES}, "a new subpackage needs a rank in RANK"
 
 
-@pytest.mark.xfail(strict=True, reason="issue 24: model<->fit, instrument, workflows circles")
 def test_no_import_cycles():
     cycles = _cycles(_graph())
     assert not cycles, "import circles (type-only ones count):\n" + "\n".join(

@@ -7,18 +7,16 @@ of :mod:`granex.instrument.langevin`.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-if TYPE_CHECKING:  # pragma: no cover
-    from granex.instrument.oscillator import TorsionOscillator
+from granex.instrument.statespace import Oscillator
 
 __all__ = ["draw_jumps"]
 
 
-def draw_jumps(osc: TorsionOscillator, t_start: float, t_end: float,
+def draw_jumps(osc: Oscillator, t_start: float, t_end: float,
                rng_t: np.random.Generator, rng_j: np.random.Generator
                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Jump times in (t_start, t_end) [s] and sizes [rad]."""

@@ -46,8 +46,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 import pandas as pd
@@ -59,6 +58,9 @@ from granex import __version__
 from granex._validation import check_choice, check_int, check_scalar
 from granex.instrument._jumps import draw_jumps
 from granex.instrument.statespace import (
+    DRIVE_STARTS,
+    Drive,
+    Oscillator,
     StateSpace,
     _arma,
     _homogeneous,
@@ -71,9 +73,6 @@ from granex.instrument.statespace import (
     state_space,
 )
 
-if TYPE_CHECKING:  # pragma: no cover
-    from granex.instrument.oscillator import TorsionOscillator
-
 __all__ = [
     "DRIVE_STARTS",
     "METHODS",
@@ -85,8 +84,6 @@ __all__ = [
     "state_space",
 ]
 
-DriveStart = Literal["steady", "switch-on"]
-DRIVE_STARTS: tuple[str, ...] = ("steady", "switch-on")
 Method = Literal["arma", "state"]
 METHODS: tuple[str, ...] = ("arma", "state")
 DEFAULT_CHUNK_SIZE = 2**20
@@ -94,35 +91,6 @@ DEFAULT_CHUNK_SIZE = 2**20
 # unless that is more than _MAX_PREHISTORY_JUMPS jumps.
 _PREHISTORY = 30.0
 _MAX_PREHISTORY_JUMPS = 1e6
-
-
-@dataclass(frozen=True)
-class Drive:
-    """A sinusoidal torque ``M(t) = amplitude cos(2 pi frequency t + phase)``.
-
-    Parameters
-    ----------
-    amplitude : float
-        ``M0`` [N m], >= 0.
-    frequency : float
-        ``f_p`` [Hz], > 0.
-    phase : float
-        [rad].
-    start : {"steady", "switch-on"}
-        "steady": on since ever (steady response from t = 0); "switch-on": switched on at t = 0
-        with the oscillator at rest relative to it (the ring-up transient is included).
-    """
-
-    amplitude: float
-    frequency: float
-    phase: float = 0.0
-    start: DriveStart = "steady"
-
-    def __post_init__(self) -> None:
-        check_scalar("drive.amplitude", self.amplitude, minimum=0.0)
-        check_scalar("drive.frequency", self.frequency, positive=True)
-        check_scalar("drive.phase", self.phase)
-        check_choice("drive.start", self.start, DRIVE_STARTS)
 
 
 def _as_drive(drive: Any) -> Drive | None:
@@ -161,7 +129,7 @@ def _lines(lines: Any) -> list[tuple[float, float]]:
     return out
 
 
-def simulate(osc: TorsionOscillator, duration: float, sample_rate: float, *,
+def simulate(osc: Oscillator, duration: float, sample_rate: float, *,
              temperature: float = 0.0, drive: Any = None, seed: Any = None,
              release_angle: float = 0.0, lines: Any = None, sensor_noise: float = 0.0,
              adc_step: float = 0.0, method: Method = "arma",

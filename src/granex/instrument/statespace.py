@@ -33,20 +33,74 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Any, Literal, Protocol
 
 import numpy as np
 import scipy.linalg
 import scipy.signal
 from numpy.typing import NDArray
 
-from granex._validation import check_scalar
+from granex._validation import check_choice, check_scalar
 
-if TYPE_CHECKING:  # pragma: no cover
-    from granex.instrument.langevin import Drive
-    from granex.instrument.oscillator import TorsionOscillator
+__all__ = ["DRIVE_STARTS", "Drive", "Oscillator", "StateSpace", "arma_coefficients",
+           "discretize", "state_space"]
 
-__all__ = ["StateSpace", "arma_coefficients", "discretize", "state_space"]
+DriveStart = Literal["steady", "switch-on"]
+DRIVE_STARTS: tuple[str, ...] = ("steady", "switch-on")
+
+
+class Oscillator(Protocol):
+    """What the time-domain code reads of a :class:`~granex.instrument.TorsionOscillator`, whose
+    ``simulate`` delegates to :mod:`granex.instrument.langevin`: the instrument's shared types
+    (this protocol, :class:`Drive`, :class:`StateSpace`) live here, below both."""
+
+    inertia: float
+    stiffness: float
+    damping: float
+    medium: str
+    medium_stiffness: float
+    medium_tau: float
+    medium_viscosity: float
+    jump: float
+    jump_time: float
+    jump_attempt: float
+    delta: float
+    natural_frequency: float
+    jump_temperature: float
+    jumps_on: bool
+
+    def susceptibility(self, f: float) -> complex: ...
+    def stationary_variance(self, temperature: float) -> float: ...
+    def loss_peak(self) -> Any: ...
+
+
+@dataclass(frozen=True)
+class Drive:
+    """A sinusoidal torque ``M(t) = amplitude cos(2 pi frequency t + phase)``.
+
+    Parameters
+    ----------
+    amplitude : float
+        ``M0`` [N m], >= 0.
+    frequency : float
+        ``f_p`` [Hz], > 0.
+    phase : float
+        [rad].
+    start : {"steady", "switch-on"}
+        "steady": on since ever (steady response from t = 0); "switch-on": switched on at t = 0
+        with the oscillator at rest relative to it (the ring-up transient is included).
+    """
+
+    amplitude: float
+    frequency: float
+    phase: float = 0.0
+    start: DriveStart = "steady"
+
+    def __post_init__(self) -> None:
+        check_scalar("drive.amplitude", self.amplitude, minimum=0.0)
+        check_scalar("drive.frequency", self.frequency, positive=True)
+        check_scalar("drive.phase", self.phase)
+        check_choice("drive.start", self.start, DRIVE_STARTS)
 
 # Beyond this |lambda| dt the Van Loan exponential would overflow; P - Phi P Phi^T is exact then.
 _VAN_LOAN_LIMIT = 20.0
@@ -89,7 +143,7 @@ class StateSpace:
         return 0.5 * (P + P.T)
 
 
-def state_space(osc: TorsionOscillator, *, thermal: bool = True) -> StateSpace:
+def state_space(osc: Oscillator, *, thermal: bool = True) -> StateSpace:
     """The state-space form of ``osc``.
 
     ``thermal=True``: the system whose noise is thermal (a frozen medium, ``tau = inf``, is the
