@@ -21,7 +21,7 @@ from click.testing import CliRunner
 
 from granex import cli
 
-SRC = str(Path(__file__).resolve().parents[1] / "src")
+SRC = str(Path(__file__).resolve().parents[2] / "src")
 
 
 def _run(*args: str):
