@@ -29,6 +29,9 @@ def test_batches_tile_the_grid_exactly_once(shape, size):
         assert chunks == shape and n_batches(shape, chunks) == 1
 
 
+GROUP = "grid-0123456789abcdef.zarr"
+
+
 def _store(tmp_path):
     """A minimal valid store, built with the store's own writers."""
     store = Store(tmp_path / "st")
@@ -36,11 +39,11 @@ def _store(tmp_path):
     spec = {"kind": "model", "axes": {"a_s": [1e-7, 2e-7]}, "fixed": {"f_s": 113.0},
             "replicates": 1, "root_seed": 0}
     schema = [["log_tau", "<f8", []], ["regime", "<U0", []]]
-    store.create_group("grid-0.zarr", spec, (1, 1), schema, "0.1.0")
+    store.create_group(GROUP, spec, (1, 1), schema, "0.1.0")
     manifest = {"format": "granex-sweep-3", "granex_version": "0.1.0", "sweep": spec,
-                "group": {"name": "grid-0.zarr", "chunks": [1, 1], "schema": schema,
+                "group": {"name": GROUP, "chunks": [1, 1], "schema": schema,
                           "batch_size": 1}, "previous": []}
-    store.write_manifest(manifest)
+    store.manifest_path.write_text(json.dumps(manifest))
     return store, manifest
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import hashlib
 import math
 import os
@@ -23,9 +24,10 @@ from granex.sweep._batch import (
 )
 from granex.sweep._cluster import cluster_from_config
 from granex.sweep._loop import BatchOutcome, run_batches
+from granex.sweep._manifest import Grid, Manifest, group_name
 from granex.sweep._reuse import source_map
 from granex.sweep._spec import Sweep, canonical_json
-from granex.sweep._store import STORE_FORMAT, STRING_VARIABLES, Store, batch_chunks
+from granex.sweep._store import STRING_VARIABLES, Store, batch_chunks
 from granex.sweep.points import get_point_kind
 
 __all__ = ["CHUNK_SECONDS", "DEFAULT_TARGET_SECONDS", "MAX_BATCH", "MIN_BATCHES",
@@ -295,6 +297,12 @@ def _probe(client, plan: BatchPlan, total: int, sweep: Sweep):
     return report
 
 
+def _stored_codes(store: Store, manifest: Manifest) -> list[tuple[Grid, np.ndarray]]:
+    """Each grid of the store whose group exists, with its status codes."""
+    return [(g, store.read_status(g.name)) for g in manifest.grids
+            if (store.group_path(g.name) / "zarr.json").is_file()]
+
+
 def _already_complete(store: Store, spec, version: str, retry_failed: bool, total: int
                       ) -> int | None:
     """The batch size of a store that already holds every point of this sweep, else None."""
@@ -302,16 +310,16 @@ def _already_complete(store: Store, spec, version: str, retry_failed: bool, tota
         return None
     with store.lock():
         manifest = store.read_manifest()
-        group = manifest["group"]
-        store.clean_temporaries([group["name"]] + [g["name"] for g in manifest["previous"]])
-        if (canonical_json(manifest["sweep"]) != canonical_json(spec) or manifest["previous"]
-                or manifest["granex_version"] != version
-                or not (store.group_path(group["name"]) / "zarr.json").is_file()):
+        store.clean_temporaries([g.name for g in manifest.grids])
+        group = manifest.current
+        if (canonical_json(group.sweep) != canonical_json(spec) or manifest.previous
+                or group.granex_version != version
+                or not (store.group_path(group.name) / "zarr.json").is_file()):
             return None
-        codes = store.read_status(group["name"])
+        codes = store.read_status(group.name)
         if codes.size != total or not codes.all() or (retry_failed and (codes == 2).any()):
             return None
-        return int(group["batch_size"])
+        return group.batch_size
 
 
 def _seconds_per_point(sweep: Sweep, version: str, measured: float) -> float:
@@ -390,47 +398,24 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
     ------
     ValueError
         If an argument is invalid, the output is not for a store (a missing parent, a
-        directory that is not a granex store, a granex 0.1 store), or no scheduler answers
-        at the address given.
+        directory that is not a granex store, a granex 0.1 store, a damaged manifest), or
+        no scheduler answers at the address given.
     RuntimeError
         If dask.distributed is not installed, or the workers cannot run this granex or see
         the store.
     KeyboardInterrupt
         Propagated after cancelling the batches in flight; the batches stored stay.
     """
-    if not isinstance(sweep, Sweep):
-        raise ValueError(f"sweep must be a Sweep, got {type(sweep).__name__}")
-    target = out if out is not None else sweep.output
-    if target is None:
-        raise ValueError("no store directory: give out= or set the sweep's output")
-    for name, value, low in (("retries", retries, 0), ("batch_size", batch_size, 1),
-                             ("window", window, 1)):
-        if value is None and name != "retries":
-            continue
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
-    if isinstance(target_seconds, bool) or not isinstance(target_seconds, int | float) or not (
-            math.isfinite(target_seconds) and target_seconds > 0):
-        raise ValueError(f"target_seconds must be a number > 0, got {target_seconds!r}")
-    try:
-        from distributed import Client, KilledWorker, as_completed
-    except ImportError as exc:
-        raise RuntimeError("granex sweeps run on Dask: pip install 'granex[sweep]' "
-                           f"({exc})") from exc
-    if not (scheduler is None or isinstance(scheduler, str | Client)):
-        raise ValueError(f"scheduler must be None, an address string or a distributed.Client, "
-                         f"got {scheduler!r}")
-    if scheduler is None and (isinstance(n_workers, bool) or not isinstance(n_workers, int)
-                              or n_workers < 1):
-        raise ValueError(f"n_workers must be an integer >= 1, got {n_workers!r}")
-    _check_memory_limit(memory_limit)
+    target = out if out is not None else getattr(sweep, "output", None)
+    _check_arguments(sweep, scheduler, target, n_workers, memory_limit, retries, batch_size,
+                     target_seconds, window)
+    from distributed import KilledWorker, as_completed
+
     store = Store(target)
     store.check_target()
     version = granex.__version__
     spec = sweep.spec()
-    shape = sweep.shape
     total = len(sweep)
-    kind_ref = _kind_ref(sweep)
     say = announce if announce is not None else (lambda message: None)
 
     done_already = _already_complete(store, spec, version, retry_failed, total)
@@ -446,104 +431,147 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
         # one run at a time per store: a second one would compute the same batches again
         with store.lock():
             manifest = store.read_manifest() if store.manifest_path.is_file() else None
-            known = [] if manifest is None else [manifest["group"]["name"]] + [
-                g["name"] for g in manifest["previous"]]
-            store.clean_temporaries(known)
-            plan_args = dict(kind_ref=kind_ref, kind_id=sweep.kind_id,
-                             axes=dict(sweep.axes), fixed=dict(sweep.fixed),
-                             root_seed=sweep.root_seed, shape=shape)
-            same = (manifest is not None and canonical_json(manifest["sweep"]) ==
-                    canonical_json(spec) and manifest["granex_version"] == version
-                    and (store.group_path(manifest["group"]["name"]) / "zarr.json").is_file()
-                    and not (retry_failed and not manifest["group"]["schema"]))
-            outcomes: dict[int, tuple] = {}
-            if same:
-                group = manifest["group"]
-                previous = manifest["previous"]
-                if batch_size is not None and batch_size != group["batch_size"]:
-                    say(f"the store keeps its batches of {group['batch_size']} points")
-            else:
-                previous = [] if manifest is None else [
-                    {"name": manifest["group"]["name"], "sweep": manifest["sweep"],
-                     "granex_version": manifest["granex_version"],
-                     "schema": manifest["group"]["schema"],
-                     "batch_size": manifest["group"]["batch_size"]}] + manifest["previous"]
-                previous = [p for p in previous
-                            if (store.group_path(p["name"]) / "zarr.json").is_file()]
-                earlier = next((p for p in previous if p["schema"]
-                                and p["sweep"]["kind"] == spec["kind"]
-                                and p["granex_version"] == version), None)
-                if earlier is not None:
-                    # the same kind computed these results already: its schema, and its
-                    # batch size (no probe, which would compute a point it may share)
-                    schema_found = tuple((n, d, tuple(e)) for n, d, e in earlier["schema"])
-                    size = batch_size or earlier["batch_size"]
-                else:
-                    probe_plan = BatchPlan(store="", group="", chunks=shape, schema=(),
-                                           **plan_args)
-                    try:
-                        report = _probe(client, probe_plan, total, sweep)
-                    except Exception as exc:  # its worker died, say: nothing is written yet
-                        raise RuntimeError(f"the first points of the sweep could not be run "
-                                           f"on the workers: {type(exc).__name__}: "
-                                           f"{exc}") from exc
-                    outcomes = report.outcomes
-                    schema_found = report.schema
-                    size = batch_size
-                    if size is None:
-                        size = choose_batch_size(total, _seconds_per_point(
-                            sweep, version, report.seconds_per_point), target_seconds,
-                            n_arrays=len(schema_found) + len(STRING_VARIABLES) + 1)
-                chunks = batch_chunks(shape, size)
-                schema = [[n, d, list(e)] for n, d, e in schema_found]
-                digest = hashlib.sha256(canonical_json(
-                    {"sweep": spec, "granex": version, "chunks": list(chunks),
-                     "schema": schema}).encode()).hexdigest()
-                group = {"name": f"grid-{digest[:16]}.zarr", "chunks": list(chunks),
-                         "schema": schema, "batch_size": int(math.prod(chunks))}
-                previous = [p for p in previous if p["name"] != group["name"]]
-                store.create_group(group["name"], spec, chunks, schema, version)
-                store.write_manifest({"format": STORE_FORMAT, "granex_version": version,
-                                      "sweep": spec, "group": group, "previous": previous})
-            chunks = tuple(group["chunks"])
-            schema = tuple((n, d, tuple(e)) for n, d, e in group["schema"])
-            sources = []
-            for p in previous:
-                mapping = source_map(spec, p["sweep"])
-                if mapping is None or p["granex_version"] != version:
-                    continue
-                old_shape = (*(len(v) for v in p["sweep"]["axes"].values()),
-                             p["sweep"]["replicates"])
-                sources.append(Source(name=p["name"], shape=old_shape, dims=mapping[0],
-                                      constraints=mapping[1],
-                                      schema=tuple((n, d, tuple(e)) for n, d, e in p["schema"])))
-            plan = BatchPlan(store=str(store.path.resolve()), group=group["name"],
-                             chunks=chunks, schema=schema, sources=tuple(sources),
-                             retry_failed=retry_failed, retries=retries,
-                             precomputed=outcomes, **plan_args)
-            seen = client.run(_sees, str(Path(plan.store) / plan.group / "zarr.json"))
-            blind = [w for w, ok in seen.items() if not ok]
-            if blind:
-                raise RuntimeError(f"{len(blind)} Dask worker(s) (e.g. {blind[0]}) do not see "
-                                   f"the store {plan.store!r}: put it on a filesystem shared "
-                                   "by the client and every worker")
-
-            codes = store.read_status(group["name"])
+            if manifest is not None:
+                store.clean_temporaries([g.name for g in manifest.grids])
+            manifest, outcomes = _grid_for(store, manifest, sweep, client, version,
+                                           retry_failed, batch_size,
+                                           target_seconds, say)
+            plan = _plan(store, manifest, sweep, version, retry_failed, retries, outcomes)
+            _check_workers_see(client, plan)
+            group = manifest.current
+            codes = store.read_status(group.name)
             present = int(np.count_nonzero((codes == 1) | ((codes == 2) & (not retry_failed))))
-            pending = _pending_batches(codes, chunks, retry_failed)
+            pending = _pending_batches(codes, plan.chunks, retry_failed)
             del codes
-            summary = run_batches(client, plan, pending, shape, chunks, present, total,
-                                  progress, callback, window, as_completed, KilledWorker)
-            if not summary["lost"] and previous:
-                codes = store.read_status(group["name"])
-                if codes.all():  # complete: the earlier grids are no longer needed
-                    store.write_manifest({"format": STORE_FORMAT, "granex_version": version,
-                                          "sweep": spec, "group": group, "previous": []})
-                    for p in previous:
-                        store.delete_group(p["name"])
+            summary = run_batches(client, plan, pending, sweep.shape, plan.chunks, present,
+                                  total, progress, callback, window, as_completed, KilledWorker)
+            if not summary["lost"]:
+                _drop_earlier(store, manifest)
     return SweepSummary(total=total, done=summary["done"], failed=summary["failed"],
                         skipped=total - summary["done"] - summary["failed"] - summary["lost"],
                         lost=summary["lost"],
                         store=str(Path(target)), dashboard=dashboard,
-                        batch_size=group["batch_size"], batches=len(pending),
+                        batch_size=group.batch_size, batches=len(pending),
                         failures=summary["failures"])
+
+
+def _check_arguments(sweep, scheduler, target, n_workers, memory_limit, retries, batch_size,
+                     target_seconds, window) -> None:
+    """Refuse :func:`run_sweep`'s bad arguments (ValueError), or a missing Dask (RuntimeError)."""
+    if not isinstance(sweep, Sweep):
+        raise ValueError(f"sweep must be a Sweep, got {type(sweep).__name__}")
+    if target is None:
+        raise ValueError("no store directory: give out= or set the sweep's output")
+    for name, value, low in (("retries", retries, 0), ("batch_size", batch_size, 1),
+                             ("window", window, 1)):
+        if value is None and name != "retries":
+            continue
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    if isinstance(target_seconds, bool) or not isinstance(target_seconds, int | float) or not (
+            math.isfinite(target_seconds) and target_seconds > 0):
+        raise ValueError(f"target_seconds must be a number > 0, got {target_seconds!r}")
+    try:
+        from distributed import Client
+    except ImportError as exc:
+        raise RuntimeError("granex sweeps run on Dask: pip install 'granex[sweep]' "
+                           f"({exc})") from exc
+    if not (scheduler is None or isinstance(scheduler, str | Client)):
+        raise ValueError(f"scheduler must be None, an address string or a distributed.Client, "
+                         f"got {scheduler!r}")
+    if scheduler is None and (isinstance(n_workers, bool) or not isinstance(n_workers, int)
+                              or n_workers < 1):
+        raise ValueError(f"n_workers must be an integer >= 1, got {n_workers!r}")
+    _check_memory_limit(memory_limit)
+
+
+def _grid_for(store: Store, manifest: Manifest | None, sweep: Sweep, client, version: str,
+              retry_failed: bool, batch_size: int | None,
+              target_seconds: float, say) -> tuple[Manifest, dict[int, tuple]]:
+    """The manifest whose current grid is this sweep's, with the outcomes of the probe.
+
+    The store's current group when it is this sweep's; else a new group (after
+    the earlier grids kept as sources of the points they share."""
+    spec = sweep.spec()
+    current = None if manifest is None else manifest.current
+    if (current is not None and canonical_json(current.sweep) == canonical_json(spec)
+            and current.granex_version == version
+            and (store.group_path(current.name) / "zarr.json").is_file()
+            and not (retry_failed and not current.schema)):
+        if batch_size is not None and batch_size != current.batch_size:
+            say(f"the store keeps its batches of {current.batch_size} points")
+        return manifest, {}
+    previous = [g for g in (manifest.grids if manifest is not None else ())
+                if (store.group_path(g.name) / "zarr.json").is_file()]
+    earlier = next((g for g in previous if g.schema and g.sweep["kind"] == spec["kind"]
+                    and g.granex_version == version), None)
+    outcomes: dict[int, tuple] = {}
+    if earlier is not None:
+        # the same kind computed these results already: its schema, and its batch size
+        # (no probe, which would compute a point it may share)
+        schema, size = earlier.schema, batch_size or earlier.batch_size
+    else:
+        probe_plan = BatchPlan(store="", group="", chunks=sweep.shape, schema=(),
+                               **_plan_args(sweep))
+        try:
+            report = _probe(client, probe_plan, len(sweep), sweep)
+        except Exception as exc:  # its worker died, say: nothing is written yet
+            raise RuntimeError(f"the first points of the sweep could not be run on the "
+                               f"workers: {type(exc).__name__}: {exc}") from exc
+        outcomes, schema, size = report.outcomes, report.schema, batch_size
+        if size is None:
+            size = choose_batch_size(len(sweep), _seconds_per_point(
+                sweep, version, report.seconds_per_point), target_seconds,
+                n_arrays=len(schema) + len(STRING_VARIABLES) + 1)
+    chunks = batch_chunks(sweep.shape, size)
+    schema = tuple((n, d, tuple(e)) for n, d, e in schema)
+    schema_json = [[n, d, list(e)] for n, d, e in schema]
+    digest = hashlib.sha256(canonical_json(
+        {"sweep": spec, "granex": version, "chunks": list(chunks),
+         "schema": schema_json}).encode()).hexdigest()
+    grid = Grid(name=group_name(digest), sweep=spec, granex_version=version, schema=schema,
+                batch_size=int(math.prod(chunks)), chunks=chunks)
+    previous = [dataclasses.replace(g, chunks=()) for g in previous if g.name != grid.name]
+    store.create_group(grid.name, spec, chunks, schema_json, version)
+    manifest = Manifest(current=grid, previous=tuple(previous))
+    store.write_manifest(manifest)
+    return manifest, outcomes
+
+
+def _plan_args(sweep: Sweep) -> dict[str, Any]:
+    return dict(kind_ref=_kind_ref(sweep), kind_id=sweep.kind_id, axes=dict(sweep.axes),
+                fixed=dict(sweep.fixed), root_seed=sweep.root_seed, shape=sweep.shape)
+
+
+def _plan(store: Store, manifest: Manifest, sweep: Sweep, version: str, retry_failed: bool,
+          retries: int, outcomes: dict[int, tuple]) -> BatchPlan:
+    """The workers' plan: the current group, and the earlier groups it copies points from."""
+    spec = sweep.spec()
+    sources = []
+    for p in manifest.previous:
+        mapping = source_map(spec, p.sweep)
+        if mapping is None or p.granex_version != version:
+            continue
+        sources.append(Source(name=p.name, shape=p.shape, dims=mapping[0],
+                              constraints=mapping[1], schema=p.schema))
+    group = manifest.current
+    return BatchPlan(store=str(store.path.resolve()), group=group.name, chunks=group.chunks,
+                     schema=group.schema, sources=tuple(sources), retry_failed=retry_failed,
+                     retries=retries, precomputed=outcomes, **_plan_args(sweep))
+
+
+def _check_workers_see(client, plan: BatchPlan) -> None:
+    seen = client.run(_sees, str(Path(plan.store) / plan.group / "zarr.json"))
+    blind = [w for w, ok in seen.items() if not ok]
+    if blind:
+        raise RuntimeError(f"{len(blind)} Dask worker(s) (e.g. {blind[0]}) do not see the "
+                           f"store {plan.store!r}: put it on a filesystem shared by the "
+                           "client and every worker")
+
+
+def _drop_earlier(store: Store, manifest: Manifest) -> None:
+    """Once the current grid is complete, the earlier grids are no longer needed."""
+    if manifest.previous and store.read_status(manifest.current.name).all():
+        store.write_manifest(Manifest(current=manifest.current))
+        for p in manifest.previous:
+            store.delete_group(p.name)

@@ -43,14 +43,13 @@ from typing import Any
 
 import numpy as np
 
+from granex.sweep._manifest import OLD_FORMATS, STORE_FORMAT, Manifest
 from granex.sweep._spec import canonical_json
 
 __all__ = ["LOCK_FILE", "MANIFEST", "PARAM_UNITS", "RESULT_UNITS", "STATUS_NAMES",
            "STORE_FORMAT", "Store", "batch_block", "batch_chunks", "n_batches",
            "open_results"]
 
-STORE_FORMAT = "granex-sweep-3"  # 3: one Zarr group, chunk per batch (2: netCDF per point)
-OLD_FORMATS = ("granex-sweep-1", "granex-sweep-2")
 MANIFEST = "sweep.json"
 LOCK_FILE = ".lock"
 STATUS_NAMES = ("missing", "done", "failed")  # status_code 0, 1, 2
@@ -69,10 +68,6 @@ PARAM_UNITS = {
     "band": "Hz", "lag_range": "s",
 }
 
-_MANIFEST_KEYS = {"format": str, "granex_version": str, "sweep": dict, "group": dict,
-                  "previous": list}
-_SPEC_KEYS = {"kind": str, "axes": dict, "fixed": dict, "replicates": int, "root_seed": int}
-_GROUP_KEYS = {"name": str, "chunks": list, "schema": list, "batch_size": int}
 # temporaries: the manifest's (this module) and Zarr's chunk files (``<key>.<uuid4>.partial``)
 _MANIFEST_TMP = re.compile(r"^\.sweep\.json\.(\d+)\.[0-9a-f]{16}\.tmp$")
 _ZARR_TMP = re.compile(r"^[^/]+\.[0-9a-f]{32}\.partial$")
@@ -139,6 +134,9 @@ class Store:
         return self.path / MANIFEST
 
     def group_path(self, name: str) -> Path:
+        """The directory of group ``name`` (one path component: never outside the store)."""
+        if not name or name in (".", "..") or any(c in name for c in "/\\\0"):
+            raise ValueError(f"{name!r} is not a group name of the store {str(self.path)!r}")
         return self.path / name
 
     # -- before anything is written -------------------------------------------------
@@ -235,9 +233,9 @@ class Store:
         return removed
 
     # -- the manifest ---------------------------------------------------------------
-    def write_manifest(self, manifest: Mapping[str, Any]) -> None:
+    def write_manifest(self, manifest: Manifest) -> None:
         """Write ``sweep.json`` atomically (temp + fsync + rename), canonical JSON."""
-        data = (canonical_json(dict(manifest)) + "\n").encode()
+        data = (canonical_json(manifest.to_json()) + "\n").encode()
         assert data.startswith(_MANIFEST_HEAD)
         tmp = self.path / f".{MANIFEST}.{os.getpid()}.{os.urandom(8).hex()}.tmp"
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
@@ -251,47 +249,38 @@ class Store:
             tmp.unlink(missing_ok=True)
             raise
 
-    def read_manifest(self) -> dict[str, Any]:
-        """The manifest, checked: every key present with its type.
+    def read_manifest(self) -> Manifest:
+        """The manifest, checked (:meth:`granex.sweep._manifest.Manifest.from_json`).
 
         Raises
         ------
         ValueError
             If there is no manifest, it cannot be read, is of another format (0.1 stores
-            included: they must be recomputed), or misses a key.
+            included: they must be recomputed), or a key is missing or malformed (a group
+            name that is not ``grid-<16 hex>.zarr`` included: nothing outside the store is
+            ever read, written or deleted).
         """
         path = self.manifest_path
         try:
-            manifest = json.loads(path.read_bytes())
+            raw = json.loads(path.read_bytes())
         except FileNotFoundError as exc:
             raise ValueError(f"{str(self.path)!r} is not a sweep store: no {MANIFEST}") from exc
         except (OSError, ValueError) as exc:
             raise ValueError(f"{str(self.path)!r} is not a granex sweep store: cannot read "
                              f"{str(path)!r} ({exc})") from exc
-        if not isinstance(manifest, dict) or "format" not in manifest:
+        if not isinstance(raw, dict) or "format" not in raw:
             raise ValueError(f"{str(self.path)!r} is not a granex sweep store: {str(path)!r} "
                              "is not a granex manifest")
-        if manifest["format"] in OLD_FORMATS:
+        if raw["format"] in OLD_FORMATS:
             raise ValueError(
                 f"{str(self.path)!r} was written by granex 0.1 (format "
-                f"{manifest['format']!r}, one netCDF file per point); this granex neither "
+                f"{raw['format']!r}, one netCDF file per point); this granex neither "
                 "reads nor extends such stores: rerun the sweep into a new directory (each "
                 "old point file still opens with xarray.open_dataset)")
-        if manifest["format"] != STORE_FORMAT:
-            raise ValueError(f"{str(path)!r} has format {manifest['format']!r}; expected "
+        if raw["format"] != STORE_FORMAT:
+            raise ValueError(f"{str(path)!r} has format {raw['format']!r}; expected "
                              f"{STORE_FORMAT!r}")
-        for where, table, keys in (("", manifest, _MANIFEST_KEYS),
-                                   ("sweep.", manifest.get("sweep"), _SPEC_KEYS),
-                                   ("group.", manifest.get("group"), _GROUP_KEYS)):
-            if not isinstance(table, dict):
-                continue  # reported as the missing key of the table above
-            for key, kind in keys.items():
-                if not isinstance(table.get(key), kind):
-                    what = "lacks" if key not in table else "has a malformed"
-                    raise ValueError(f"the manifest {str(path)!r} {what} key "
-                                     f"{where + key!r}: the store is damaged; rerun the "
-                                     "sweep into a new directory")
-        return manifest
+        return Manifest.from_json(raw, str(path))
 
     # -- groups -----------------------------------------------------------------------
     def create_group(self, name: str, spec: Mapping[str, Any], chunks: Sequence[int],
@@ -387,8 +376,7 @@ def open_results(path: str | os.PathLike):
     import xarray as xr
 
     store = Store(path)
-    manifest = store.read_manifest()
-    group = store.group_path(manifest["group"]["name"])
+    group = store.group_path(store.read_manifest().current.name)
     if not (group / "zarr.json").is_file():
         raise ValueError(f"the store {str(path)!r} lacks its group {group.name!r}: the store "
                          "is damaged; rerun the sweep into a new directory")
