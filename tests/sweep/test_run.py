@@ -159,7 +159,10 @@ def test_a_failing_point_is_recorded_and_the_others_complete(client, tmp_path):
     assert (retried.done, retried.failed, retried.skipped) == (0, 2, 4)
     fixed = Sweep(kind=noisy, axes={"mu": [0.0, 1.0, 2.0], "tag": ["a", "b"]},
                   fixed={"fail_above": 5.0}, root_seed=20011011)
-    assert run_sweep(fixed, client, out=tmp_path, progress=False).done == 6  # new params
+    with pytest.raises(ValueError, match="holds 6 computed points, 6 of which this sweep "
+                                         "would delete"):
+        run_sweep(fixed, client, out=tmp_path, progress=False)  # new params: none shared
+    assert run_sweep(fixed, client, out=tmp_path, progress=False, replace=True).done == 6
 
 
 def test_interrupted_run_resumes_to_the_uninterrupted_store(client, tmp_path):

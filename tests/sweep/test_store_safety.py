@@ -1,6 +1,7 @@
 """A sweep never reads, writes or deletes what granex did not make, nor deletes results unasked.
 
-Through the ``granex sweep`` command on the session's cluster: a doctored manifest.
+Through the ``granex sweep`` command on the session's cluster: a doctored manifest, a
+narrower grid, a spec of another kind.
 """
 
 from __future__ import annotations
@@ -8,10 +9,11 @@ from __future__ import annotations
 import json
 import shutil
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from granex.sweep import open_results, sweep_command
+from granex.sweep import Sweep, open_results, sweep_command
 
 SPEC = """\
 kind = "{kind}"
@@ -83,3 +85,68 @@ def test_group_names_in_a_doctored_manifest_are_refused_before_anything(made, tm
         assert tree(victim) == before and tree(store) == stored, key
         with pytest.raises(ValueError, match=key.replace("[", r"\[").replace("]", r"\]")):
             open_results(store)
+
+
+def test_a_narrower_grid_is_refused_unless_replace_and_says_how_many_go(made):
+    spec, store, address = made
+    stored = tree(store)
+    result = invoke(spec, "--scheduler", address, "--no-progress")
+    assert result.exit_code == 2, result.output
+    assert result.stderr.count("\n") == 1
+    assert "holds 22 computed points, 10 of which this sweep would delete" in result.stderr
+    assert "--replace" in result.stderr
+    assert tree(store) == stored
+    result = invoke(spec, "--scheduler", address, "--no-progress", "--replace")
+    assert result.exit_code == 0, result.output
+    assert result.stdout.strip().startswith("12 points: 0 done, 0 failed, 12 skipped")
+    ds = open_results(store)
+    assert ds.sizes["a_s"] == 6 and ds.attrs["n_done"] == 12
+
+
+def test_a_spec_of_another_kind_is_refused_unless_replace(made):
+    spec, store, address = made
+    stored = tree(store)
+    spec.write_text(SPEC.format(kind="simulate", num=11).replace(
+        "[fixed]\n", "[fixed]\nduration = 1.0\n"))
+    result = invoke(spec, "--scheduler", address, "--no-progress")
+    assert result.exit_code == 2, result.output
+    assert ("holds 22 computed points, 22 of which this sweep would delete (they are of kind "
+            "'model', this sweep of 'simulate')") in result.stderr
+    assert tree(store) == stored
+
+
+def _other_kind(params, seed):
+    return {"x": 1.0}
+
+
+def _keys(sweep, version, codes=None):
+    return {p.key for p in sweep.points(version) if codes is None or codes[p.index]}
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_lost_points_equal_a_brute_force_count_over_point_keys(seed):
+    from granex.sweep._reuse import lost_points
+
+    rng = np.random.default_rng(seed)
+    values = [0.0, 1.0, 2.0, 3.0, 4.0]
+
+    def pick():
+        return sorted(rng.choice(values, size=rng.integers(1, 4), replace=False).tolist())
+
+    grids = []
+    for _ in range(rng.integers(1, 4)):
+        axes = {"mu": pick()}
+        fixed = {"nu": float(rng.integers(0, 2))}
+        if rng.random() < 0.5:  # nu an axis
+            axes["nu"] = [0.0, 1.0][: rng.integers(1, 3)]
+            del fixed["nu"]
+        sweep = Sweep(kind=_other_kind, axes=axes, fixed=fixed,
+                      replicates=int(rng.integers(1, 3)), root_seed=int(rng.integers(0, 2)))
+        codes = rng.integers(0, 3, size=sweep.shape).astype(np.int8)
+        grids.append((sweep, str(rng.integers(0, 2)), codes))
+    new = Sweep(kind=_other_kind, axes={"mu": pick()}, fixed={"nu": 0.0},
+                replicates=int(rng.integers(1, 3)), root_seed=int(rng.integers(0, 2)))
+    stored = set().union(*(_keys(s, v, c) for s, v, c in grids))
+    expected = len(stored - _keys(new, "1"))
+    assert lost_points(new.spec(), "1", [(s.spec(), v, c) for s, v, c in grids]) == (
+        expected, len(stored))

@@ -7,7 +7,7 @@ it, and :func:`copy_from` copies a batch's stored points from it instead of comp
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -15,7 +15,7 @@ import numpy as np
 from granex.sweep._spec import canonical_json
 from granex.sweep._store import STRING_VARIABLES
 
-__all__ = ["copy_from", "source_map"]
+__all__ = ["copy_from", "lost_points", "source_map"]
 
 
 def source_map(new_spec: Mapping[str, Any], old_spec: Mapping[str, Any]) -> tuple | None:
@@ -60,6 +60,54 @@ def source_map(new_spec: Mapping[str, Any], old_spec: Mapping[str, Any]) -> tupl
     dims.append((len(new_dims), np.where(np.arange(new_spec["replicates"]) < replicates,
                                          np.arange(new_spec["replicates"]), -1)))
     return tuple(dims), tuple(constraints)
+
+
+def lost_points(new_spec: Mapping[str, Any], version: str,
+                grids: Sequence[tuple[Mapping[str, Any], str, np.ndarray]]) -> tuple[int, int]:
+    """``(lost, stored)``: the stored points of ``grids`` that a new grid does not share.
+
+    ``grids``: ``(spec, granex version, status codes)`` of each group of a store. A point is
+    stored when its code is not 0 (done or failed) and counted once however many groups hold
+    it; it is shared when the new grid has a point of the same kind, root seed, granex
+    version, parameters (canonical JSON, as :func:`source_map` compares them) and replicate.
+    Those not shared are deleted once the new grid is complete.
+    """
+    vocabulary: dict[str, int] = {}
+
+    def code(value: Any) -> int:
+        return vocabulary.setdefault(canonical_json(value), len(vocabulary))
+
+    def world(spec: Mapping[str, Any], ver: str) -> tuple[str, list[str]]:
+        names = sorted(set(spec["axes"]) | set(spec["fixed"]))
+        return canonical_json([spec["kind"], spec["root_seed"], ver, names]), names
+
+    rows: dict[str, list[np.ndarray]] = {}
+    for spec, ver, codes in grids:
+        at = np.nonzero(codes)
+        if not at[0].size:
+            continue
+        key, names = world(spec, ver)
+        axes = list(spec["axes"])
+        columns = [np.array([code(v) for v in spec["axes"][n]])[at[axes.index(n)]]
+                   if n in spec["axes"] else np.full(at[0].size, code(spec["fixed"][n]))
+                   for n in names]
+        rows.setdefault(key, []).append(np.column_stack([*columns, at[-1]]))
+    new_key, new_names = world(new_spec, version)
+    lost = stored = 0
+    for key, parts in rows.items():
+        points = np.unique(np.concatenate(parts), axis=0)
+        stored += len(points)
+        if key != new_key:
+            lost += len(points)
+            continue
+        shared = points[:, -1] < new_spec["replicates"]
+        for j, name in enumerate(new_names):
+            if name in new_spec["axes"]:
+                shared &= np.isin(points[:, j], [code(v) for v in new_spec["axes"][name]])
+            else:
+                shared &= points[:, j] == code(new_spec["fixed"][name])
+        lost += int(np.count_nonzero(~shared))
+    return lost, stored
 
 
 def copy_from(group, schema, sel_dims, positions, out, statuses, strings,

@@ -25,7 +25,7 @@ from granex.sweep._batch import (
 from granex.sweep._cluster import cluster_from_config
 from granex.sweep._loop import BatchOutcome, run_batches
 from granex.sweep._manifest import Grid, Manifest, group_name
-from granex.sweep._reuse import source_map
+from granex.sweep._reuse import lost_points, source_map
 from granex.sweep._spec import Sweep, canonical_json
 from granex.sweep._store import STRING_VARIABLES, Store, batch_chunks
 from granex.sweep.points import get_point_kind
@@ -303,14 +303,38 @@ def _stored_codes(store: Store, manifest: Manifest) -> list[tuple[Grid, np.ndarr
             if (store.group_path(g.name) / "zarr.json").is_file()]
 
 
-def _already_complete(store: Store, spec, version: str, retry_failed: bool, total: int
-                      ) -> int | None:
-    """The batch size of a store that already holds every point of this sweep, else None."""
+def _check_replace(store: Store, manifest: Manifest | None, spec, version: str,
+                   replace: bool) -> None:
+    """Refuse a grid that would delete stored points it does not share, unless ``replace``."""
+    if manifest is None or replace:
+        return
+    grids = _stored_codes(store, manifest)
+    lost, stored = lost_points(spec, version, [(g.sweep, g.granex_version, codes)
+                                                for g, codes in grids])
+    if not lost:
+        return
+    why = "this sweep does not include them"
+    if all(g.sweep["kind"] != spec["kind"] for g, _ in grids):
+        why = f"they are of kind {manifest.current.sweep['kind']!r}, this sweep of {spec['kind']!r}"
+    elif all(g.granex_version != version for g, _ in grids):
+        why = (f"they were computed by granex {manifest.current.granex_version}, this is "
+               f"granex {version}")
+    raise ValueError(f"the store {str(store.path)!r} holds {stored} computed points, {lost} of "
+                     f"which this sweep would delete ({why}): pass --replace (replace=True) "
+                     "to replace them, or give another output directory")
+
+
+def _already_complete(store: Store, spec, version: str, retry_failed: bool, total: int,
+                      replace: bool) -> int | None:
+    """The batch size of a store that already holds every point of this sweep, else None.
+
+    Also refuses, before any cluster starts, a sweep that would delete stored points."""
     if not store.manifest_path.is_file():
         return None
     with store.lock():
         manifest = store.read_manifest()
         store.clean_temporaries([g.name for g in manifest.grids])
+        _check_replace(store, manifest, spec, version, replace)
         group = manifest.current
         if (canonical_json(group.sweep) != canonical_json(spec) or manifest.previous
                 or group.granex_version != version
@@ -342,7 +366,7 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
               announce: Callable[[str], None] | None = None,
               batch_size: int | None = None,
               target_seconds: float = DEFAULT_TARGET_SECONDS,
-              window: int | None = None) -> SweepSummary:
+              window: int | None = None, replace: bool = False) -> SweepSummary:
     """Compute every point of ``sweep`` not yet in its store, in batches on a Dask cluster.
 
     The grid is split into batches (blocks of neighbouring points, one chunk of the store);
@@ -388,6 +412,10 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
         Wall time one batch task should take. Default :data:`DEFAULT_TARGET_SECONDS`.
     window : int, optional
         Batch tasks kept submitted at once. Default 4 per worker, at least 8.
+    replace : bool, optional
+        Let a changed grid (another kind, fewer values, another granex version) delete the
+        stored points it does not share. Default False: such a run is refused, with the
+        number of points it would delete, before anything is computed.
 
     Returns
     -------
@@ -398,8 +426,9 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
     ------
     ValueError
         If an argument is invalid, the output is not for a store (a missing parent, a
-        directory that is not a granex store, a granex 0.1 store, a damaged manifest), or
-        no scheduler answers at the address given.
+        directory that is not a granex store, a granex 0.1 store, a damaged manifest), the
+        grid would delete stored points and ``replace`` is False, or no scheduler answers
+        at the address given.
     RuntimeError
         If dask.distributed is not installed, or the workers cannot run this granex or see
         the store.
@@ -418,7 +447,7 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
     total = len(sweep)
     say = announce if announce is not None else (lambda message: None)
 
-    done_already = _already_complete(store, spec, version, retry_failed, total)
+    done_already = _already_complete(store, spec, version, retry_failed, total, replace)
     if done_already is not None:  # nothing to compute: no cluster to start
         return SweepSummary(total=total, done=0, failed=0, skipped=total, lost=0,
                             store=str(Path(target)), batch_size=done_already)
@@ -434,7 +463,7 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
             if manifest is not None:
                 store.clean_temporaries([g.name for g in manifest.grids])
             manifest, outcomes = _grid_for(store, manifest, sweep, client, version,
-                                           retry_failed, batch_size,
+                                           retry_failed, replace, batch_size,
                                            target_seconds, say)
             plan = _plan(store, manifest, sweep, version, retry_failed, retries, outcomes)
             _check_workers_see(client, plan)
@@ -486,12 +515,12 @@ def _check_arguments(sweep, scheduler, target, n_workers, memory_limit, retries,
 
 
 def _grid_for(store: Store, manifest: Manifest | None, sweep: Sweep, client, version: str,
-              retry_failed: bool, batch_size: int | None,
+              retry_failed: bool, replace: bool, batch_size: int | None,
               target_seconds: float, say) -> tuple[Manifest, dict[int, tuple]]:
     """The manifest whose current grid is this sweep's, with the outcomes of the probe.
 
     The store's current group when it is this sweep's; else a new group (after
-    the earlier grids kept as sources of the points they share."""
+    :func:`_check_replace`), the earlier grids kept as sources of the points they share."""
     spec = sweep.spec()
     current = None if manifest is None else manifest.current
     if (current is not None and canonical_json(current.sweep) == canonical_json(spec)
@@ -501,6 +530,7 @@ def _grid_for(store: Store, manifest: Manifest | None, sweep: Sweep, client, ver
         if batch_size is not None and batch_size != current.batch_size:
             say(f"the store keeps its batches of {current.batch_size} points")
         return manifest, {}
+    _check_replace(store, manifest, spec, version, replace)
     previous = [g for g in (manifest.grids if manifest is not None else ())
                 if (store.group_path(g.name) / "zarr.json").is_file()]
     earlier = next((g for g in previous if g.schema and g.sweep["kind"] == spec["kind"]

@@ -38,7 +38,8 @@ importlib.resources.files("granex") / "data" / "example_sweep.toml"):
 
 Points run in batches (one Dask task each, sized for about 2 s of work; --batch-size
 overrides) and are stored in a Zarr store, one chunk per batch. Rerunning the same command
-skips the batches already stored (a changed grid computes only the new points). Open the
+skips the batches already stored (a changed grid computes only the new points; one that
+drops stored points is refused unless --replace). Open the
 results in Python with granex.sweep.open_results(DIR): a lazy xarray.Dataset with the grid
 as coordinates. Each failed point prints one line; its traceback is in the store.
 
@@ -83,10 +84,13 @@ class SweepSpecError(click.ClickException):
 @click.option("--batch-size", type=click.IntRange(min=1), default=None,
               help="Points per batch task of a new store (default: about 2 s of work).")
 @click.option("--retry-failed", is_flag=True, help="Recompute points stored as failed.")
+@click.option("--replace", is_flag=True,
+              help="Let a changed grid delete the stored points it does not share (refused "
+                   "otherwise, with their number).")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 def sweep_command(spec: Path, scheduler: str | None, n_workers: int, memory_limit: str,
                   out: Path | None, batch_size: int | None, retry_failed: bool,
-                  no_progress: bool) -> None:
+                  replace: bool, no_progress: bool) -> None:
     """Run the parameter sweep described by the TOML file SPEC on Dask.
 
     Each batch of points is written to the store as it completes; the summary counts done,
@@ -123,7 +127,7 @@ def sweep_command(spec: Path, scheduler: str | None, n_workers: int, memory_limi
         summary = run_sweep(sweep, scheduler, out=out, n_workers=n_workers,
                             memory_limit=memory_limit, retry_failed=retry_failed,
                             progress=not no_progress, announce=announce, callback=report,
-                            batch_size=batch_size)
+                            batch_size=batch_size, replace=replace)
     except ValueError as exc:
         raise SweepSpecError(str(exc)) from exc
     except (RuntimeError, OSError) as exc:
