@@ -19,6 +19,8 @@ The checks
 - Fewer than :data:`MIN_JUMPS` jumps (``few_jumps``).
 - S(t) curved over the lag window (``curvature``).
 - A record that looks scaled wrongly for its unit (``scale``).
+- Runs that look filled by interpolation, analysed as gaps (``filled``,
+  :mod:`granex.analysis.fills`).
 """
 
 from __future__ import annotations

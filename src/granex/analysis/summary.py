@@ -30,6 +30,7 @@ from granex.analysis.bands import (
     detect_resonance,
 )
 from granex.analysis.checks import cross_checks, warning
+from granex.analysis.fills import find_filled
 from granex.analysis.jumps import jump_statistics, position_variance
 from granex.analysis.powerlaw import (
     NoiseLevel,
@@ -74,6 +75,20 @@ def _blind_nperseg(x: NDArray[np.float64]) -> int:
             break
         seg //= 2
     return seg
+
+
+def _filled_as_gaps(x: NDArray[np.float64]) -> tuple[NDArray[np.bool_], AnalysisWarning] | None:
+    """The samples that look filled by interpolation, and the warning that says so."""
+    runs = find_filled(x)
+    if not runs.runs:
+        return None
+    return runs.mask, warning(
+        "filled",
+        f"{runs.n_samples} samples look filled by interpolation, not measured: "
+        f"{runs.describe()} of zero differences (or values off the ADC grid) where a "
+        "measurement has noise; they are analysed as gaps (NaN). Give the record with NaN in "
+        "its gaps (granex skips them), or fills='keep' if those runs were measured",
+    )
 
 
 def _segments_used(x: NDArray[np.float64], spectrum: Any) -> NDArray[np.bool_]:
@@ -160,6 +175,7 @@ def summarize(
     lag_range: tuple[float, float] | None = None,
     shaking_frequency: float | None = None,
     gaps: Literal["skip", "raise"] = "skip",
+    fills: Literal["gaps", "keep"] = "gaps",
     warn: bool = True,
 ) -> AnalysisSummary:
     """The blind analysis of one record: spectrum, 1/f^2 level, tau_x, structure factor, D.
@@ -167,6 +183,8 @@ def summarize(
     Every window is chosen from the data (and metadata a measurement has), never from a
     model: see :mod:`granex.analysis.bands`. In order:
 
+    0. Runs filled by interpolation (held, linear or spline: zero differences where a
+       measurement has none, :mod:`granex.analysis.fills`) become NaN gaps, with a warning.
     1. Welch spectrum (Hann, linear detrend), segments the largest power of two <= N/16
        (shorter where NaN gaps would leave less than half the data in whole segments);
        segments that contain NaN are skipped (never interpolated).
@@ -222,6 +240,10 @@ def summarize(
         f_s [Hz]: its harmonics are masked (and fitted in S) even where not detected.
     gaps : {"skip", "raise"}
         NaN samples are gaps (default) or an error.
+    fills : {"gaps", "keep"}
+        Runs that look filled by interpolation (held values, straight lines, cubic splines:
+        :mod:`granex.analysis.fills`) are made gaps again (default, with ``gaps="skip"``:
+        an AnalysisWarning ``filled`` says how many; ``n_missing`` counts them) or kept.
     warn : bool
         Emit the AnalysisWarnings with :func:`warnings.warn` (they are returned either way).
 
@@ -239,10 +261,16 @@ def summarize(
     u = resolve_units(theta, units)
     check_choice("gaps", gaps, ("skip", "raise"))
     x = angle_series_rad(theta, u, min_length=16, allow_nan=gaps == "skip")
+    check_choice("fills", fills, ("gaps", "keep"))
+    filled = _filled_as_gaps(x) if fills == "gaps" and gaps == "skip" else None
+    if filled is not None:
+        x = np.where(filled[0], np.nan, x)
     n_missing = int(np.count_nonzero(np.isnan(x)))
     if n_missing > x.size // 2:
         raise ValueError(f"theta has {n_missing} NaN samples out of {x.size}: too few to analyse")
     found = _scale_checks(x, fs, u)
+    if filled is not None:
+        found.append(filled[1])
     nyq = fs / 2.0
     if at is not None:
         at = check_scalar("at", at, positive=True)
