@@ -114,3 +114,91 @@ def test_calibrate_C_on_exact_curves_and_warnings():
     with pytest.raises(ValueError, match="Maxwell medium"):
         instrument.predicted_C(instrument.TorsionOscillator(inertia=INERTIA, stiffness=K),
                                temperature=1e-9)
+
+
+def _reproduce_scan(m):
+    """The exact (noise-free) tan(phi) and level of reproduce's calibration scan on m."""
+    from granex.analysis import REFERENCE_FREQUENCY
+    from granex.workflows.calibration import OSCILLATOR, SCAN
+
+    k, kg = OSCILLATOR["stiffness"], OSCILLATOR["medium_stiffness"]
+    delta = kg / k
+    osc0 = dict(inertia=k / (2 * math.pi * OSCILLATOR["natural_frequency"]) ** 2, stiffness=k,
+                medium_stiffness=kg, jump=float(m.theta_f) * (1 + delta) / delta)
+    a = np.geomspace(*SCAN["a_s"], SCAN["n_amplitudes"])
+    oscs = [instrument.TorsionOscillator.in_shaken_medium(m, x, F_S, **osc0) for x in a]
+    tan = np.array([o.loss_factor(SCAN["drive_frequency"]) for o in oscs])
+    level = np.array([o.thermal_psd(REFERENCE_FREQUENCY, o.jump_temperature) for o in oscs])
+    cal = instrument.calibrate_C(a, tan, level, drive_frequency=SCAN["drive_frequency"],
+                                 reference_frequency=REFERENCE_FREQUENCY)
+    return a, cal, instrument.predicted_C(oscs[0], reference_frequency=REFERENCE_FREQUENCY)
+
+
+@pytest.mark.parametrize("material", ["default_material", "paper_material"])
+def test_calibrate_C_reads_the_level_at_the_peak_without_the_chord_bias(material):
+    # issue 22: ln tau_x is concave in ln a_s across the loss peak; a straight line through the
+    # 4 nearest levels read S1(a_p) 4-6 % low (C 4-6 % high) on reproduce's own scan with no
+    # noise at all. The reference is the oscillator's exact FDT level at the fitted a_p
+    # (TorsionOscillator.thermal_psd, independent of the interpolation) and the closed-form C.
+    m = getattr(model, material)()
+    a, cal, pred = _reproduce_scan(m)
+    assert cal.peak_in_range
+    k, kg = 0.05, 0.025
+    osc = instrument.TorsionOscillator.in_shaken_medium(
+        m, cal.amplitude_peak, F_S, inertia=k / (2 * math.pi * 30.0) ** 2, stiffness=k,
+        medium_stiffness=kg, jump=float(m.theta_f) * 3.0)
+    assert cal.level_peak == pytest.approx(osc.thermal_psd(1.0, osc.jump_temperature), rel=3e-3)
+    assert cal.C == pytest.approx(pred.C, rel=0.012)
+
+
+def test_a_peak_outside_the_scan_is_flagged_and_not_used():
+    from granex.errors import LossPeakRangeWarning
+    from granex.workflows import calibration as wcal
+
+    m = model.default_material()
+    a, cal, _ = _reproduce_scan(m)
+    # a scan entirely above the peak: it is fitted below the smallest amplitude
+    k, kg = 0.05, 0.025
+    osc0 = dict(inertia=k / (2 * math.pi * 30.0) ** 2, stiffness=k, medium_stiffness=kg,
+                jump=float(m.theta_f) * 3.0)
+    aa = np.geomspace(cal.amplitude_peak * 1.3, cal.amplitude_peak * 3.0, 6)
+    oscs = [instrument.TorsionOscillator.in_shaken_medium(m, x, F_S, **osc0) for x in aa]
+    tan = np.array([o.loss_factor(0.05) for o in oscs])
+    level = np.array([o.thermal_psd(1.0, o.jump_temperature) for o in oscs])
+    with pytest.warns(LossPeakRangeWarning):
+        out = instrument.calibrate_C(aa, tan, level, drive_frequency=0.05, reference_frequency=1.0)
+    assert not out.peak_in_range
+    # reproduce's record of such a scan says it is not used, and why
+    scan = dict(wcal.SCAN, a_s=(float(aa[0]), float(aa[-1])), n_amplitudes=6)
+    orig = wcal.SCAN
+    try:
+        wcal.SCAN = scan
+        rec = wcal.instrument_calibration(m, F_S, np.random.SeedSequence(3), quick=True)
+    finally:
+        wcal.SCAN = orig
+    assert rec["used"] is False and rec["peak_in_range"] is False
+    assert any("is not used" in w for w in rec["warnings"])
+
+
+def _quick_calibration_bias(material, seeds):
+    from granex.workflows.calibration import instrument_calibration
+
+    m = getattr(model, material)()
+    recs = [instrument_calibration(m, F_S, np.random.SeedSequence([s, 1]), quick=True)
+            for s in seeds]
+    # a scan whose peak was fitted outside it is not used (reproduce falls back on the jump
+    # calibration): it is not part of the calibration's distribution
+    ln = [math.log(r["C"] / r["C_predicted"]) for r in recs if r["used"]]
+    assert len(ln) >= 0.9 * len(recs)
+    return float(np.mean(ln)), float(np.std(ln, ddof=1) / math.sqrt(len(ln)))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("material", ["default_material", "paper_material"])
+def test_quick_calibration_is_unbiased_over_40_seeds(material):
+    # issue 22's criterion: over >= 40 seeds of reproduce's quick calibration, the mean of
+    # ln(C / C_predicted) lies within +-0.02 (C_predicted: the oscillator's closed form). The
+    # straight line through the 4 nearest levels gave +0.042 +- 0.006; the fast version of
+    # this test is the noise-free one above
+    mean, se = _quick_calibration_bias(material, range(40))
+    assert abs(mean) < 0.02, (mean, se)

@@ -26,9 +26,11 @@ Measurement (what the paper did)
 At fixed drive frequency f_p, a scan of the shaking amplitude moves tau_x(a_s) through the
 loss peak; the Zener fit of tan(phi)(a_s) (:func:`granex.instrument.fit_loss_peak`) gives the
 peak amplitude a_p where ``omega_p tau = (1 + Delta)^(-1/2)``; the noise level at f_ref there
-(a local power law in a_s through the 4 scan points nearest the peak) gives
-``C = 1 / (tau(a_p) S1(f_ref; a_p))`` (:func:`calibrate_C`). :func:`simulated_calibration` runs
-that experiment on a simulated material.
+(``ln S1`` quadratic in ``ln a_s`` through the 5 scan points nearest the peak: ``ln tau_x`` is
+concave in ``ln a_s`` there, and a straight line through its chord reads the level several per
+cent low) gives ``C = 1 / (tau(a_p) S1(f_ref; a_p))`` (:func:`calibrate_C`). A peak fitted
+outside the scanned range is an extrapolation: ``ScanCalibration.peak_in_range`` says so.
+:func:`simulated_calibration` runs that experiment on a simulated material.
 """
 
 from __future__ import annotations
@@ -68,8 +70,9 @@ _LEVEL_FACTOR = {"mrad^-2 s": 1e6, "rad^-2 s": 1.0}
 # omega_ref tau below this, or f_ref above this fraction of the resonance: C is not constant.
 _MIN_X_REF = 5.0
 _MAX_F_OVER_F0 = 1.0 / 3.0
-# Scan points nearest the loss peak through which the level is interpolated.
-_LEVEL_POINTS = 4
+# Scan points nearest the loss peak through which ln S1 is interpolated, quadratic in ln a_s.
+_LEVEL_POINTS = 5
+_LEVEL_DEGREE = 2
 
 
 def _c_from(level_rad2: float, tau: float, c_units: str) -> float:
@@ -248,7 +251,12 @@ class ScanCalibration:
         [Hz].
     fit : LossPeakFit
     level_slope : float
-        ``d ln S1 / d ln a_s`` of the scan's levels.
+        ``d ln S1 / d ln a_s`` of the scan's levels at the peak.
+    level_curvature : float
+        ``d^2 ln S1 / d (ln a_s)^2 / 2`` there.
+    peak_in_range : bool
+        Whether ``a_p`` lies inside the scanned amplitudes; if not, C is an extrapolation
+        and should not be used (the fit warns with a LossPeakRangeWarning).
     """
 
     C: float
@@ -265,6 +273,8 @@ class ScanCalibration:
     drive_frequency: float
     fit: LossPeakFit = field(repr=False)
     level_slope: float = math.nan
+    level_curvature: float = math.nan
+    peak_in_range: bool = True
 
     def tau_from_level(self, level: ArrayLike) -> NDArray[np.float64]:
         """``tau = 1 / (C S1)`` [s] from levels S1(f_ref) in rad^2/Hz."""
@@ -313,8 +323,8 @@ def calibrate_C(a_s: ArrayLike, tan_phi: ArrayLike, level: ArrayLike, *,
     fit = fit_loss_peak(a, tan_phi, sigma=tan_phi_stderr, variable="amplitude",
                         drive_frequency=drive_frequency, offset=offset)
     a_p, a_p_err = fit.peak_amplitude, fit.peak_amplitude_stderr
-    # ln S1 = alpha + beta ln a: a weighted line through the levels of the scan points
-    # nearest the peak (the level bends away from 1/tau far from it)
+    # ln S1 = alpha + beta u + gamma u^2, u = ln(a / a_p): weighted through the levels of the
+    # scan points nearest the peak (ln tau is concave in ln a there: a line reads it low)
     rel = (np.full(a.shape, 0.05) if level_stderr is None
            else as_float_array("level_stderr", level_stderr).ravel() / lv)
     if rel.shape != a.shape or (rel <= 0).any():
@@ -322,15 +332,16 @@ def calibrate_C(a_s: ArrayLike, tan_phi: ArrayLike, level: ArrayLike, *,
     u = np.log(a) - math.log(a_p)
     near = np.argsort(np.abs(u))[: min(_LEVEL_POINTS, a.size)]
     u, ll, wts = u[near], np.log(lv[near]), 1.0 / rel[near] ** 2
-    X = np.column_stack([np.ones_like(u), u])
+    X = np.vander(u, min(_LEVEL_DEGREE, u.size - 2) + 1, increasing=True)
     cov_line = np.linalg.inv(X.T @ (X * wts[:, None]))
     coef = cov_line @ (X.T @ (wts * ll))
     resid = ll - X @ coef
-    dof = max(u.size - 2, 1)
+    dof = max(u.size - X.shape[1], 1)
     if level_stderr is None:
         cov_line = cov_line * float(np.sum(wts * resid**2)) / dof
     ln_level = float(coef[0])
     slope = float(coef[1])
+    curvature = float(coef[2]) if coef.size > 2 else 0.0
     var_ln_level = float(cov_line[0, 0]) + (slope * a_p_err / a_p) ** 2
     level_pk = math.exp(ln_level)
     tau_pk, tau_err = fit.tau, fit.tau_stderr
@@ -355,7 +366,9 @@ def calibrate_C(a_s: ArrayLike, tan_phi: ArrayLike, level: ArrayLike, *,
                            amplitude_peak_stderr=a_p_err, level_peak=level_pk,
                            level_peak_stderr=level_pk * math.sqrt(var_ln_level),
                            delta=fit.delta, reference_frequency=f_ref,
-                           drive_frequency=fit.peak_frequency, fit=fit, level_slope=slope)
+                           drive_frequency=fit.peak_frequency, fit=fit, level_slope=slope,
+                           level_curvature=curvature,
+                           peak_in_range=bool(a.min() <= a_p <= a.max()))
 
 
 @dataclass(frozen=True, eq=False)

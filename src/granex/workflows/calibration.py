@@ -17,6 +17,11 @@ angle at frequencies well below its resonance, whose steps are the material's ``
 the medium's jump in the calibration run is ``theta_f (1 + Delta)/Delta``, and the C measured
 applies to those series. The result is set next to the oscillator model's prediction
 ``C = omega_ref^2 (1 + Delta)^2 / (2 Delta^2 J^2)`` and the paper's ``2 pi 1500 mrad^-2 s``.
+
+A scan whose fitted loss peak lies outside the scanned amplitudes gives an extrapolated C: the
+record then says ``"used": False`` with a warning, and the synthetic experiment falls back on
+the series' own jump calibration (``C_jump``; :func:`granex.workflows.synthetic.analyse_series`
+without ``calibration``).
 """
 
 from __future__ import annotations
@@ -71,6 +76,13 @@ def instrument_calibration(m: Any, f_s: float, seed: Any, quick: bool = False
         sample_rate=SCAN["sample_rate"], reference_frequency=REFERENCE_FREQUENCY, seed=seed,
         C_units="mrad^-2 s", jump=medium_jump)
     cal, pred = res.calibration, res.predicted
+    used = bool(cal.peak_in_range and math.isfinite(cal.C) and cal.C > 0)
+    if not used:
+        warn = [*warn, (
+            f"CalibrationRegimeWarning: the loss peak of the calibration scan was fitted at "
+            f"a_s = {cal.amplitude_peak:.3g} m, outside the scanned {a_s[0]:.3g}..{a_s[-1]:.3g} m: "
+            "its C is an extrapolation and is not used; the synthetic series are analysed with "
+            "their own jump calibration (C_jump) instead; widen the scan (SCAN['a_s'])")]
     # The scan's level error is the spectral estimate's; a record made of N jumps scatters by a
     # further sqrt(kurtosis/N) = sqrt(3/N) (Gaussian jumps) in relative terms: N at the peak,
     # interpolated in ln a_s between the scan's records.
@@ -80,7 +92,8 @@ def instrument_calibration(m: Any, f_s: float, seed: Any, quick: bool = False
     # what the observed steps alone would give: C = 2 pi^2 f_ref^2 / J_obs^2 (J in mrad)
     c_jump = 2.0 * math.pi**2 * REFERENCE_FREQUENCY**2 / (float(m.theta_f) * 1e3) ** 2
     return {
-        "C": float(cal.C), "C_stderr": c_err, "C_stderr_spectral": float(cal.C_stderr),
+        "C": float(cal.C), "C_stderr": c_err, "used": used,
+        "peak_in_range": bool(cal.peak_in_range), "C_stderr_spectral": float(cal.C_stderr),
         "n_jumps_at_peak": n_peak, "C_units": "mrad^-2 s",
         "C_predicted": float(pred.C), "C_jump": c_jump, "C_paper": float(PAPER_C),
         "reference_frequency": REFERENCE_FREQUENCY,

@@ -180,10 +180,12 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
         calibration = instrument_calibration(m, pl.law_frequency,
                                              np.random.SeedSequence([seed, 1]),
                                              quick=pl != Plan())
-        synth = synthetic_experiment(m, pl, seed, bar,
-                                     calibration=calibration["C"] * 1e6,  # -> rad^-2 s
-                                     calibration_rel_err=calibration["C_stderr"]
-                                     / calibration["C"])
+        # (a scan whose peak lies outside it is not used: the series' jump calibration is)
+        used = calibration["used"]
+        synth = synthetic_experiment(
+            m, pl, seed, bar,
+            calibration=calibration["C"] * 1e6 if used else None,  # -> rad^-2 s
+            calibration_rel_err=calibration["C_stderr"] / calibration["C"] if used else 0.0)
         bar.set_description("beyond Gamma_f")
         pts = synth["points"]
         section, warn = quiet(compaction_section, [p["upsilon"] for p in pts],
