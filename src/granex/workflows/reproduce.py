@@ -72,6 +72,7 @@ from granex.workflows.fracture import fracture_side
 from granex.workflows.page import REPORT_NAME, SUMMARY_NAME
 from granex.workflows.paper import paper_side
 from granex.workflows.records import material_record
+from granex.workflows.reproduce_page import tau_check_text
 from granex.workflows.synthetic import synthetic_experiment
 
 __all__ = ["Plan", "plan", "ReproduceResult", "compute", "reproduce", "summary_text",
@@ -373,9 +374,8 @@ def summary_text(summary: Mapping[str, Any]) -> str:
                      f"{cal['C_stderr']:.2g} mrad^-2 s at {cal['reference_frequency']:g} Hz "
                      f"(oscillator model {cal['C_predicted']:.4g}, paper {cal['C_paper']:.4g})")
     pts = synth["points"]
-    z = [abs(p["z_tau"]) for p in pts]
-    lines.append(f"synthetic: {len(pts)} series, tau_x from the noise level within "
-                 f"{max(z):.2g} standard errors of the truth (median {float(np.median(z)):.2g})")
+    lines.append(f"synthetic: {len(pts)} series, tau_x from the noise level: "
+                 + tau_check_text(synth["tau_check"]))
     lines.append(f"laws on recovered tau_x: verdict '{synth['verdict']}' (best {synth['best']})")
     col = synth.get("collapse", {}).get("params", {})
     if col:

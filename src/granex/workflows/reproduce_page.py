@@ -38,7 +38,7 @@ from granex.workflows.page import (
     page,
 )
 
-__all__ = ["build_html"]
+__all__ = ["build_html", "tau_check_text"]
 
 
 # --------------------------------------------------------------------------- granex reproduce
@@ -137,7 +137,7 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
                                     _named_rows(truth, _TRUTH), "model-truth")))
     pts = synth.get("points", [])
     if pts:
-        body.append(_points_html(pts, synth.get("analysis", "")))
+        body.append(_points_html(pts, synth.get("analysis", ""), synth.get("tau_check")))
     body.append(_figures(fig("fig1a_series"), fig("spectrum_example"),
                          fig("structure_factor_example")))
     sf = synth.get("law_fits", [])
@@ -366,14 +366,17 @@ def _discrimination_html(disc: Mapping[str, Any]) -> str:
     return "".join(out)
 
 
-def _points_html(pts: Sequence[Mapping[str, Any]], analysis_text: str = "") -> str:
+def _points_html(pts: Sequence[Mapping[str, Any]], analysis_text: str = "",
+                 tau_check: Mapping[str, Any] | None = None) -> str:
     long_ = [p["duration"] for p in pts
              if isinstance(p.get("duration"), (int, float)) and p["duration"] > LAB_DURATION_S]
     cols = [("f_s", "f_s [Hz]"), ("a_s_um", "a_s [µm]"), ("upsilon", "Υ [m^1/2]"),
             ("gamma", "Γ"), ("duration", "duration"), ("n_fractures", "fractures"),
             ("slope", "PSD slope"), ("tau_true", "τ_x true [s]"),
             ("tau_noise", "τ_x from noise [s]"), ("sigma_ln_tau", "s.e. ln τ"),
-            ("z_tau", "z (noise)"), ("tau_D", "τ_x from D [s]"), ("z_tau_D", "z (D)")]
+            ("sigma_ln_tau_total", "s.e. ln τ with C's"), ("z_tau", "z (noise)"),
+            ("z_tau_scatter", "z around the C offset"), ("tau_D", "τ_x from D [s]"),
+            ("z_tau_D", "z (D)")]
     rows = []
     for pt in pts:
         row: list[Any] = []
@@ -389,7 +392,13 @@ def _points_html(pts: Sequence[Mapping[str, Any]], analysis_text: str = "") -> s
             "τ_x = 1/(C |θ(f)|²), structure factor and diffusion coefficient D "
             "(τ_x = jump² / 2D). The last columns compare with the simulation's ground "
             "truth." + (f" Analysis: {_esc(analysis_text)}." if analysis_text else "")
-            + "</p>")
+            + " Every τ_x shares the one calibration C, so C's error is common to all: "
+            "“z (noise)” is ln(τ/τ_true) in each point's error with C's added in quadrature; "
+            "“z around the C offset” removes the common offset ln(C/C_true) and uses the "
+            "point's own error.</p>")
+    if tau_check:
+        text += ('<p class="verdict"><b>τ_x from the noise level:</b> '
+                 + _esc(tau_check_text(tau_check)) + ".</p>")
     if long_:
         text += (f'<p class="warn">{len(long_)} of the {len(pts)} series last longer than a '
                  f"day (up to {_esc(fmt_duration(max(long_)))}): unrealistic for a laboratory "
@@ -398,3 +407,18 @@ def _points_html(pts: Sequence[Mapping[str, Any]], analysis_text: str = "") -> s
     return text + _details(f"The {len(pts)} series, one row each",
                            _table([c[1] for c in cols], rows, "synthetic-points",
                                   name_columns=0))
+
+
+def tau_check_text(tc: Mapping[str, Any]) -> str:
+    """One sentence on :func:`tau_check`'s record (the terminal and the report say this)."""
+    if tc["calibration_offset_stderr"] > 0:
+        head = (f"the calibration moves every point by the same offset, ln(C / C_true) = "
+                f"{tc['calibration_offset']:+.3f} +- {tc['calibration_offset_stderr']:.3f} "
+                f"({abs(tc['calibration_offset_z']):.2g} s.e. of the calibration)")
+    else:
+        head = f"common calibration offset ln(C / C_true) = {tc['calibration_offset']:+.3g}"
+    return (f"{head}; around it the {tc['n']} points lie within "
+            f"{tc['scatter_max_abs_z']:.2g} of their own standard errors (median "
+            f"{tc['scatter_median_abs_z']:.2g}; chi-square {tc['scatter_chi2']:.3g} for "
+            f"{tc['n']} points); with the calibration's error in each point's, within "
+            f"{tc['total_max_abs_z']:.2g} (median {tc['total_median_abs_z']:.2g})")

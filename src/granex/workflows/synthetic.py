@@ -32,7 +32,7 @@ from granex.workflows.records import collapse_truth_record, ranked_fit_records
 if TYPE_CHECKING:  # the plan is defined with the orchestration, which imports this module
     from granex.workflows.reproduce import Plan
 
-__all__ = ["synthetic_grid", "series_plan", "analyse_series", "synthetic_experiment"]
+__all__ = ["synthetic_grid", "series_plan", "analyse_series", "synthetic_experiment", "tau_check"]
 
 
 def synthetic_grid(m: Any, pl: Plan) -> list[tuple[float, float]]:
@@ -101,6 +101,36 @@ def analyse_series(theta: xr.DataArray, calibration: float | None = None) -> dic
     }
 
 
+def tau_check(points: list[dict[str, Any]]) -> dict[str, Any]:
+    """tau_x from the noise against the truth: the common calibration offset, and the rest.
+
+    Every point's tau_x = 1/(C level) shares one C, so its error moves every point by the same
+    ``-ln(C / C_true)``: a common offset, not scatter. The record gives that offset with its
+    error (the calibration's), the points' scatter around it in their own errors
+    (``z_tau_scatter``: max and median of |z|, chi-square for N points), and the total
+    ``z_tau`` (each point's error including the calibration's) with the mean of
+    ``ln(tau / tau_true)``.
+    """
+    off = [p["ln_calibration_offset"] for p in points]
+    zs = np.array([p["z_tau_scatter"] for p in points])
+    zt = np.array([p["z_tau"] for p in points])
+    rel = float(points[0]["sigma_ln_tau_calibration"])
+    offset = float(np.mean(off))
+    return {
+        "n": len(points),
+        "calibration_offset": offset,  # ln(C / C_true), the same for every point
+        "calibration_offset_stderr": rel,
+        "calibration_offset_z": offset / rel if rel > 0 else (0.0 if offset == 0 else math.inf),
+        "mean_ln_ratio": float(np.mean([math.log(p["tau_noise"] / p["tau_true"])
+                                        for p in points])),
+        "scatter_max_abs_z": float(np.max(np.abs(zs))),
+        "scatter_median_abs_z": float(np.median(np.abs(zs))),
+        "scatter_chi2": float(np.sum(zs**2)),
+        "total_max_abs_z": float(np.max(np.abs(zt))),
+        "total_median_abs_z": float(np.median(np.abs(zt))),
+    }
+
+
 def synthetic_experiment(m: Any, pl: Plan, seed: int, bar: Any,
                          calibration: float | None = None,
                          calibration_rel_err: float = 0.0) -> dict[str, Any]:
@@ -139,9 +169,18 @@ def synthetic_experiment(m: Any, pl: Plan, seed: int, bar: Any,
             "tau_true": tau_true, "D_true": D_true, "sigma": float(theta.attrs["sigma"]),
             **res,
         }
+        # the calibration's error is common to every point: it is in each point's total
+        # error (z_tau), and apart from it the offset it makes is the same for every point
+        # (ln(C / C_true), C_true the series' own jump calibration, known in a simulation):
+        # z_tau_scatter is the point's distance from the truth once that offset is removed,
+        # in its own (statistical) error
+        c_true = analysis.calibration_from_jump(float(theta.attrs["jump"]))
         pt["sigma_ln_tau_calibration"] = calibration_rel_err
-        pt["z_tau"] = ((math.log(pt["tau_noise"]) - math.log(tau_true))
-                       / math.hypot(pt["sigma_ln_tau"], calibration_rel_err))
+        pt["sigma_ln_tau_total"] = math.hypot(pt["sigma_ln_tau"], calibration_rel_err)
+        pt["ln_calibration_offset"] = math.log(pt["C"] / c_true)
+        ln_ratio = math.log(pt["tau_noise"]) - math.log(tau_true)
+        pt["z_tau"] = ln_ratio / pt["sigma_ln_tau_total"]
+        pt["z_tau_scatter"] = (ln_ratio + pt["ln_calibration_offset"]) / pt["sigma_ln_tau"]
         pt["z_tau_D"] = ((math.log(pt["tau_D"]) - math.log(tau_true))
                          / math.hypot(pt["sigma_ln_tau_D"], calibration_rel_err)
                          if math.isfinite(pt["tau_D"]) else math.inf)
@@ -191,7 +230,8 @@ def synthetic_experiment(m: Any, pl: Plan, seed: int, bar: Any,
     collapse = collapse_truth_record(coll, coll_true)
     bar.update(1)
     return {
-        "points": points, "law_frequency": pl.law_frequency, "law_fits": law_records,
+        "points": points, "tau_check": tau_check(points), "law_frequency": pl.law_frequency,
+        "law_fits": law_records,
         "verdict": str(comparison.verdict), "best": comparison.best,
         "truth_fits": truth_fits, "collapse": collapse, "warnings": sorted(set(warn)),
         "analysis": ("blind: granex.analysis.summarize with its defaults (every band and "
