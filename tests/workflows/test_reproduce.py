@@ -31,7 +31,7 @@ def test_every_listed_file_and_nothing_else(results):
     for name in names:
         assert (out / name).stat().st_size > 0, name
     assert [p.name for p in out.parent.iterdir()] == ["granex-results"]  # no temporaries
-    assert "wrote 30 files" in output
+    assert f"wrote {len(rep.FILES)} files" in output
 
 
 def test_data_files_hold_the_summary_numbers(results):

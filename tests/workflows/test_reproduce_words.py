@@ -68,3 +68,70 @@ def test_reproduce_reports_the_calibration_offset_and_the_scatter(quick_results)
     assert line in output
     html = (out / "report.html").read_text()
     assert "around it the" in html and "standard errors of the truth (median" not in html
+
+
+def _d_points(curved, seed=11):
+    rng = np.random.default_rng(seed)
+    u = np.linspace(6e-4, 1.6e-3, 13)
+    s = np.full(u.size, 0.02)
+    ln_d = np.log(4e-6) - (7e-3 / u if not curved else 4e-6 / u**2) + rng.normal(0, s)
+    return u, np.exp(ln_d), s
+
+
+def _weighted_line_chi2(u, d, s):
+    """chi-square of ln D = c - B / u by weighted least squares, written out (numpy only)."""
+    X = np.column_stack([np.ones_like(u), -1.0 / u])
+    w = 1.0 / s
+    coef, *_ = np.linalg.lstsq(X * w[:, None], np.log(d) * w, rcond=None)
+    return float(np.sum(((np.log(d) - X @ coef) * w) ** 2)), math.exp(coef[0]), coef[1]
+
+
+def test_the_inset_d_law_is_tested_with_the_d_own_errors():
+    from scipy import stats
+
+    from granex.errors import PoorFitWarning
+    from granex.workflows.compaction import compaction_record, compaction_section
+
+    kw = dict(gammas=(3.0,), n_taps=(50,), replicas=2, seed=1)
+    u, d, s = _d_points(curved=False)
+    sec = compaction_section(u, d, s, **kw)
+    chi2, d0, b = _weighted_line_chi2(u, d, s)
+    assert sec.diffusion.chisqr == pytest.approx(chi2, rel=1e-6)
+    assert sec.diffusion.params["D0"] == pytest.approx(d0, rel=1e-6)
+    assert sec.diffusion_p_value == pytest.approx(stats.chi2.sf(chi2, 11), rel=1e-6)
+    assert not sec.diffusion_rejected
+    line = sec.diffusion_line()
+    assert "rad^2/s" in line and "weighted by the D's own errors" in line
+    assert "rejected" not in line
+    # a law with another shape: its chi-square rejects it, with a warning and in the words
+    u, d, s = _d_points(curved=True)
+    with pytest.warns(PoorFitWarning, match="rejected by the D's own errors"):
+        sec = compaction_section(u, d, s, **kw)
+    chi2, _, _ = _weighted_line_chi2(u, d, s)
+    assert stats.chi2.sf(chi2, 11) < 1e-3 and sec.diffusion_rejected
+    rec = compaction_record(sec)
+    assert rec["diffusion_test"]["rejected"] is True
+    assert "the law is rejected by the data" in rec["lines"][0]
+    # unweighted, nothing is tested and the words say so (no "reduced chi-square" as a test)
+    sec = compaction_section(u, d, **kw)
+    assert not sec.diffusion_rejected and "no test of the law" in sec.diffusion_line()
+
+
+@pytest.mark.slow
+def test_reproduce_fits_the_d_law_weighted_and_draws_it(quick_results):
+    out, summary, output = quick_results
+    pts = summary["synthetic"]["points"]
+    test = summary["compaction"]["diffusion_test"]
+    assert test["weighted"] is True and test["D_units"] == "rad^2/s"
+    u = np.array([p["upsilon"] for p in pts])
+    d = np.array([p["D"] for p in pts])
+    s = np.array([p["D_err"] / p["D"] for p in pts])
+    chi2, _, _ = _weighted_line_chi2(u, d, s)
+    assert test["redchi"] == pytest.approx(chi2 / (len(pts) - 2), rel=1e-6)
+    assert test["rejected"] == (test["p_value"] < 1e-3)
+    assert test["line"] in output
+    stems = {f["stem"]: f for f in summary["figures"]}
+    assert "D against 1/Υ" in stems["fig1b_inset"]["title"]
+    assert (out / "fig1b_inset.png").stat().st_size > 0
+    if test["rejected"]:
+        assert "The D law does not describe the synthetic D" in (out / "report.html").read_text()

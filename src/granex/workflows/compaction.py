@@ -11,6 +11,7 @@ the report lay it out.
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -18,16 +19,21 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
+from scipy import stats
 
 from granex import fit
 from granex._validation import as_float_array, check_int, check_scalar
-from granex.errors import UnstableVerdictWarning
+from granex.errors import PoorFitWarning, UnstableVerdictWarning
 from granex.model import Crossover, ExtremeEventModel
 from granex.simulate import parking_lot
 from granex.simulate.parking import ratio_of_gamma
 from granex.workflows.records import fit_record
 
-__all__ = ["CompactionRun", "CompactionSection", "compaction_section", "compaction_record"]
+__all__ = ["CompactionRun", "CompactionSection", "compaction_section", "compaction_record",
+           "REJECT_P"]
+
+#: Chi-square p-value below which the D law is rejected by the D's own errors.
+REJECT_P = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,6 +102,11 @@ class CompactionSection:
         Activation scale of ``ratio = exp(-gamma_a / Gamma)``.
     crossover : granex.model.Crossover or None
         Where the model's rare-event regime ends at ``f_s`` (a model and ``f_s`` given).
+    diffusion_weighted : bool
+        Whether the D law was fitted with the D's own errors (then its chi-square is a test:
+        ``diffusion_p_value``, ``diffusion_rejected``).
+    D_units : str
+        The unit of D and D0.
     """
 
     diffusion: fit.FitResult
@@ -103,6 +114,8 @@ class CompactionSection:
     gamma_f: float
     gamma_a: float
     crossover: Crossover | None = None
+    diffusion_weighted: bool = False
+    D_units: str = "rad^2/s"
 
     def rows(self) -> list[dict[str, object]]:
         """One row per run: Gamma, ratio, taps, final coverage, best law, verdict, dAICc."""
@@ -120,12 +133,38 @@ class CompactionSection:
                         "tau": best.params["tau"], "tau_stderr": best.stderr["tau"]})
         return out
 
+    @property
+    def diffusion_p_value(self) -> float:
+        """Chi-square p-value of the D law (NaN when its fit was unweighted: no test)."""
+        d = self.diffusion
+        if not self.diffusion_weighted or d.ndata - d.nvarys < 1:
+            return math.nan
+        return float(stats.chi2.sf(d.chisqr, d.ndata - d.nvarys))
+
+    @property
+    def diffusion_rejected(self) -> bool:
+        """Whether the D's own errors reject the law (p-value below :data:`REJECT_P`)."""
+        return bool(self.diffusion_p_value < REJECT_P)
+
+    def diffusion_line(self) -> str:
+        """The D law's fit and its test in one line (the terminal, the report)."""
+        d = self.diffusion
+        head = (f"inset D law: D = D0 exp(-B/Upsilon), D0 = {d.params['D0']:.4g} +- "
+                f"{d.stderr['D0']:.2g} {self.D_units}, B = {d.params['B']:.4g} +- "
+                f"{d.stderr['B']:.2g} m^1/2 ({d.ndata} points")
+        if not self.diffusion_weighted:
+            return head + (f", unweighted: mean squared residual of ln D {d.redchi:.3g}, no "
+                           "test of the law)")
+        p = self.diffusion_p_value
+        head += (f", weighted by the D's own errors: chi-square/dof = {d.redchi:.3g}, "
+                 f"p = {p:.2g})")
+        if self.diffusion_rejected:
+            head += (": the law is rejected by the data (the errors quoted assume it holds)")
+        return head
+
     def summary(self) -> list[str]:
         """Short text lines for a report."""
-        d = self.diffusion
-        lines = [f"inset D law: D = D0 exp(-B/Upsilon), D0 = {d.params['D0']:.4g} +- "
-                 f"{d.stderr['D0']:.2g}, B = {d.params['B']:.4g} +- {d.stderr['B']:.2g} m^1/2 "
-                 f"({d.ndata} points, reduced chi-square {d.redchi:.3g})"]
+        lines = [self.diffusion_line()]
         c = self.crossover
         if c is not None:
             lines.append(
@@ -159,7 +198,9 @@ def compaction_section(upsilon: ArrayLike, D: ArrayLike, sigma_ln_D: ArrayLike |
     D : array_like, shape (N,)
         Their diffusion coefficients [rad^2/s] (> 0).
     sigma_ln_D : float or array_like, optional
-        Error of ln D (relative error of D); estimated from the scatter if not given.
+        Error of ln D (relative error of D): the law is then tested by its chi-square, and a
+        p-value below :data:`REJECT_P` is a :class:`granex.errors.PoorFitWarning`. Without
+        it the errors are estimated from the scatter and nothing is tested.
     gammas : sequence of float
         Tap intensities, each above ``gamma_f`` (the fluid-like side).
     n_taps : sequence of int
@@ -200,6 +241,15 @@ def compaction_section(upsilon: ArrayLike, D: ArrayLike, sigma_ln_D: ArrayLike |
     nrep = check_int("replicas", replicas, 2)
     diff = fit.fit_diffusion(as_float_array("upsilon", upsilon), D, "diffusion",
                              sigma=sigma_ln_D)
+    dof = diff.ndata - diff.nvarys
+    if sigma_ln_D is not None and dof >= 1:
+        p = float(stats.chi2.sf(diff.chisqr, dof))
+        if p < REJECT_P:
+            warnings.warn(
+                f"the inset's law D = D0 exp(-B/Upsilon) is rejected by the D's own errors "
+                f"(chi-square/dof = {diff.redchi:.3g} for {dof} degrees of freedom, "
+                f"p = {p:.2g}): D0 and B describe a law the data do not follow; their errors "
+                "assume it holds", PoorFitWarning, stacklevel=2)
     root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     seeds = root.spawn(len(gs) * nrep)
     runs = []
@@ -228,7 +278,8 @@ def compaction_section(upsilon: ArrayLike, D: ArrayLike, sigma_ln_D: ArrayLike |
                 UnstableVerdictWarning, stacklevel=2)
         runs.append(run)
     return CompactionSection(diffusion=diff, runs=tuple(runs), gamma_f=gf,
-                             gamma_a=float(gamma_a), crossover=crossover)
+                             gamma_a=float(gamma_a), crossover=crossover,
+                             diffusion_weighted=sigma_ln_D is not None)
 
 
 def compaction_record(section: CompactionSection, warnings_seen: Sequence[str] = ()
@@ -237,6 +288,12 @@ def compaction_record(section: CompactionSection, warnings_seen: Sequence[str] =
     c = section.crossover
     return {
         "diffusion_fit": fit_record(section.diffusion),
+        "diffusion_test": {"weighted": section.diffusion_weighted,
+                           "redchi": float(section.diffusion.redchi),
+                           "dof": int(section.diffusion.ndata - section.diffusion.nvarys),
+                           "p_value": section.diffusion_p_value,
+                           "rejected": section.diffusion_rejected,
+                           "D_units": section.D_units, "line": section.diffusion_line()},
         "runs": section.rows(),
         "gamma_f": section.gamma_f,
         "gamma_a": section.gamma_a,

@@ -14,8 +14,9 @@ __all__ = ["FIGURES", "CAPTIONS", "figures"]
 
 #: The figure stems :func:`figures` draws (written as both .png and .svg).
 FIGURES: tuple[str, ...] = ("fig1a_series", "spectrum_example", "structure_factor_example",
-                            "fig1b_paper", "fig1b_synthetic", "fig1b_inset",
-                            "fracture_probability", "collapse_upsilon", "collapse_gamma")
+                            "fig1b_paper", "fig1b_synthetic", "vft_linearised",
+                            "fig1b_inset", "fracture_probability", "collapse_upsilon",
+                            "collapse_gamma")
 
 
 def figures(summary: dict[str, Any], curves: dict[str, Any], synth: dict[str, Any], m: Any,
@@ -76,7 +77,26 @@ def figures(summary: dict[str, Any], curves: dict[str, Any], synth: dict[str, An
         curves=[("VFT fit", grid, np.exp(ln_tau_of("vft", grid, vft_params)))])
     ax.set_title(f"{synth['law_frequency']:g} Hz, Υ₀ = {y0 * 1e3:.3g}·10⁻³ m^1/2 (VFT fit)",
                  fontsize="medium")
-    figs["fig1b_inset"] = fig
+    figs["vft_linearised"] = fig
+
+    comp = summary.get("compaction", {})
+    dfit = comp.get("diffusion_fit")
+    if dfit is not None:
+        dp = {k: v["value"] for k, v in dfit["params"].items()}
+        dd = np.array([p["D"] for p in pts])
+        sd = np.array([p["D_err"] / p["D"] for p in pts])
+        test = comp.get("diffusion_test", {})
+        order = np.argsort(up)
+        fig, ax = plots.plot_diffusion(
+            up, dd, sigma=sd,
+            curves=[("fit: D0 exp(−B/Υ)", grid, dp["D0"] * np.exp(-dp["B"] / grid)),
+                    ("model's exact D (truth)", up[order],
+                     np.array([p["D_true"] for p in pts])[order])])
+        if test.get("weighted"):
+            ax.set_title(f"χ²/dof = {test['redchi']:.3g}, p = {test['p_value']:.2g}"
+                         + (": the law is rejected" if test.get("rejected") else ""),
+                         fontsize="medium")
+        figs["fig1b_inset"] = fig
 
     fr = curves["fracture"]
     fig, ax = plots.plot_fracture_probability(
@@ -122,9 +142,14 @@ CAPTIONS = {
                         "bars: one standard error), the model's exact τ_x at each frequency "
                         "(solid line of the same colour), and the best law fitted at the law "
                         "frequency (thick black dashes)."),
-    "fig1b_inset": ("Fig. 1b inset analogue: the VFT linearisation",
-                    "ln τ_x against 1/(Υ − Υ₀) with Υ₀ of the VFT fit (the VFT law's own "
-                    "parameter, not the model's √a0): a VFT law is a straight line."),
+    "vft_linearised": ("The VFT linearisation of the synthetic τ_x (not a figure of the paper)",
+                       "ln τ_x against 1/(Υ − Υ₀) with Υ₀ of the VFT fit (the VFT law's own "
+                       "parameter, not the model's √a0): a VFT law is a straight line."),
+    "fig1b_inset": ("Fig. 1b inset analogue: the diffusion coefficient D against 1/Υ",
+                      "D of each synthetic series from its structure factor (markers, error "
+                      "bars: one standard error), the model's exact D at the same points, and "
+                      "the inset's law D = D0 exp(−B/Υ) fitted weighted by the D's own errors "
+                      "(a straight line on these axes); the title gives its χ² test."),
     "fracture_probability": ("Exact vs asymptotic fracture probability",
                              "Probability per cycle that the largest of the n fluctuations "
                              "exceeds the threshold: the exact 1 − F^n, its Gumbel limit and "

@@ -190,7 +190,8 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
         bar.set_description("beyond Gamma_f")
         pts = synth["points"]
         section, warn = quiet(compaction_section, [p["upsilon"] for p in pts],
-                              [p["D"] for p in pts], model=m, f_s=pl.law_frequency,
+                              [p["D"] for p in pts], [p["D_err"] / p["D"] for p in pts],
+                              model=m, f_s=pl.law_frequency,
                               n_taps=pl.compaction_taps, seed=seed)
         compaction = compaction_record(section, warn)
         # the paper's asymptotics are those of its Gaussian reading

@@ -159,7 +159,7 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
         body.append(_details("Parameters of each law with errors and ground truth",
                              _param_table(sf, "synthetic-law-params", reference="truth",
                                           reference_label="ground truth")))
-    body.append(_figures(fig("fig1b_synthetic"), fig("fig1b_inset")))
+    body.append(_figures(fig("fig1b_synthetic"), fig("vft_linearised")))
     sections.append(Section("synthetic", "A synthetic experiment with known ground truth",
                             "".join(body)))
 
@@ -211,11 +211,12 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
     comp = summary.get("compaction")
     if comp:
         sections.append(Section("beyond", "Beyond Γ_f: the inset's D law and compaction",
-                                _compaction_html(comp)))
+                                _compaction_html(comp) + _figures(fig("fig1b_inset"))))
 
     listed = {"fig1b_frequencies", "collapse_attempt", "fig1b_paper", "fig1a_series",
-              "spectrum_example", "structure_factor_example", "fig1b_synthetic", "fig1b_inset",
-              "fracture_probability", "collapse_upsilon", "collapse_gamma"}
+              "spectrum_example", "structure_factor_example", "fig1b_synthetic",
+              "vft_linearised", "fig1b_inset", "fracture_probability", "collapse_upsilon",
+              "collapse_gamma"}
     extra = [s for s in figs if s not in listed]
     if extra:
         sections.append(Section("other-figures", "Other figures",
@@ -267,14 +268,23 @@ def _calibration_html(cal: Mapping[str, Any]) -> str:
 
 def _compaction_html(comp: Mapping[str, Any]) -> str:
     """The inset's D law, the model's crossover and compaction beyond Gamma_f."""
+    test = comp.get("diffusion_test", {})
     parts = ["<p>The paper's Fig. 1b inset: D ∝ exp(−B/Υ), fitted on the synthetic "
-             "experiment's D (from the structure factor). Above Γ_f the model does not hold; "
+             "experiment's D (from the structure factor)"
+             + (", weighted by their own errors, so that its χ² tests the law"
+                if test.get("weighted") else ", unweighted (no test of the law)")
+             + ". Above Γ_f the model does not hold; "
              "there the medium compacts, simulated here with the parking-lot model "
              "(adsorption–desorption under tapping, a mechanism independent of both laws), and "
              "the stretched-exponential (kww) and inverse-logarithmic (knight_log) laws are "
              "compared.</p>", "<ul>"]
     parts += [f"<li>{_esc(line)}</li>" for line in comp.get("lines", [])]
     parts.append("</ul>")
+    if test.get("rejected"):
+        parts.append('<p class="warn">The D law does not describe the synthetic D within '
+                     f"their errors (χ²/dof = {_esc(fmt(test.get('redchi')))}, p = "
+                     f"{_esc(fmt(test.get('p_value')))}): its D0 and B summarise a law the "
+                     "data reject, and their errors assume it holds.</p>")
     runs = comp.get("runs", [])
     if runs:
         cols = [("gamma", "Γ"), ("n_taps", "taps"), ("replicas", "replicas"),
