@@ -180,6 +180,23 @@ def test_a_peak_outside_the_scan_is_flagged_and_not_used():
     assert any("is not used" in w for w in rec["warnings"])
 
 
+def test_the_calibration_drive_scales_with_the_material_jump():
+    # issue 22: with one torque for every material, the paper material's 16x larger jumps
+    # drowned the lock-in (C +- 200 %, LossPeakFitWarning on most seeds); the drive is set in
+    # units of the jump, so both materials calibrate with the same relative precision
+    from granex.workflows.calibration import instrument_calibration
+
+    rel = {}
+    for name in ("default_material", "paper_material"):
+        m = getattr(model, name)()
+        rec = instrument_calibration(m, F_S, np.random.SeedSequence([0, 1]), quick=True)
+        assert rec["used"] and not rec["warnings"], rec["warnings"]
+        assert rec["torque_amplitude"] == pytest.approx(8.75 * 0.05 * float(m.theta_f))
+        rel[name] = rec["C_stderr"] / rec["C"]
+        assert abs(math.log(rec["C"] / rec["C_predicted"])) < 3 * rel[name]
+    assert rel["paper_material"] < 0.15 and rel["default_material"] < 0.15, rel
+
+
 def _quick_calibration_bias(material, seeds):
     from granex.workflows.calibration import instrument_calibration
 

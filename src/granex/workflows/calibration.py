@@ -41,9 +41,11 @@ __all__ = ["OSCILLATOR", "SCAN", "instrument_calibration"]
 #: (Delta = k_g/K = 0.5), no intrinsic damping, a resonance of 30 Hz (inertia from K).
 OSCILLATOR: dict[str, float] = {"stiffness": 0.05, "medium_stiffness": 0.025, "damping": 0.0,
                                 "natural_frequency": 30.0}
-#: The susceptibility scan: drive f_p [Hz] and torque [N m], record length [s] and sample rate
-#: [Hz] per amplitude, and the amplitude grid [m] (geometric).
-SCAN: dict[str, Any] = {"drive_frequency": 0.05, "torque_amplitude": 2e-5, "duration": 4000.0,
+#: The susceptibility scan: drive f_p [Hz], the torque as the static angle M0/K it gives in
+#: units of the material's jump theta_f (so the lock-in's signal to the jumps' noise is the
+#: same for every material: 8.75 gives M0 = 2e-5 N m for a jump of 46 urad), record length [s]
+#: and sample rate [Hz] per amplitude, and the amplitude grid [m] (geometric).
+SCAN: dict[str, Any] = {"drive_frequency": 0.05, "drive_in_jumps": 8.75, "duration": 4000.0,
                         "quick_duration": 2000.0, "sample_rate": 100.0,
                         "a_s": (3.4e-7, 8.6e-7), "n_amplitudes": 8}
 
@@ -68,10 +70,11 @@ def instrument_calibration(m: Any, f_s: float, seed: Any, quick: bool = False
     inertia = K / (2.0 * math.pi * OSCILLATOR["natural_frequency"]) ** 2
     a_s = np.geomspace(*SCAN["a_s"], SCAN["n_amplitudes"])
     medium_jump = float(m.theta_f) * (1.0 + delta) / delta
+    torque = SCAN["drive_in_jumps"] * K * float(m.theta_f)
     res, warn = quiet(
         instrument.simulated_calibration, m, f_s, a_s, inertia=inertia, stiffness=K,
         medium_stiffness=kg, damping=OSCILLATOR["damping"],
-        drive_frequency=SCAN["drive_frequency"], torque_amplitude=SCAN["torque_amplitude"],
+        drive_frequency=SCAN["drive_frequency"], torque_amplitude=torque,
         duration=SCAN["quick_duration" if quick else "duration"],
         sample_rate=SCAN["sample_rate"], reference_frequency=REFERENCE_FREQUENCY, seed=seed,
         C_units="mrad^-2 s", jump=medium_jump)
@@ -102,6 +105,7 @@ def instrument_calibration(m: Any, f_s: float, seed: Any, quick: bool = False
         "amplitude_peak_stderr": float(cal.amplitude_peak_stderr),
         "delta_fitted": float(cal.delta), "delta": delta,
         "oscillator": {**OSCILLATOR, "inertia": inertia, "medium_jump": medium_jump},
+        "torque_amplitude": torque,
         "scan": {"f_s": float(f_s), "a_s": a_s.tolist(),
                  "tan_phi": res.tan_phi.tolist(), "tan_phi_stderr": res.tan_phi_stderr.tolist(),
                  "level": res.level.tolist(), "tau_true": res.tau_true.tolist(),
