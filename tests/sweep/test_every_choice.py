@@ -1,7 +1,7 @@
 """Every registered sweep kind with every coupling and parent, through ``granex sweep``.
 
 The kinds come from :data:`granex.sweep.POINT_KINDS`, the couplings and parents from the
-model's registries (the cases of ``tests/test_cli_every_choice.py``), so a copy of a
+model's registries (the cases of ``tests/cli/test_every_choice.py``), so a copy of a
 parameter list that forgets one (the batch evaluator of kind "model" once dropped ``f_s``,
 failing every point with the rate coupling) fails here. The sweeps run on the shared test
 cluster (``--scheduler``), each point through its kind's batch evaluator where it has one.
@@ -15,7 +15,7 @@ from click.testing import CliRunner
 
 from granex.sweep import POINT_KINDS, open_results, sweep_command
 
-from ..test_cli_every_choice import COUPLING_FLAGS, material_cases, shapes
+from ..cli.test_every_choice import COUPLING_FLAGS, material_cases, shapes
 
 #: a valid value of each parameter a kind requires
 REQUIRED_VALUES = {"a_s": "6e-7", "f_s": "113.0", "duration": "1.0"}
