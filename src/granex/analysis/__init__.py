@@ -10,7 +10,6 @@ time coordinate are used when ``units`` / ``sample_rate`` are not given).
 - :func:`structure_factor` -> S(k), FFT-based and exact to rounding
 - :func:`diffusion_coefficient` -> :class:`DiffusionResult` (S = offset + 2 D t)
 - :func:`relaxation_time` -> tau_x = 1/(C |theta(f)|^2)
-- :func:`calibrate_from_susceptibility` -> :class:`SusceptibilityCalibration` (loss peak, C)
 - :func:`summarize` -> :class:`AnalysisSummary` (``.to_dataset()``, ``.report()``): the blind
   pipeline, every window from the data (:mod:`~granex.analysis.bands`), the finite-jump error
   (:mod:`~granex.analysis.jumps`), cross-checks as AnalysisWarnings
@@ -44,8 +43,6 @@ from granex.analysis.relaxation import (
     PAPER_C,
     PAPER_JUMP,
     REFERENCE_FREQUENCY,
-    SusceptibilityCalibration,
-    calibrate_from_susceptibility,
     calibration_from_jump,
     loss_factor,
     relaxation_time,
@@ -78,8 +75,6 @@ __all__ = [
     "NoiseLevel",
     "PowerLawFit",
     "Spectrum",
-    "SusceptibilityCalibration",
-    "calibrate_from_susceptibility",
     "default_band",
     "auto_band",
     "diffusion_coefficient",
