@@ -131,3 +131,18 @@ def test_summary_takes_every_angle_unit_its_docstring_lists(walk, summary, unit)
     s = analysis.summarize(walk.values * 1e-3 / to_rad, FS, units=unit, lag_range=(0.01, 0.1))
     assert s.units == unit
     np.testing.assert_allclose(s.diffusion.D, summary.diffusion.D, rtol=1e-9, atol=0)
+
+
+def test_json_record_and_dataset_hold_the_same_scalars(summary):
+    # one field list (AnalysisSummary.scalars) for analysis.nc and analysis.json: every 0-d
+    # variable of the Dataset is in the record with its value, and no other result is
+    from granex.workflows.records import analysis_record
+
+    ds, rec = summary.to_dataset(), analysis_record(summary)
+    scalars = {k: float(v) for k, v in ds.data_vars.items() if v.ndim == 0}
+    not_results = {"sample_rate", "n_samples", "n_missing", "resonance_frequency", "ring_down"}
+    numbers = {k for k, v in rec.items() if k not in not_results and (
+        (isinstance(v, float | int) and not isinstance(v, bool)) or (v is None and k in scalars))}
+    assert numbers == set(scalars)
+    for name, value in scalars.items():
+        assert rec[name] == (None if np.isnan(value) else value), name

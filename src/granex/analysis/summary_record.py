@@ -155,16 +155,15 @@ class AnalysisSummary:
         lines += [f"WARNING: {w}" for w in self.warnings] if warnings else []
         return "\n".join(lines)
 
-    def to_dataset(self) -> Any:
-        """The summary as an xarray.Dataset: spectrum and structure factor on their coordinates,
-        scalars as 0-d variables, every variable with a ``units`` attr."""
-        import xarray as xr
-
-        f = self.spectrum.f
+    def scalars(self) -> dict[str, tuple[float, str, str]]:
+        """The scalar results, name -> (value, unit, meaning): the one field list of
+        :meth:`to_dataset` and of ``analysis.json``
+        (:func:`granex.workflows.records.analysis_record`); NaN where a result does not exist
+        (no jump statistics)."""
         d = self.diffusion
         j = self.jumps
         nan = float("nan")
-        scalars = {
+        return {
             "alpha": (self.fit.alpha, "1", "spectral exponent of P(f) = K f^-alpha"),
             "alpha_stderr": (self.fit.alpha_stderr, "1", "standard error of alpha"),
             "K": (self.fit.K, "rad^2/Hz Hz^alpha", "level of the power law at 1 Hz"),
@@ -180,14 +179,23 @@ class AnalysisSummary:
             "D": (d.D, "rad^2/s", "diffusion coefficient, S(t) = offset + 2 D t"),
             "D_stderr": (d.stderr, "rad^2/s", "standard error of D"),
             "D_spectrum": (self.D_spectrum, "rad^2/s", "pi^2 times the 1/f^2 amplitude"),
+            "D_spectrum_stderr": (self.D_spectrum_stderr, "rad^2/s", "standard error"),
             "offset": (d.offset, "rad^2", "noise floor of the structure factor"),
             "offset_stderr": (d.offset_stderr, "rad^2", "standard error of the offset"),
             "n_jumps": (nan if j is None else j.n_jumps, "1", "estimated number of jumps"),
             "n_eff": (nan if j is None else j.n_eff, "1", "N E[J^2]^2 / E[J^4]"),
         }
+
+    def to_dataset(self) -> Any:
+        """The summary as an xarray.Dataset: spectrum and structure factor on their coordinates,
+        scalars (:meth:`scalars`) as 0-d variables, every variable with a ``units`` attr."""
+        import xarray as xr
+
+        f = self.spectrum.f
+        d = self.diffusion
         data_vars = {
             name: ((), float(v), {"units": u, "long_name": ln})
-            for name, (v, u, ln) in scalars.items()
+            for name, (v, u, ln) in self.scalars().items()
         }
         data_vars["psd"] = (
             ("frequency",),

@@ -192,27 +192,20 @@ def analysis_record(summary: Any, input_units: str | None = None) -> dict[str, A
 
     ``input_units``: the unit the file's angles were in (the reader converts to rad); default
     the summary's own (the unit of the array it was given). ``warnings`` lists the
-    AnalysisWarnings as ``{"code", "message"}``; ``calibration`` says where C came from.
+    AnalysisWarnings as ``{"code", "message"}``; ``calibration`` says where C came from. The
+    scalars are the summary's :meth:`~granex.analysis.AnalysisSummary.scalars` (those of its
+    Dataset; None for a NaN: a result that does not exist), in SI units.
     """
-    fit, noise, dif = summary.fit, summary.noise, summary.diffusion
     jumps, res = summary.jumps, summary.resonance
     return {
         "sample_rate": summary.sample_rate, "n_samples": summary.n_samples,
         "input_units": input_units or summary.units, "n_missing": summary.n_missing,
-        "alpha": fit.alpha, "alpha_stderr": fit.alpha_stderr, "slope_band": list(fit.band),
-        "K": fit.K, "K_stderr": fit.K_stderr, "band": list(summary.band),
-        "band_limit": summary.band_limit,
-        "amplitude": summary.amplitude, "amplitude_stderr": summary.amplitude_stderr,
-        "amplitude_units": "rad^2/s",
-        "noise_frequency": noise.frequency, "noise_level": noise.value,
-        "noise_level_stderr": noise.stderr, "noise_level_units": noise.units,
-        "tau_x": summary.tau_x, "tau_x_stderr": summary.tau_x_stderr,
-        "C": summary.C, "C_units": summary.C_units, "calibration": summary.calibration,
-        "D": dif.D, "D_stderr": dif.stderr, "offset": dif.offset,
-        "offset_stderr": dif.offset_stderr, "diffusion_lag_range": list(dif.lag_range),
-        "D_spectrum": summary.D_spectrum, "D_spectrum_stderr": summary.D_spectrum_stderr,
-        "n_jumps": None if jumps is None else jumps.n_jumps,
-        "n_eff": None if jumps is None else jumps.n_eff,
+        **{k: None if math.isnan(v) else v for k, (v, _, _) in summary.scalars().items()},
+        "slope_band": list(summary.fit.band), "band": list(summary.band),
+        "band_limit": summary.band_limit, "amplitude_units": "rad^2/s",
+        "noise_level_units": summary.noise.units, "C_units": summary.C_units,
+        "calibration": summary.calibration,
+        "diffusion_lag_range": list(summary.diffusion.lag_range),
         "jump_kurtosis_source": None if jumps is None else jumps.kurtosis_source,
         "resonance_frequency": None if res is None else res.frequency,
         "ring_down": None if res is None else res.ring_down,
