@@ -18,7 +18,7 @@ import pytest
 from click.testing import CliRunner
 
 from granex import analysis, cli, io
-from granex.errors import UnitPlausibilityWarning
+from granex.errors import InputFileError, UnitPlausibilityWarning
 
 
 def _walk(n=4000, seed=5, scale=1e-3):
@@ -528,3 +528,21 @@ def test_cli_nan_dropouts_follow_the_analysis(tmp_path):
         rec = json.loads((tmp_path / "o" / "analysis.json").read_text())
         assert rec["n_missing"] == 10
         assert rec["tau_x"] == pytest.approx(ref.tau_x, rel=1e-12)
+
+
+def test_chi_table_units_in_the_header_are_applied_like_every_table(tmp_path):
+    # one table reader: a chi table's 'f [kHz]' is 1000 x Hz (it was once read as Hz), an
+    # 'a_s [um]' 1e-6 m, and chi in another unit than rad/(N m) is refused
+    rows = "\n".join(f"{f},{1.0},{-0.1 * f}" for f in (0.5, 1.0, 2.0))
+    (tmp_path / "k.csv").write_text("f [kHz],chi_real [rad/(N m)],chi_imag [rad/(N m)]\n"
+                                    + rows + "\n")
+    tab = io.read_chi_table(tmp_path / "k.csv")
+    assert tab.variable == "frequency"
+    np.testing.assert_array_equal(tab.x, [500.0, 1000.0, 2000.0])
+    np.testing.assert_allclose(tab.tan_phi, [0.05, 0.1, 0.2], rtol=1e-15)
+    (tmp_path / "a.csv").write_text("a_s [um],tan_phi\n0.5,0.1\n1,0.2\n")
+    np.testing.assert_allclose(io.read_chi_table(tmp_path / "a.csv").x, [5e-7, 1e-6],
+                               rtol=1e-15)
+    (tmp_path / "m.csv").write_text("f,chi_real [mrad/(N m)],chi_imag\n1,1,-0.1\n2,1,-0.2\n")
+    with pytest.raises(InputFileError, match="chi is read in rad/"):
+        io.read_chi_table(tmp_path / "m.csv")

@@ -33,10 +33,12 @@ package re-exports the public names of both.
 
 from granex.errors import InputFileError
 from granex.io.read import (
+    ChiTable,
     CompactionTable,
     DiffusionTable,
     TauTable,
     check_input_file,
+    read_chi_table,
     read_compaction_table,
     read_diffusion_table,
     read_series,
@@ -66,12 +68,14 @@ __all__ = [
     "InputFileError",
     "TauTable",
     "CompactionTable",
+    "ChiTable",
     "DiffusionTable",
     "ANGLE_UNITS",
     "read_series",
     "check_input_file",
     "read_tau_table",
     "read_compaction_table",
+    "read_chi_table",
     "read_diffusion_table",
     "table_kind",
     "read_table",

@@ -8,14 +8,7 @@ Two lab tasks on files, with :mod:`granex.instrument` doing the physics:
   shaking amplitude -> the Zener loss-peak fit, tau and Delta with errors, and tau point by
   point when the bare oscillator is given (``granex chi``).
 
-Tables are CSV files with a header (:func:`granex.io.read_table`: names lower-cased, a unit in
-brackets dropped). Columns, first match wins:
-
-- scan variable: ``f`` / ``frequency`` / ``f_p`` [Hz], or ``a_s`` / ``amplitude`` [m];
-- chi [rad/(N m)]: ``chi_real`` / ``chi_re`` / ``re_chi`` / ``re`` with ``chi_imag`` /
-  ``chi_im`` / ``im_chi`` / ``im``, and optionally ``chi_err`` / ``chi_stderr`` (per quadrature);
-- or the loss factor: ``tan_phi`` / ``tan_delta`` / ``loss_factor``, optionally
-  ``tan_phi_err`` / ``tan_phi_stderr`` / ``sigma``.
+The tables are read by :func:`granex.io.read_chi_table` (the columns and their units there).
 """
 
 from __future__ import annotations
@@ -27,10 +20,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from granex import instrument, io
 from granex.errors import GranexWarning, InputFileError
+from granex.io import ChiTable, read_chi_table  # noqa: F401  (importable from here too)
 
 __all__ = [
     "ChiTable",
@@ -40,89 +32,6 @@ __all__ = [
     "read_chi_table",
     "susceptibility_file",
 ]
-
-_FREQ = ("f", "frequency", "f_p", "freq")
-_AMP = ("a_s", "amplitude", "a")
-_RE = ("chi_real", "chi_re", "re_chi", "re")
-_IM = ("chi_imag", "chi_im", "im_chi", "im")
-_CHI_ERR = ("chi_err", "chi_stderr", "chi_sigma")
-_TAN = ("tan_phi", "tan_delta", "loss_factor", "tanphi")
-_TAN_ERR = ("tan_phi_err", "tan_phi_stderr", "sigma", "tan_phi_sigma")
-
-
-def _first(table: dict[str, np.ndarray], names: tuple[str, ...]) -> str | None:
-    return next((n for n in names if n in table), None)
-
-
-@dataclass(frozen=True)
-class ChiTable:
-    """A measured susceptibility table.
-
-    Attributes
-    ----------
-    variable : {"frequency", "amplitude"}
-    x : ndarray
-        Drive frequencies [Hz] or shaking amplitudes [m].
-    chi, chi_stderr : ndarray or None
-        Complex chi [rad/(N m)] and its per-quadrature error, when the table has chi.
-    tan_phi, tan_phi_stderr : ndarray or None
-    columns : dict
-        Which column gave what.
-    """
-
-    variable: str
-    x: np.ndarray
-    chi: np.ndarray | None
-    chi_stderr: np.ndarray | None
-    tan_phi: np.ndarray
-    tan_phi_stderr: np.ndarray | None
-    columns: dict[str, str]
-
-
-def read_chi_table(path: str | os.PathLike) -> ChiTable:
-    """Read a chi or tan(phi) table (module docstring for the columns)."""
-    table = io.read_table(path)
-    names = ", ".join(table)
-    fx, ax = _first(table, _FREQ), _first(table, _AMP)
-    if fx is None and ax is None:
-        raise InputFileError(f"{str(path)!r} has no frequency or amplitude column (columns: "
-                             f"{names})", "name one 'f' [Hz] or 'a_s' [m]")
-    if fx is not None and ax is not None:
-        raise InputFileError(f"{str(path)!r} has both a frequency ({fx!r}) and an amplitude "
-                             f"({ax!r}) column", "give one scan variable per table")
-    variable = "frequency" if fx is not None else "amplitude"
-    xcol = fx or ax
-    cols = {"x": xcol}
-    re_c, im_c = _first(table, _RE), _first(table, _IM)
-    chi = chi_err = tan_err = None
-    if re_c is not None and im_c is not None:
-        chi = table[re_c] + 1j * table[im_c]
-        cols.update(chi_real=re_c, chi_imag=im_c)
-        e = _first(table, _CHI_ERR)
-        if e is not None:
-            chi_err = table[e]
-            cols["chi_err"] = e
-        if np.any(chi.real == 0):
-            raise InputFileError(f"{str(path)!r}: Re chi = 0 in some rows",
-                                 "the loss factor -Im chi / Re chi is undefined there")
-        tan = -chi.imag / chi.real
-        if chi_err is not None:
-            tan_err = chi_err * np.hypot(1 / chi.real, chi.imag / chi.real**2)
-    else:
-        t = _first(table, _TAN)
-        if t is None:
-            raise InputFileError(f"{str(path)!r} has neither chi (chi_real, chi_imag) nor "
-                                 f"tan_phi columns (columns: {names})",
-                                 "add chi_real and chi_imag [rad/(N m)], or tan_phi")
-        tan = table[t]
-        cols["tan_phi"] = t
-        e = _first(table, _TAN_ERR)
-        if e is not None:
-            tan_err = table[e]
-            cols["tan_phi_err"] = e
-    return ChiTable(variable=variable, x=table[xcol], chi=chi, chi_stderr=chi_err,
-                    tan_phi=tan, tan_phi_stderr=tan_err, columns=cols)
-
 
 def _caught(fn, *args, **kwargs) -> tuple[Any, list[str]]:
     with warnings.catch_warnings(record=True) as caught:

@@ -30,9 +30,11 @@ from __future__ import annotations
 from granex.io.read.delimited import check_input_file, read_table
 from granex.io.read.series import PLAUSIBLE_ANGLE_RMS, read_series
 from granex.io.read.tables import (
+    ChiTable,
     CompactionTable,
     DiffusionTable,
     TauTable,
+    read_chi_table,
     read_compaction_table,
     read_diffusion_table,
     read_tau_table,
@@ -42,10 +44,12 @@ from granex.io.read.tables import (
 __all__ = [
     "PLAUSIBLE_ANGLE_RMS",
     "CompactionTable",
+    "ChiTable",
     "DiffusionTable",
     "TauTable",
     "check_input_file",
     "read_compaction_table",
+    "read_chi_table",
     "read_diffusion_table",
     "read_series",
     "read_table",

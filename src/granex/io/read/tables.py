@@ -25,8 +25,8 @@ from granex.io.read.delimited import (
     read_table,
 )
 
-__all__ = ["CompactionTable", "DiffusionTable", "TauTable", "read_compaction_table",
-           "read_diffusion_table", "read_tau_table", "table_kind"]
+__all__ = ["ChiTable", "CompactionTable", "DiffusionTable", "TauTable", "read_chi_table",
+           "read_compaction_table", "read_diffusion_table", "read_tau_table", "table_kind"]
 
 @dataclass(frozen=True)
 class TauTable:
@@ -480,3 +480,108 @@ def read_diffusion_table(path: str | os.PathLike) -> DiffusionTable:
         e = table[errs[0]]
         sigma = e / table["d"] if errs[0] in _D_ERR_COLUMNS else e
     return DiffusionTable(a_s=a_s, upsilon=upsilon, D=table["d"], sigma=sigma, source=src)
+
+
+# --------------------------------------------------------------------------- chi tables
+
+_FREQ = ("f", "frequency", "f_p", "freq")
+_AMP = ("a_s", "amplitude", "a")
+_RE = ("chi_real", "chi_re", "re_chi", "re")
+_IM = ("chi_imag", "chi_im", "im_chi", "im")
+_CHI_ERR = ("chi_err", "chi_stderr", "chi_sigma")
+_TAN = ("tan_phi", "tan_delta", "loss_factor", "tanphi")
+_TAN_ERR = ("tan_phi_err", "tan_phi_stderr", "sigma", "tan_phi_sigma")
+
+
+def _first(table: dict[str, np.ndarray], names: tuple[str, ...]) -> str | None:
+    return next((n for n in names if n in table), None)
+
+
+@dataclass(frozen=True)
+class ChiTable:
+    """A measured susceptibility table.
+
+    Attributes
+    ----------
+    variable : {"frequency", "amplitude"}
+    x : ndarray
+        Drive frequencies [Hz] or shaking amplitudes [m].
+    chi, chi_stderr : ndarray or None
+        Complex chi [rad/(N m)] and its per-quadrature error, when the table has chi.
+    tan_phi, tan_phi_stderr : ndarray or None
+    columns : dict
+        Which column gave what.
+    """
+
+    variable: str
+    x: np.ndarray
+    chi: np.ndarray | None
+    chi_stderr: np.ndarray | None
+    tan_phi: np.ndarray
+    tan_phi_stderr: np.ndarray | None
+    columns: dict[str, str]
+
+
+def read_chi_table(path: str | os.PathLike) -> ChiTable:
+    """Read a susceptibility table: a CSV with a header, the columns (first match wins)
+
+    - scan variable: ``f`` / ``frequency`` / ``f_p`` / ``freq`` [Hz], or ``a_s`` /
+      ``amplitude`` / ``a`` [m], a unit in the header converted (``f [kHz]``, ``a_s [um]``);
+    - chi [rad/(N m)]: ``chi_real`` / ``chi_re`` / ``re_chi`` / ``re`` with ``chi_imag`` /
+      ``chi_im`` / ``im_chi`` / ``im``, optionally ``chi_err`` / ``chi_stderr`` (per
+      quadrature);
+    - or the loss factor: ``tan_phi`` / ``tan_delta`` / ``loss_factor``, optionally
+      ``tan_phi_err`` / ``tan_phi_stderr`` / ``sigma``.
+
+    A unit granex does not know for a column is an error, as in every table granex reads.
+    """
+    p = check_input_file(path)
+    table = read_table(p)
+    _convert_units(p, table, {**dict.fromkeys(_FREQ, "Hz"), **dict.fromkeys(_AMP, "m"),
+                              **dict.fromkeys((*_TAN, *_TAN_ERR), "1")})
+    lay = _inspect(p)
+    for name, raw, unit in zip(lay.names, lay.raw, lay.units, strict=True):
+        if name in (*_RE, *_IM, *_CHI_ERR) and unit is not None and \
+                unit.replace(" ", "").replace("*", "") not in ("rad/(Nm)", "rad/Nm"):
+            raise InputFileError(f"{str(p)!r}: column {raw!r} has the unit {unit!r}; chi is "
+                                 "read in rad/(N m)", "convert the column to rad/(N m)")
+    names = ", ".join(table)
+    fx, ax = _first(table, _FREQ), _first(table, _AMP)
+    if fx is None and ax is None:
+        raise InputFileError(f"{str(path)!r} has no frequency or amplitude column (columns: "
+                             f"{names})", "name one 'f' [Hz] or 'a_s' [m]")
+    if fx is not None and ax is not None:
+        raise InputFileError(f"{str(path)!r} has both a frequency ({fx!r}) and an amplitude "
+                             f"({ax!r}) column", "give one scan variable per table")
+    variable = "frequency" if fx is not None else "amplitude"
+    xcol = fx or ax
+    cols = {"x": xcol}
+    re_c, im_c = _first(table, _RE), _first(table, _IM)
+    chi = chi_err = tan_err = None
+    if re_c is not None and im_c is not None:
+        chi = table[re_c] + 1j * table[im_c]
+        cols.update(chi_real=re_c, chi_imag=im_c)
+        e = _first(table, _CHI_ERR)
+        if e is not None:
+            chi_err = table[e]
+            cols["chi_err"] = e
+        if np.any(chi.real == 0):
+            raise InputFileError(f"{str(path)!r}: Re chi = 0 in some rows",
+                                 "the loss factor -Im chi / Re chi is undefined there")
+        tan = -chi.imag / chi.real
+        if chi_err is not None:
+            tan_err = chi_err * np.hypot(1 / chi.real, chi.imag / chi.real**2)
+    else:
+        t = _first(table, _TAN)
+        if t is None:
+            raise InputFileError(f"{str(path)!r} has neither chi (chi_real, chi_imag) nor "
+                                 f"tan_phi columns (columns: {names})",
+                                 "add chi_real and chi_imag [rad/(N m)], or tan_phi")
+        tan = table[t]
+        cols["tan_phi"] = t
+        e = _first(table, _TAN_ERR)
+        if e is not None:
+            tan_err = table[e]
+            cols["tan_phi_err"] = e
+    return ChiTable(variable=variable, x=table[xcol], chi=chi, chi_stderr=chi_err,
+                    tan_phi=tan, tan_phi_stderr=tan_err, columns=cols)
