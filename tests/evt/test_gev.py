@@ -214,7 +214,7 @@ def test_analytic_hessian_against_mpmath(shape):
     x = stats.genextreme.rvs(0.1, loc=0.2, scale=1.3, size=15, random_state=12)
     # keep every point inside the support (lower endpoint loc - scale/shape for shape > 0)
     loc, scale = (0.25 if shape < 1 else float(np.min(x)) + 0.5), 1.2
-    _, _, H = gev._nllh_terms(x, loc, scale, shape)
+    _, _, H = gev.nllh_terms(x, loc, scale, shape)
     p = [mp.mpf(loc), mp.mpf(scale), mp.mpf(shape)]
     ref = np.empty((3, 3))
     with mp.workdps(40):

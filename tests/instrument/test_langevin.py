@@ -212,7 +212,7 @@ def test_arma_is_the_exact_sampled_process(tau, fs):
     cols = []
     for j in range(3):
         unit.v = np.eye(3)[j]
-        cols.append(statespace._stationary_zi(b, a, acov, unit))
+        cols.append(statespace.stationary_zi(b, a, acov, unit))
     S = np.array(cols).T
     Pz = S @ S.T
     F = np.zeros((3, 3))

@@ -25,7 +25,7 @@ AngleUnits = Literal["rad", "mrad", "urad", "deg"]
 SERIES_UNITS: tuple[str, ...] = tuple(ANGLE_UNITS)
 
 
-def _is_dataarray(x: Any) -> bool:
+def is_dataarray(x: Any) -> bool:
     return type(x).__name__ == "DataArray" and hasattr(x, "values") and hasattr(x, "dims")
 
 
@@ -63,7 +63,7 @@ def as_series(
 
     Shape (N,) is accepted, and 2-D arrays with one column or one row (N, 1) / (1, N).
     """
-    values = theta.values if _is_dataarray(theta) else theta
+    values = theta.values if is_dataarray(theta) else theta
     if np.iscomplexobj(values):
         raise ValueError(
             f"{name} is complex: an angle series must be real (pass theta.real, or the "
@@ -100,7 +100,7 @@ def resolve_units(theta: Any, units: str | None) -> str:
     """
     if units is not None:
         return _angle_unit("units", units)
-    if _is_dataarray(theta) and "units" in theta.attrs:
+    if is_dataarray(theta) and "units" in theta.attrs:
         return _angle_unit("theta's units attribute", theta.attrs["units"])
     return "rad"
 
@@ -108,14 +108,14 @@ def resolve_units(theta: Any, units: str | None) -> str:
 def resolve_sample_rate(theta: Any, sample_rate: float | None) -> float:
     """``sample_rate`` [Hz], or inferred from a DataArray's uniform time coordinate."""
     if sample_rate is None:
-        step = _time_step(theta) if _is_dataarray(theta) else None
+        step = _time_step(theta) if is_dataarray(theta) else None
         if step is None:
             raise ValueError(
                 "sample_rate is required (theta is not a DataArray with a uniform time coordinate)"
             )
         return 1.0 / step
     fs = check_scalar("sample_rate", sample_rate, positive=True)
-    if _is_dataarray(theta):
+    if is_dataarray(theta):
         try:
             step = _time_step(theta)
         except ValueError:  # an irregular coordinate: the explicit rate is the user's choice

@@ -20,7 +20,7 @@ Gaps = Literal["raise", "pairs"]
 _DEFAULT_LAGS = (10, 100)
 
 
-def _check_max_lag(max_lag: Any, n: int) -> int:
+def check_max_lag(max_lag: Any, n: int) -> int:
     if max_lag is None:
         return n - 1
     k = check_int("max_lag", max_lag, 0)
@@ -157,7 +157,7 @@ def structure_factor(
     check_choice("gaps", gaps, ("raise", "pairs"))
     x = as_series(theta, allow_nan=gaps == "pairs", min_length=2)
     n = x.size
-    k_max = _check_max_lag(max_lag, n)
+    k_max = check_max_lag(max_lag, n)
     if gaps == "pairs" and np.isnan(x).any():
         out, counts = _structure_factor_pairs(x, k_max, workers)
     else:

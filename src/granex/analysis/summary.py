@@ -17,8 +17,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from granex._validation import check_choice, check_scalar
 from granex.analysis._input import (
-    _is_dataarray,
     angle_series_rad,
+    is_dataarray,
     resolve_sample_rate,
     resolve_units,
 )
@@ -46,7 +46,7 @@ from granex.analysis.relaxation import (
 )
 from granex.analysis.spectrum import Method, power_spectrum
 from granex.analysis.structure import (
-    _check_max_lag,
+    check_max_lag,
     diffusion_coefficient,
     structure_factor,
 )
@@ -91,7 +91,7 @@ def _calibration(theta: Any, C: float | None, C_units: str, calibration: str, at
     check_choice("C_units", C_units, C_UNITS)
     if C is not None:
         return check_scalar("C", C, positive=True), C_units, "argument"
-    attrs = theta.attrs if _is_dataarray(theta) else {}
+    attrs = theta.attrs if is_dataarray(theta) else {}
     jump = attrs.get("jump")
     if calibration in ("auto", "jump"):
         if isinstance(jump, int | float | np.floating) and float(jump) > 0:
@@ -251,7 +251,7 @@ def summarize(
                 f"at = {at:.6g} Hz lies above the Nyquist frequency {nyq:.6g} Hz of the record"
             )
     f_ref = REFERENCE_FREQUENCY if at is None else at
-    if shaking_frequency is None and _is_dataarray(theta):
+    if shaking_frequency is None and is_dataarray(theta):
         fsh = theta.attrs.get("f_s")
         shaking_frequency = float(fsh) if isinstance(fsh, int | float) and fsh > 0 else None
     elif shaking_frequency is not None:
@@ -309,7 +309,7 @@ def summarize(
     if max_lag is None:
         k_max = min(x.size - 1, max(1000, int(1.5 * k_win)))
     else:
-        k_max = _check_max_lag(max_lag, x.size)
+        k_max = check_max_lag(max_lag, x.size)
     # one structure factor of the whole series: returned, and reused by the D fit
     s = structure_factor(x, max(k_max, min(k_win, x.size - 1)), gaps="pairs")
     diffusion = diffusion_coefficient(

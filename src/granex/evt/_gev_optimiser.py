@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from scipy import optimize, special
 
 from granex.errors import FitError
-from granex.evt.gev import _expm1_ratio, _nllh_terms
+from granex.evt.gev import expm1_ratio, nllh_terms
 
 __all__ = [
     "SHAPE_CAP",
@@ -41,7 +41,7 @@ SHAPE_CAP = 10.0
 #: shapes from which the optimiser also starts (with L-moment location and scale)
 SHAPE_STARTS = (-0.6, -0.3, -0.1, 0.1, 0.3, 0.6, 0.9)
 _EULER = float(np.euler_gamma)
-_LN2 = math.log(2.0)
+LN2 = math.log(2.0)
 
 
 # ---------------------------------------------------------------- numerics (standardised)
@@ -50,7 +50,7 @@ _LN2 = math.log(2.0)
 def theta_objective(x: NDArray[np.float64]) -> Callable:
     """nllh, gradient and Hessian in theta = (loc, ln scale, shape); +inf where undefined.
 
-    ``fun(theta, order)`` returns ``(f, g, H)`` as :func:`granex.evt.gev._nllh_terms`, with
+    ``fun(theta, order)`` returns ``(f, g, H)`` as :func:`granex.evt.gev.nllh_terms`, with
     the chain rule for ln scale: ``d/dln s = s d/ds``, ``d2/dln s2 = s^2 d2/ds2 + s d/ds``.
     """
 
@@ -59,7 +59,7 @@ def theta_objective(x: NDArray[np.float64]) -> Callable:
         if not (SHAPE_FLOOR < shape < SHAPE_CAP and -300.0 < log_scale < 300.0):
             return np.inf, None, None
         scale = math.exp(log_scale)
-        f, g, H = _nllh_terms(x, loc, scale, shape, order=order)
+        f, g, H = nllh_terms(x, loc, scale, shape, order=order)
         if g is not None:
             J = np.array([1.0, scale, 1.0])
             if H is not None:
@@ -157,13 +157,13 @@ def lmoment_start(x_sorted: NDArray[np.float64], shape: float | None):
     l1, l2, l3 = b0, 2 * b1 - b0, 6 * b2 - 6 * b1 + b0
     if shape is None:
         t3 = float(np.clip(l3 / l2, -0.9, 0.9))
-        c = 2.0 / (3.0 + t3) - _LN2 / math.log(3.0)
+        c = 2.0 / (3.0 + t3) - LN2 / math.log(3.0)
         shape = float(np.clip(-(7.8590 * c + 2.9554 * c * c), -0.9, 0.9))
     k = -shape
     g = special.gammaln(1.0 + k)
     # (1 - 2^-k)/k and (1 - Gamma(1+k))/k, both smooth at k = 0 (ln 2 and Euler's gamma)
-    a2 = _LN2 * float(_expm1_ratio(np.array(-k * _LN2)))
-    a1 = -float(g) * float(_expm1_ratio(np.array(g))) / k if abs(k) > 1e-8 else _EULER
+    a2 = LN2 * float(expm1_ratio(np.array(-k * LN2)))
+    a1 = -float(g) * float(expm1_ratio(np.array(g))) / k if abs(k) > 1e-8 else _EULER
     scale = l2 / (a2 * math.exp(g))
     loc = l1 - scale * a1
     return np.array([loc, math.log(scale), shape])

@@ -19,7 +19,7 @@ from granex._validation import as_float_array, scalar_or_array
 
 __all__ = ["Parent"]
 
-_LN2 = math.log(2.0)
+LN2 = math.log(2.0)
 
 
 @dataclass(frozen=True)
@@ -142,7 +142,7 @@ class Parent:
                           right: NDArray) -> NDArray[np.float64]:
         """x >= 0 with ln sf = lq_right where ``right``, else x <= 0 with ln F = lq_left."""
         lq = np.where(right, lq_right, lq_left)
-        lq = np.minimum(lq, -_LN2)  # rounding guard at q = 1/2
+        lq = np.minimum(lq, -LN2)  # rounding guard at q = 1/2
         t = self._polish(np.atleast_1d(lq), self._tail_inverse(np.atleast_1d(lq)))
         t = t.reshape(np.shape(lq))
         return np.where(right, t, -t)
@@ -188,7 +188,7 @@ class Parent:
         lq = as_float_array("log_q", log_q, allow_inf=True)
         if (lq > 0).any():
             raise ValueError(f"log_q must be <= 0 (a log-probability), got max {lq.max()!r}")
-        right = lq <= -_LN2
+        right = lq <= -LN2
         with np.errstate(divide="ignore"):
             other = np.log(-np.expm1(lq))  # ln(1 - q), used on the left half only
         return scalar_or_array(self._inverse_from_log(lq, other, right), log_q)

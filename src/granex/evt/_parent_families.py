@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from scipy import special
 
 from granex._validation import as_float_array
-from granex.evt._parent_base import _LN2, Parent
+from granex.evt._parent_base import LN2, Parent
 from granex.evt._special import log_beta, log_betainc, log_gamma_ratio_half, log_gammaincc
 
 __all__ = ["Gaussian", "Laplace", "StretchedExponential", "StudentT"]
@@ -107,10 +107,10 @@ class Laplace(Parent):
     scale: ClassVar[float] = 1.0 / math.sqrt(2.0)
 
     def _log_tail(self, t):
-        return -t / self.scale - _LN2
+        return -t / self.scale - LN2
 
     def _tail_inverse(self, lq):
-        return -self.scale * (lq + _LN2)
+        return -self.scale * (lq + LN2)
 
     def _logpdf(self, x):
         return -np.abs(x) / self.scale - math.log(2.0 * self.scale)
@@ -168,18 +168,18 @@ class StretchedExponential(Parent):
     def _log_tail(self, t):
         with np.errstate(over="ignore"):
             z = (t / self._s) ** self.beta
-        out = log_gammaincc(self._a, z) - _LN2
+        out = log_gammaincc(self._a, z) - LN2
         # near the median z = (t/s)^beta may underflow (large beta: a uniform-like core);
         # there P(a, z) = z^a/Gamma(a + 1) = (t/s)/Gamma(a + 1) exactly to double precision
         small = z < _Z_POWER
         if small.any():
             ratio = t[small] / self._s
-            out[small] = np.log1p(-ratio / special.gamma(self._a + 1.0)) - _LN2
+            out[small] = np.log1p(-ratio / special.gamma(self._a + 1.0)) - LN2
         return out
 
     def _tail_inverse(self, lq):
         a = self._a
-        target = lq + _LN2  # ln Q(a, z), <= 0
+        target = lq + LN2  # ln Q(a, z), <= 0
         z = np.empty_like(target)
         moderate = target >= math.log(_INVERSE_GUARD)
         z[moderate] = special.gammainccinv(a, np.exp(target[moderate]))
@@ -288,18 +288,18 @@ class StudentT(Parent):
             # w = nu/(nu + u^2) and 1 - w, each without cancellation; at large nu w is close
             # to 1 in the far tail and the continued fraction takes over from the series
             r = nu / (um[far] * um[far])
-            out[far] = log_betainc(0.5 * nu, 0.5, r / (1.0 + r), 1.0 / (1.0 + r)) - _LN2
+            out[far] = log_betainc(0.5 * nu, 0.5, r / (1.0 + r), 1.0 / (1.0 + r)) - LN2
         if huge.any():
             a = 0.5 * nu
             with np.errstate(divide="ignore"):
                 lw = math.log(nu) - 2.0 * np.log(u[huge])
-            out[huge] = a * lw - math.log(a) - log_beta(a, 0.5) - _LN2
+            out[huge] = a * lw - math.log(a) - log_beta(a, 0.5) - LN2
         return out
 
     def _tail_inverse(self, lq):
         nu = self.nu
         a, b = 0.5 * nu, 0.5
-        target = lq + _LN2  # ln I_w(a, 1/2), <= 0
+        target = lq + LN2  # ln I_w(a, 1/2), <= 0
         u = np.full_like(target, np.inf)
         moderate = target >= math.log(_INVERSE_GUARD)
         u[moderate] = -special.stdtrit(nu, 0.5 * np.exp(target[moderate]))

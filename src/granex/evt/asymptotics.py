@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from granex._validation import as_float_array, broadcast_together, check_choice, scalar_or_array
 from granex.evt._special import log1mexp_of_exp
 from granex.evt.exceedance import (
-    _check_n,
+    check_n,
     log_exceedance,
 )
 from granex.evt.parents import Gaussian, Parent, check_parent
@@ -76,7 +76,7 @@ def norming_constants(n: ArrayLike, parent: Parent | None = None,
     """
     parent = Gaussian() if parent is None else check_parent(parent)
     check_choice("kind", kind, _KINDS)
-    na = _check_n(n)
+    na = check_n(n)
     if (na <= 1).any():
         raise ValueError(
             f"n must be > 1 for norming constants (kind={kind!r}): the maximum of one draw has "
@@ -328,7 +328,7 @@ def asymptotic_diagnostic(x: ArrayLike, n: ArrayLike, parent: Parent | None = No
     parent = Gaussian() if parent is None else check_parent(parent)
     check_choice("kind", kind, _KINDS)
     xa = as_float_array("x", x)
-    na = _check_n(n)
+    na = check_n(n)
     xb, nb = broadcast_together(x=xa, n=na)
     c, d = norming_constants(nb, parent, kind)
     c, d = np.asarray(c), np.asarray(d)

@@ -45,7 +45,7 @@ from granex.evt._gev_optimiser import (
     theta_objective,
 )
 from granex.evt.asymptotics import penultimate_shape
-from granex.evt.gev import _nllh_terms
+from granex.evt.gev import nllh_terms
 from granex.evt.parents import Gaussian, Parent, get_parent
 
 __all__ = ["BlockMaximaFit", "GumbelFit", "extract_block_maxima", "fit_block_maxima"]
@@ -264,14 +264,14 @@ def fit_block_maxima(sample: ArrayLike | None = None, block_size: int | None = N
 
     # --- covariances in the units of the data: (loc, scale, shape) = (c + s mu, s sigma, xi)
     q_hat = np.array([p[0], math.exp(p[1]), p[2]])
-    _, g_nat, H = _nllh_terms(xs, q_hat[0], q_hat[1], q_hat[2])
+    _, g_nat, H = nllh_terms(xs, q_hat[0], q_hat[1], q_hat[2])
     if H is None or np.any(np.linalg.eigvalsh(H) <= 0):
         raise FitError("the observed information of the GEV fit is not positive definite")
     D = np.diag([spread, spread, 1.0])
     cov_std = np.linalg.inv(H)
     cov = D @ cov_std @ D
     q_gum = np.array([p_gum[0], math.exp(p_gum[1])])
-    Hg = _nllh_terms(xs, q_gum[0], q_gum[1], 0.0)[2]
+    Hg = nllh_terms(xs, q_gum[0], q_gum[1], 0.0)[2]
     if Hg is None or np.any(np.linalg.eigvalsh(Hg[:2, :2]) <= 0):
         raise FitError("the observed information of the Gumbel fit is not positive definite")
     cov_gum = spread**2 * np.linalg.inv(Hg[:2, :2])

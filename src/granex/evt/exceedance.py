@@ -25,14 +25,14 @@ from granex.evt.parents import Gaussian, Parent, check_parent
 
 __all__ = ["exceedance", "log_exceedance"]
 
-_LN2 = math.log(2.0)
+LN2 = math.log(2.0)
 #: points per chunk of the vectorised core (a few arrays of this size fit in the L2 cache)
 _CHUNK = 16384
 #: ln 1e-20: below e^this, log1p(-v) = -v and expm1(-v) = -v in double precision
 _LN_TINY = math.log(1e-20)
 
 
-def _check_n(n: ArrayLike) -> NDArray[np.float64]:
+def check_n(n: ArrayLike) -> NDArray[np.float64]:
     arr = as_float_array("n", n)
     bad = arr < 1
     if bad.any():
@@ -74,7 +74,7 @@ def log_exceedance(x: ArrayLike, n: ArrayLike, parent: Parent | None = None
     """
     parent = Gaussian() if parent is None else check_parent(parent)
     xa = as_float_array("x", x, allow_inf=True)
-    na = _check_n(n)
+    na = check_n(n)
     if na.ndim == 0:
         nn: float | NDArray[np.float64] = float(na)
     else:
@@ -144,7 +144,7 @@ def _log_exceedance(parent: Parent, x: NDArray[np.float64],
         np.add(out, w, out=out)
         # z > ln 2 (S -> 1, the left tail): log1p(-exp(n ln F)) on those points only, with
         # n ln F recomputed directly (exp(w) would add |z| ulps of rounding)
-        big = np.flatnonzero(np.ravel(z) > _LN2)
+        big = np.flatnonzero(np.ravel(z) > LN2)
         if big.size:
             tb = np.ravel(tail)[big]
             lnf = np.where(np.ravel(x)[big] <= 0, tb, np.log1p(-np.exp(tb)))

@@ -97,7 +97,7 @@ def _log1p_ratio_second_derivative(u: NDArray[np.float64]) -> NDArray[np.float64
                                0.4)
 
 
-def _expm1_ratio(u: NDArray[np.float64]) -> NDArray[np.float64]:
+def expm1_ratio(u: NDArray[np.float64]) -> NDArray[np.float64]:
     """``expm1(u) / u``, equal to 1 at ``u = 0``."""
     small = np.abs(u) < _SERIES_R
     us = np.where(small, u, 0.0)
@@ -230,7 +230,7 @@ def _quantile_from_log_y(log_y, loc, scale, shape):
     """
     u = -shape * log_y
     with np.errstate(over="ignore", invalid="ignore"):
-        return loc - scale * log_y * _expm1_ratio(u)
+        return loc - scale * log_y * expm1_ratio(u)
 
 
 def gev_ppf(q: ArrayLike, loc: ArrayLike = 0.0, scale: ArrayLike = 1.0, shape: ArrayLike = 0.0):
@@ -319,15 +319,15 @@ def gev_nllh(maxima: ArrayLike, loc: float, scale: float, shape: float) -> float
 
 def _nllh_and_grad(x: NDArray[np.float64], loc: float, scale: float, shape: float,
                    grad: bool = True):
-    """Negative log-likelihood and its gradient in (loc, scale, shape); see :func:`_nllh_terms`.
+    """Negative log-likelihood and its gradient in (loc, scale, shape); see :func:`nllh_terms`.
 
     Returns ``(inf, None)`` off the support.
     """
-    f, g, _ = _nllh_terms(x, loc, scale, shape, order=1 if grad else 0)
+    f, g, _ = nllh_terms(x, loc, scale, shape, order=1 if grad else 0)
     return f, g
 
 
-def _nllh_terms(x: NDArray[np.float64], loc: float, scale: float, shape: float,
+def nllh_terms(x: NDArray[np.float64], loc: float, scale: float, shape: float,
                 order: int = 2):
     """Negative log-likelihood with its analytic gradient and Hessian in (loc, scale, shape).
 
@@ -438,13 +438,13 @@ def gev_return_level(period: ArrayLike, loc: float, scale: float, shape: float,
     shape = check_scalar("shape", shape)
     log_y = np.log(-np.log1p(-1.0 / T))
     u = -shape * log_y
-    level = loc - scale * log_y * _expm1_ratio(u)
+    level = loc - scale * log_y * expm1_ratio(u)
     if covariance is None:
         return scalar_or_array(level, period)
     cov = as_float_array("covariance", covariance)
     if cov.shape != (3, 3):
         raise ValueError(f"covariance must have shape (3, 3), got {cov.shape}")
-    g = np.stack([np.ones_like(level), -log_y * _expm1_ratio(u),
+    g = np.stack([np.ones_like(level), -log_y * expm1_ratio(u),
                   scale * log_y * log_y * _expm1_ratio_derivative(u)])
     var = np.einsum("i...,ij,j...->...", g, cov, g)
     stderr = np.sqrt(np.maximum(var, 0.0))

@@ -134,7 +134,7 @@ def bound_pair(name: str, b: object) -> tuple[float, float]:
     return lo, hi
 
 
-def _threshold_checks(law: _laws.Law, u: NDArray, fixed: dict[str, float],
+def threshold_checks(law: _laws.Law, u: NDArray, fixed: dict[str, float],
                       bounds: dict[str, tuple[float, float]]) -> None:
     """Points at or below upsilon0 have tau = inf: refuse them with a clear message."""
     umin = float(u.min())

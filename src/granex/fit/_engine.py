@@ -23,9 +23,9 @@ from scipy import optimize
 from granex.errors import ConvergenceWarning
 
 # residual used where the model is +inf (a point at or below upsilon0 during the search)
-_PENALTY = 1e8
+PENALTY = 1e8
 # |ln A| beyond this would under/overflow A = exp(ln A)
-_LOG_RANGE = 700.0
+LOG_RANGE = 700.0
 
 __all__ = [
     "Problem",
@@ -64,13 +64,13 @@ class Problem:
         lo, hi = self.bounds[name]
         zlo, zhi = self.to_internal(name, lo), self.to_internal(name, hi)
         if name in self.log_params:  # keep exp(z) a normal float: A in [1e-304, 1e304]
-            zlo, zhi = max(zlo, -_LOG_RANGE), min(zhi, _LOG_RANGE)
+            zlo, zhi = max(zlo, -LOG_RANGE), min(zhi, LOG_RANGE)
         return zlo, zhi
 
     def residuals(self, params: Mapping[str, float]) -> NDArray:
         with np.errstate(invalid="ignore", over="ignore"):
             r = (self.predict(params) - self.y) / self.sigma
-        return np.where(np.isfinite(r), r, _PENALTY)
+        return np.where(np.isfinite(r), r, PENALTY)
 
     def chisqr(self, params: Mapping[str, float]) -> float:
         r = self.residuals(params)

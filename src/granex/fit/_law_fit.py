@@ -15,18 +15,18 @@ from granex._validation import as_float_array, check_positive, check_scalar
 from granex.errors import FitError
 from granex.fit._checks import (
     ONE_SIGMA,
-    _threshold_checks,
     check_bounds,
     check_confidence,
     check_data,
     check_fixed,
     profile_names,
     tau_law,
+    threshold_checks,
 )
 from granex.fit._engine import Problem, solve
 from granex.fit._linear_grid import linear_grid
 from granex.fit._result import FitResult, finish
-from granex.fit._starts import _basis_candidates, _model_candidates
+from granex.fit._starts import basis_candidates, model_candidates
 
 __all__ = ["fit_law", "fit_law_logs", "fit_vft_p"]
 
@@ -110,7 +110,7 @@ def fit_law_logs(u: NDArray, y: NDArray, sigma: NDArray | None, law: _laws.Law,
         raise ValueError(f"{n} points for {k} free parameters of law {law.name!r}: without "
                          "sigma the error must be estimated from the scatter, which needs more "
                          "points than parameters")
-    _threshold_checks(law, u, fixed, bounds)
+    threshold_checks(law, u, fixed, bounds)
     s = np.ones_like(y) if sigma is None else sigma
     w = 1.0 / s**2
     if start is not None:
@@ -122,9 +122,9 @@ def fit_law_logs(u: NDArray, y: NDArray, sigma: NDArray | None, law: _laws.Law,
             lo, hi = bounds[kk]
             cands[0][kk] = float(np.clip(cands[0][kk], lo, hi))
     elif law.basis is not None:
-        cands = _basis_candidates(law, u, y, w, fixed, bounds)
+        cands = basis_candidates(law, u, y, w, fixed, bounds)
     elif law.name == "model":
-        cands = _model_candidates(law, u, y, w, fixed, bounds)
+        cands = model_candidates(law, u, y, w, fixed, bounds)
     else:
         mid = {kk: 0.5 * (lo + hi) if math.isfinite(lo + hi) else 1.0
                for kk, (lo, hi) in bounds.items()}

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from granex.fit._engine import _LOG_RANGE
+from granex.fit._engine import LOG_RANGE
 
 __all__ = ["linear_grid"]
 
@@ -113,7 +113,7 @@ def linear_grid(y: NDArray, w: NDArray, g: NDArray, *, ln_a: float | None, b: fl
         out_b[idx] = b_fit
     if ex.shape[1]:
         out_c[idx] = c_fit
-    bad = ~np.isfinite(out_a) | ~np.isfinite(out_b) | ~(np.abs(out_a) < _LOG_RANGE)
+    bad = ~np.isfinite(out_a) | ~np.isfinite(out_b) | ~(np.abs(out_a) < LOG_RANGE)
     chi2[bad] = np.inf
     return chi2, out_a, out_b, out_c
 
@@ -149,5 +149,5 @@ def _linear_grid_2(y: NDArray, w: NDArray, g: NDArray, *, ln_a: float | None, b:
             la = np.full(m, float(ln_a))
         r = y[None, :] - la[:, None] - bb[:, None] * gg
         chi2 = (r**2) @ w
-    good = ok & np.isfinite(chi2) & np.isfinite(bb) & (np.abs(la) < _LOG_RANGE)
+    good = ok & np.isfinite(chi2) & np.isfinite(bb) & (np.abs(la) < LOG_RANGE)
     return np.where(good, chi2, np.inf), la, bb, None

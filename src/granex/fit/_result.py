@@ -19,7 +19,7 @@ from scipy import optimize, stats
 from granex._repr import short_repr
 from granex.errors import FitError
 from granex.fit._engine import (
-    _PENALTY,
+    PENALTY,
     Problem,
     covariance,
     information_criteria,
@@ -205,7 +205,7 @@ def finish(problem: Problem, *, law: str, formula: str, params: Mapping[str, flo
     """Check convergence and build the :class:`FitResult` (covariance, criteria, profiles)."""
     if res.status <= 0 or not np.isfinite(res.cost):
         raise FitError(f"fit of {law} did not converge: {res.message} (status {res.status})")
-    if np.any(res.fun == _PENALTY):
+    if np.any(res.fun == PENALTY):
         raise FitError(
             f"fit of {law} did not converge to a valid point: the model is not finite at "
             "some data points (for tau laws: at or below the fitted divergence)"

@@ -40,7 +40,7 @@ def nonlinear_grid(name: str, u: NDArray, bounds: dict[str, tuple[float, float]]
     return np.linspace(lo_e, hi_e, 21)[1:-1]
 
 
-def _basis_candidates(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
+def basis_candidates(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
                       fixed: dict[str, float], bounds: dict[str, tuple[float, float]]
                       ) -> list[dict[str, float]]:
     """Starting points from an exact profile: (ln A, B) linear for each (upsilon0, p) node."""
@@ -79,7 +79,7 @@ def _basis_candidates(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
     return out
 
 
-def _model_candidates(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
+def model_candidates(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
                       fixed: dict[str, float], bounds: dict[str, tuple[float, float]]
                       ) -> list[dict[str, float]]:
     """Starting points for the exact model: a (upsilon0, B) grid with ln A profiled out."""

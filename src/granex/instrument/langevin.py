@@ -62,15 +62,15 @@ from granex.instrument.statespace import (
     Drive,
     Oscillator,
     StateSpace,
-    _arma,
-    _homogeneous,
-    _modes,
-    _poles,
-    _stationary_zi,
-    _steady_state,
+    arma,
     arma_coefficients,
     discretize,
+    homogeneous,
+    modes,
+    poles,
     state_space,
+    stationary_zi,
+    steady_state,
 )
 
 __all__ = [
@@ -218,14 +218,14 @@ def simulate(osc: Oscillator, duration: float, sample_rate: float, *,
     # --- thermal part -----------------------------------------------------------------------
     if T > 0 and method == "arma":
         Phi, Sigma = discretize(ss_th, dt, T)
-        b, a = _arma(Phi, Sigma, np.real(np.poly(_poles(ss_th, dt))))
+        b, a = arma(Phi, Sigma, np.real(np.poly(poles(ss_th, dt))))
         P = ss_th.stationary_covariance(T)
         acov = np.empty(ss_th.n)
         Pm = P
         for lag in range(ss_th.n):
             acov[lag] = Pm[0, 0]
             Pm = Phi @ Pm
-        zi = _stationary_zi(b, a, acov, np.random.default_rng(s_zi))
+        zi = stationary_zi(b, a, acov, np.random.default_rng(s_zi))
         rng = np.random.default_rng(s_th)
         buf = np.empty(min(chunk, n))
         for start in range(0, n, chunk):
@@ -268,7 +268,7 @@ def simulate(osc: Oscillator, duration: float, sample_rate: float, *,
         if ss_full.n == 3:
             x0[2] = theta_r  # the medium relaxed at the held angle
     if drv is not None and drv.start == "switch-on":
-        x0 = x0 - np.real(_steady_state(ss_full, drv))
+        x0 = x0 - np.real(steady_state(ss_full, drv))
     jt = jj = np.zeros(0)
     pre_t = pre_j = np.zeros(0)
     if osc.jumps_on:
@@ -284,7 +284,7 @@ def simulate(osc: Oscillator, duration: float, sample_rate: float, *,
             before = all_t <= 0
             pre_t, pre_j = all_t[before], all_j[before]
             jt, jj = all_t[~before], all_j[~before]
-            lam, V, Vi = _modes(ss_full)
+            lam, V, Vi = modes(ss_full)
             x0 = x0 + np.real(V @ ((Vi @ ss_full.jump)[:, None]
                                    * np.exp(np.multiply.outer(lam, -pre_t))) @ pre_j)
         else:
@@ -297,7 +297,7 @@ def simulate(osc: Oscillator, duration: float, sample_rate: float, *,
             w_, U = np.linalg.eigh(0.5 * (P_j + P_j.T))
             x0 = x0 + U @ (np.sqrt(np.clip(w_, 0.0, None)) * rng_t.standard_normal(ss_full.n))
     if np.any(x0) or jt.size:
-        lam, V, Vi = _modes(ss_full)
+        lam, V, Vi = modes(ss_full)
         a_full = np.real(np.poly(np.exp(lam * dt)))
         nf = ss_full.n
         u = np.zeros(n)
@@ -318,7 +318,7 @@ def simulate(osc: Oscillator, duration: float, sample_rate: float, *,
                 np.add.at(u, idx[ok], jj[ok] * B[ok, m])
         zi = None
         if np.any(x0):
-            past = _homogeneous(ss_full, x0, -dt * np.arange(1, nf + 1))
+            past = homogeneous(ss_full, x0, -dt * np.arange(1, nf + 1))
             zi = scipy.signal.lfiltic([1.0], a_full, past)
         if zi is None:
             nonzero = np.flatnonzero(u)

@@ -205,7 +205,7 @@ def discretize(ss: StateSpace, dt: float, temperature: float = 1.0
     return Phi, 0.5 * (Sigma + Sigma.T)
 
 
-def _poles(ss: StateSpace, dt: float) -> NDArray[np.complex128]:
+def poles(ss: StateSpace, dt: float) -> NDArray[np.complex128]:
     return np.exp(np.linalg.eigvals(ss.A) * dt)
 
 
@@ -218,10 +218,10 @@ def arma_coefficients(ss: StateSpace, dt: float, temperature: float
     (:mod:`granex.instrument.langevin`'s docstring).
     """
     Phi, Sigma = discretize(ss, dt, temperature)
-    return _arma(Phi, Sigma, np.real(np.poly(_poles(ss, dt))))
+    return arma(Phi, Sigma, np.real(np.poly(poles(ss, dt))))
 
 
-def _arma(Phi: NDArray, Sigma: NDArray, a: NDArray) -> tuple[NDArray, NDArray]:
+def arma(Phi: NDArray, Sigma: NDArray, a: NDArray) -> tuple[NDArray, NDArray]:
     n = Phi.shape[0]
     c = np.zeros(n)
     c[0] = 1.0
@@ -242,7 +242,7 @@ def _arma(Phi: NDArray, Sigma: NDArray, a: NDArray) -> tuple[NDArray, NDArray]:
     return scale * beta, a
 
 
-def _stationary_zi(b: NDArray, a: NDArray, acov: NDArray, rng: np.random.Generator
+def stationary_zi(b: NDArray, a: NDArray, acov: NDArray, rng: np.random.Generator
                    ) -> NDArray[np.float64]:
     """A draw of lfilter's (transposed direct form II) state from its stationary law.
 
@@ -275,20 +275,20 @@ def _stationary_zi(b: NDArray, a: NDArray, acov: NDArray, rng: np.random.Generat
     return V @ (np.sqrt(np.clip(w, 0.0, None)) * rng.standard_normal(n))
 
 
-def _modes(ss: StateSpace) -> tuple[NDArray[np.complex128], NDArray[np.complex128],
+def modes(ss: StateSpace) -> tuple[NDArray[np.complex128], NDArray[np.complex128],
                                     NDArray[np.complex128]]:
     lam, V = np.linalg.eig(ss.A)
     return lam, V, np.linalg.inv(V)
 
 
-def _homogeneous(ss: StateSpace, x0: NDArray, t: NDArray) -> NDArray[np.float64]:
+def homogeneous(ss: StateSpace, x0: NDArray, t: NDArray) -> NDArray[np.float64]:
     """theta of ``e^{A t} x0`` at times ``t`` [s]."""
-    lam, V, Vi = _modes(ss)
+    lam, V, Vi = modes(ss)
     w = V[0, :] * (Vi @ x0)
     return np.real(np.exp(np.multiply.outer(t, lam)) @ w)
 
 
-def _steady_state(ss: StateSpace, drive: Drive) -> NDArray[np.complex128]:
+def steady_state(ss: StateSpace, drive: Drive) -> NDArray[np.complex128]:
     """Complex amplitude X of the steady response x(t) = Re(X e^{i omega t})."""
     w = 2.0 * math.pi * drive.frequency
     rhs = ss.b * drive.amplitude * np.exp(1j * drive.phase)

@@ -21,13 +21,13 @@ __all__ = ["knight_log", "kww"]
 # --------------------------------------------------------------------------------------------
 
 
-def _kww_relaxation(t: NDArray, tau: float, beta: float) -> NDArray:
+def kww_relaxation(t: NDArray, tau: float, beta: float) -> NDArray:
     """exp[-(t/tau)^beta] on t >= 0 (unvalidated)."""
     with np.errstate(over="ignore", under="ignore", divide="ignore"):
         return np.exp(-np.power(t / tau, beta))
 
 
-def _knight_relaxation(t: NDArray, B: float, tau: float) -> NDArray:
+def knight_relaxation(t: NDArray, B: float, tau: float) -> NDArray:
     """1 / [1 + B ln(1 + t/tau)] on t >= 0 (unvalidated)."""
     return 1.0 / (1.0 + B * np.log1p(t / tau))
 
@@ -70,7 +70,7 @@ def kww(t: ArrayLike, rho_inf: float, rho_0: float, tau: float, beta: float
     r0 = check_scalar("rho_0", rho_0)
     ta = check_scalar("tau", tau, positive=True)
     bt = check_scalar("beta", beta, positive=True)
-    return scalar_or_array(ri + (r0 - ri) * _kww_relaxation(tt, ta, bt), t)
+    return scalar_or_array(ri + (r0 - ri) * kww_relaxation(tt, ta, bt), t)
 
 
 def knight_log(t: ArrayLike, rho_inf: float, rho_0: float, B: float, tau: float
@@ -104,10 +104,10 @@ def knight_log(t: ArrayLike, rho_inf: float, rho_0: float, B: float, tau: float
     r0 = check_scalar("rho_0", rho_0)
     b = check_scalar("B", B, minimum=0.0)
     ta = check_scalar("tau", tau, positive=True)
-    return scalar_or_array(ri + (r0 - ri) * _knight_relaxation(tt, b, ta), t)
+    return scalar_or_array(ri + (r0 - ri) * knight_relaxation(tt, b, ta), t)
 
 
-def _compaction_kernel(phi: Callable[..., NDArray], nonlinear: tuple[str, ...]):
+def compaction_kernel(phi: Callable[..., NDArray], nonlinear: tuple[str, ...]):
     def kernel(t: NDArray, params: Mapping[str, float],
                options: Mapping[str, object]) -> NDArray:
         f = phi(t, **{k: float(params[k]) for k in nonlinear})

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from granex._validation import as_float_array, check_scalar, scalar_or_array
-from granex.laws.tau import _arrhenius_basis
+from granex.laws.tau import arrhenius_basis
 
 __all__ = ["diffusion", "diffusion_gamma"]
 
@@ -22,7 +22,7 @@ __all__ = ["diffusion", "diffusion_gamma"]
 # --------------------------------------------------------------------------------------------
 
 
-def _inverse_sqrt_basis(x: NDArray) -> NDArray:
+def inverse_sqrt_basis(x: NDArray) -> NDArray:
     """1/sqrt(x), +inf where x <= 0."""
     out = np.full(x.shape, np.inf)
     ok = x > 0
@@ -58,7 +58,7 @@ def diffusion(upsilon: ArrayLike, D0: float, B: float) -> NDArray | float:
     u = as_float_array("upsilon", upsilon)
     d0 = check_scalar("D0", D0, positive=True)
     b = check_scalar("B", B, minimum=0.0)
-    return scalar_or_array(_diffusion_ln(u, d0, b, _arrhenius_basis(u)), upsilon)
+    return scalar_or_array(_diffusion_ln(u, d0, b, arrhenius_basis(u)), upsilon)
 
 
 def diffusion_gamma(gamma: ArrayLike, D0: float, B: float) -> NDArray | float:
@@ -82,10 +82,10 @@ def diffusion_gamma(gamma: ArrayLike, D0: float, B: float) -> NDArray | float:
     x = as_float_array("gamma", gamma)
     d0 = check_scalar("D0", D0, positive=True)
     b = check_scalar("B", B, minimum=0.0)
-    return scalar_or_array(_diffusion_ln(x, d0, b, _inverse_sqrt_basis(x)), gamma)
+    return scalar_or_array(_diffusion_ln(x, d0, b, inverse_sqrt_basis(x)), gamma)
 
 
-def _diffusion_kernel(basis: Callable[[NDArray], NDArray]):
+def diffusion_kernel(basis: Callable[[NDArray], NDArray]):
     def kernel(x: NDArray, params: Mapping[str, float],
                options: Mapping[str, object]) -> NDArray:
         return _diffusion_ln(x, float(params["D0"]), float(params["B"]), basis(x))

@@ -14,25 +14,25 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from granex.laws.compaction import (
-    _compaction_kernel,
-    _knight_relaxation,
-    _kww_relaxation,
+    compaction_kernel,
     knight_log,
+    knight_relaxation,
     kww,
+    kww_relaxation,
 )
-from granex.laws.diffusion import _diffusion_kernel, _inverse_sqrt_basis, diffusion, diffusion_gamma
+from granex.laws.diffusion import diffusion, diffusion_gamma, diffusion_kernel, inverse_sqrt_basis
 from granex.laws.tau import (
     MODEL_N,
-    _arrhenius_basis,
-    _linear_in_basis,
-    _model_kernel,
-    _power_gap_basis,
-    _sqrt_vft_basis,
-    _vft_basis,
     arrhenius,
+    arrhenius_basis,
+    linear_in_basis,
     model,
+    model_kernel,
+    power_gap_basis,
     sqrt_vft,
+    sqrt_vft_basis,
     vft,
+    vft_basis,
     vft_p,
 )
 
@@ -120,7 +120,7 @@ class Law:
         """Unvalidated fast path on a float array (used inside fits)."""
         if self.basis is not None:
             g = self.basis(u, **{k: params[k] for k in self.nonlinear})
-            return _linear_in_basis(float(np.log(params["A"])), float(params["B"]), g, u,
+            return linear_in_basis(float(np.log(params["A"])), float(params["B"]), g, u,
                                     float(params.get("upsilon0", 0.0)))
         if self.kernel is not None:
             return self.kernel(u, params, self.options)
@@ -138,7 +138,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             param_names=("A", "B", "upsilon0"),
             bounds=MappingProxyType({**_B_A, "upsilon0": (0.0, _INF)}),
             formula="tau = A exp[B / (upsilon - upsilon0)]",
-            basis=_vft_basis,
+            basis=vft_basis,
             nonlinear=("upsilon0",),
         ),
         "vft_p": Law(
@@ -147,7 +147,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             param_names=("A", "B", "upsilon0", "p"),
             bounds=MappingProxyType({**_B_A, "upsilon0": (0.0, _INF), "p": (0.05, 20.0)}),
             formula="tau = A exp[B / (upsilon - upsilon0)^p]",
-            basis=_power_gap_basis,
+            basis=power_gap_basis,
             nonlinear=("upsilon0", "p"),
         ),
         "arrhenius": Law(
@@ -156,7 +156,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             param_names=("A", "B"),
             bounds=MappingProxyType(dict(_B_A)),
             formula="tau = A exp(B / upsilon)",
-            basis=_arrhenius_basis,
+            basis=arrhenius_basis,
             nonlinear=(),
         ),
         "sqrt_vft": Law(
@@ -165,7 +165,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             param_names=("A", "B", "upsilon0"),
             bounds=MappingProxyType({**_B_A, "upsilon0": (0.0, _INF)}),
             formula="tau = A exp[B / sqrt(upsilon^2 - upsilon0^2)]",
-            basis=_sqrt_vft_basis,
+            basis=sqrt_vft_basis,
             nonlinear=("upsilon0",),
         ),
         "model": Law(
@@ -180,7 +180,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             basis=None,
             nonlinear=("upsilon0", "beta"),
             options=MappingProxyType({"n": MODEL_N}),
-            kernel=_model_kernel,
+            kernel=model_kernel,
         ),
         "kww": Law(
             name="kww",
@@ -190,11 +190,11 @@ LAWS: Mapping[str, Law] = MappingProxyType(
                                      "tau": (0.0, _INF), "beta": (0.05, 5.0)}),
             formula="rho = rho_inf - (rho_inf - rho_0) exp[-(t/tau)^beta]",
             nonlinear=("tau", "beta"),
-            kernel=_compaction_kernel(_kww_relaxation, ("tau", "beta")),
+            kernel=compaction_kernel(kww_relaxation, ("tau", "beta")),
             variable="t",
             observable="rho",
             log_observable=False,
-            relaxation=_kww_relaxation,
+            relaxation=kww_relaxation,
         ),
         "knight_log": Law(
             name="knight_log",
@@ -204,11 +204,11 @@ LAWS: Mapping[str, Law] = MappingProxyType(
                                      "B": (0.0, _INF), "tau": (0.0, _INF)}),
             formula="rho = rho_inf - (rho_inf - rho_0) / [1 + B ln(1 + t/tau)]",
             nonlinear=("B", "tau"),
-            kernel=_compaction_kernel(_knight_relaxation, ("B", "tau")),
+            kernel=compaction_kernel(knight_relaxation, ("B", "tau")),
             variable="t",
             observable="rho",
             log_observable=False,
-            relaxation=_knight_relaxation,
+            relaxation=knight_relaxation,
         ),
         "diffusion": Law(
             name="diffusion",
@@ -216,7 +216,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             param_names=("D0", "B"),
             bounds=MappingProxyType({"D0": (0.0, _INF), "B": (0.0, _INF)}),
             formula="D = D0 exp(-B / upsilon)",
-            kernel=_diffusion_kernel(_arrhenius_basis),
+            kernel=diffusion_kernel(arrhenius_basis),
             variable="upsilon",
             observable="D",
         ),
@@ -226,7 +226,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             param_names=("D0", "B"),
             bounds=MappingProxyType({"D0": (0.0, _INF), "B": (0.0, _INF)}),
             formula="D = D0 exp(-B / sqrt(Gamma))",
-            kernel=_diffusion_kernel(_inverse_sqrt_basis),
+            kernel=diffusion_kernel(inverse_sqrt_basis),
             variable="gamma",
             observable="D",
         ),

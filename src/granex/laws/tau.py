@@ -51,7 +51,7 @@ MODEL_N: float = 3.0
 # --------------------------------------------------------------------------------------------
 
 
-def _power_gap_basis(u: NDArray, upsilon0: float, p: float) -> NDArray:
+def power_gap_basis(u: NDArray, upsilon0: float, p: float) -> NDArray:
     """(u - upsilon0)^-p, +inf where u <= upsilon0."""
     d = u - upsilon0
     out = np.full(d.shape, np.inf)
@@ -61,15 +61,15 @@ def _power_gap_basis(u: NDArray, upsilon0: float, p: float) -> NDArray:
     return out
 
 
-def _vft_basis(u: NDArray, upsilon0: float) -> NDArray:
-    return _power_gap_basis(u, upsilon0, 1.0)
+def vft_basis(u: NDArray, upsilon0: float) -> NDArray:
+    return power_gap_basis(u, upsilon0, 1.0)
 
 
-def _arrhenius_basis(u: NDArray) -> NDArray:
-    return _power_gap_basis(u, 0.0, 1.0)
+def arrhenius_basis(u: NDArray) -> NDArray:
+    return power_gap_basis(u, 0.0, 1.0)
 
 
-def _sqrt_vft_basis(u: NDArray, upsilon0: float) -> NDArray:
+def sqrt_vft_basis(u: NDArray, upsilon0: float) -> NDArray:
     """1/sqrt(u^2 - upsilon0^2), +inf where u <= upsilon0; computed as (u-u0)(u+u0)."""
     d = u - upsilon0
     out = np.full(d.shape, np.inf)
@@ -79,7 +79,7 @@ def _sqrt_vft_basis(u: NDArray, upsilon0: float) -> NDArray:
     return out
 
 
-def _linear_in_basis(ln_a: float, b: float, g: NDArray, u: NDArray, upsilon0: float) -> NDArray:
+def linear_in_basis(ln_a: float, b: float, g: NDArray, u: NDArray, upsilon0: float) -> NDArray:
     """ln A + B g above ``upsilon0``, +inf at and below it (B = 0 gives ln A, never 0 * inf)."""
     out = np.full(g.shape, np.inf)
     above = u > upsilon0
@@ -120,7 +120,7 @@ def vft(upsilon: ArrayLike, A: float, B: float, upsilon0: float) -> NDArray | fl
     """
     u, a, b = _check_common(upsilon, A, B)
     u0 = check_scalar("upsilon0", upsilon0)
-    return scalar_or_array(_linear_in_basis(np.log(a), b, _vft_basis(u, u0), u, u0), upsilon)
+    return scalar_or_array(linear_in_basis(np.log(a), b, vft_basis(u, u0), u, u0), upsilon)
 
 
 def vft_p(upsilon: ArrayLike, A: float, B: float, upsilon0: float, p: float) -> NDArray | float:
@@ -147,8 +147,8 @@ def vft_p(upsilon: ArrayLike, A: float, B: float, upsilon0: float, p: float) -> 
     u, a, b = _check_common(upsilon, A, B)
     u0 = check_scalar("upsilon0", upsilon0)
     pp = check_scalar("p", p, positive=True)
-    g = _power_gap_basis(u, u0, pp)
-    return scalar_or_array(_linear_in_basis(np.log(a), b, g, u, u0), upsilon)
+    g = power_gap_basis(u, u0, pp)
+    return scalar_or_array(linear_in_basis(np.log(a), b, g, u, u0), upsilon)
 
 
 def arrhenius(upsilon: ArrayLike, A: float, B: float) -> NDArray | float:
@@ -169,7 +169,7 @@ def arrhenius(upsilon: ArrayLike, A: float, B: float) -> NDArray | float:
         ln tau, same shape as ``upsilon``.
     """
     u, a, b = _check_common(upsilon, A, B)
-    return scalar_or_array(_linear_in_basis(np.log(a), b, _arrhenius_basis(u), u, 0.0), upsilon)
+    return scalar_or_array(linear_in_basis(np.log(a), b, arrhenius_basis(u), u, 0.0), upsilon)
 
 
 def sqrt_vft(upsilon: ArrayLike, A: float, B: float, upsilon0: float) -> NDArray | float:
@@ -197,7 +197,7 @@ def sqrt_vft(upsilon: ArrayLike, A: float, B: float, upsilon0: float) -> NDArray
     """
     u, a, b = _check_common(upsilon, A, B)
     u0 = check_scalar("upsilon0", upsilon0, minimum=0.0)
-    return scalar_or_array(_linear_in_basis(np.log(a), b, _sqrt_vft_basis(u, u0), u, u0), upsilon)
+    return scalar_or_array(linear_in_basis(np.log(a), b, sqrt_vft_basis(u, u0), u, u0), upsilon)
 
 
 def model_ln_tau(u: NDArray, ln_a: float, b: float, upsilon0: float, beta: float,
@@ -206,7 +206,7 @@ def model_ln_tau(u: NDArray, ln_a: float, b: float, upsilon0: float, beta: float
     parent = evt.Gaussian() if beta == 2.0 else evt.StretchedExponential(beta)
     ln_n = np.log(n)
     ln_tau0 = ln_a + 2.0 * ln_n - 0.5 * np.log(4.0 * np.pi * ln_n)
-    g = _sqrt_vft_basis(u, upsilon0)
+    g = sqrt_vft_basis(u, upsilon0)
     out = np.full(u.shape, np.inf)
     x = np.full(u.shape, np.inf)
     fin = np.isfinite(g)
@@ -219,7 +219,7 @@ def model_ln_tau(u: NDArray, ln_a: float, b: float, upsilon0: float, beta: float
     return out
 
 
-def _model_kernel(u: NDArray, params: Mapping[str, float],
+def model_kernel(u: NDArray, params: Mapping[str, float],
                   options: Mapping[str, object]) -> NDArray:
     """:meth:`Law.evaluate` of the "model" law: :func:`model_ln_tau` from named parameters."""
     return model_ln_tau(u, float(np.log(params["A"])), float(params["B"]),
