@@ -73,6 +73,7 @@ from granex.workflows.page import REPORT_NAME, SUMMARY_NAME
 from granex.workflows.paper import paper_side
 from granex.workflows.plan import Plan, plan
 from granex.workflows.records import material_record
+from granex.workflows.reproduce_page import tau_check_text
 from granex.workflows.synthetic import synthetic_experiment
 
 __all__ = ["Plan", "plan", "ReproduceResult", "compute", "reproduce", "summary_text",
@@ -133,14 +134,17 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
         calibration = instrument_calibration(m, pl.law_frequency,
                                              np.random.SeedSequence([seed, 1]),
                                              quick=pl != Plan())
-        synth = synthetic_experiment(m, pl, seed, bar,
-                                     calibration=calibration["C"] * 1e6,  # -> rad^-2 s
-                                     calibration_rel_err=calibration["C_stderr"]
-                                     / calibration["C"])
+        # (a scan whose peak lies outside it is not used: the series' jump calibration is)
+        used = calibration["used"]
+        synth = synthetic_experiment(
+            m, pl, seed, bar,
+            calibration=calibration["C"] * 1e6 if used else None,  # -> rad^-2 s
+            calibration_rel_err=calibration["C_stderr"] / calibration["C"] if used else 0.0)
         bar.set_description("beyond Gamma_f")
         pts = synth["points"]
         section, warn = quiet(compaction_section, [p["upsilon"] for p in pts],
-                              [p["D"] for p in pts], model=m, f_s=pl.law_frequency,
+                              [p["D"] for p in pts], [p["D_err"] / p["D"] for p in pts],
+                              model=m, f_s=pl.law_frequency,
                               n_taps=pl.compaction_taps, seed=seed)
         compaction = compaction_record(section, warn)
         # the paper's asymptotics are those of its Gaussian reading
@@ -324,9 +328,8 @@ def summary_text(summary: Mapping[str, Any]) -> str:
                      f"{cal['C_stderr']:.2g} mrad^-2 s at {cal['reference_frequency']:g} Hz "
                      f"(oscillator model {cal['C_predicted']:.4g}, paper {cal['C_paper']:.4g})")
     pts = synth["points"]
-    z = [abs(p["z_tau"]) for p in pts]
-    lines.append(f"synthetic: {len(pts)} series, tau_x from the noise level within "
-                 f"{max(z):.2g} standard errors of the truth (median {float(np.median(z)):.2g})")
+    lines.append(f"synthetic: {len(pts)} series, tau_x from the noise level: "
+                 + tau_check_text(synth["tau_check"]))
     lines.append(f"laws on recovered tau_x: verdict '{synth['verdict']}' (best {synth['best']})")
     col = synth.get("collapse", {}).get("params", {})
     if col:
