@@ -29,7 +29,7 @@ class _Page(html.parser.HTMLParser):
         self.unwrapped: list[str] = []
         self.folded: list[str] = []
         self._stack: list[tuple[str, dict]] = []
-        self._table = None
+        self.html_table = None
         self._row = None
         self._cell = None
 
@@ -41,14 +41,14 @@ class _Page(html.parser.HTMLParser):
         if tag == "a" and in_nav:
             self.toc.append(a["href"])
         if tag == "table":
-            self._table = a.get("id")
-            self.tables[self._table] = []
+            self.html_table = a.get("id")
+            self.tables[self.html_table] = []
             parent = self._stack[-1] if self._stack else ("", {})
             if not (parent[0] == "div" and parent[1].get("class") == "scroll"):
-                self.unwrapped.append(self._table)
+                self.unwrapped.append(self.html_table)
             if any(t == "details" for t, _ in self._stack):
-                self.folded.append(self._table)
-        elif tag == "tr" and self._table is not None:
+                self.folded.append(self.html_table)
+        elif tag == "tr" and self.html_table is not None:
             self._row = []
         elif tag in ("td", "th") and self._row is not None:
             self._cell = ""
@@ -60,10 +60,10 @@ class _Page(html.parser.HTMLParser):
             self._row.append(" ".join(self._cell.split()))
             self._cell = None
         elif tag == "tr" and self._row is not None:
-            self.tables[self._table].append(self._row)
+            self.tables[self.html_table].append(self._row)
             self._row = None
         elif tag == "table":
-            self._table = None
+            self.html_table = None
         while self._stack:
             t, _ = self._stack.pop()
             if t == tag:

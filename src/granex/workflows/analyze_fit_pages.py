@@ -8,20 +8,20 @@ from collections.abc import Mapping
 from typing import Any
 
 from granex.workflows.page import (
-    _SYMBOL,
+    SYMBOL,
     Cell,
     Section,
-    _details,
-    _esc,
-    _figure,
-    _figures,
-    _param_cell,
-    _param_table,
-    _table,
-    _upsilon0_note,
-    _warnings_html,
+    details_html,
+    esc,
+    figure_html,
+    figures_html,
     fmt,
+    html_table,
     page,
+    param_cell,
+    param_table,
+    upsilon0_note,
+    warnings_html,
 )
 
 __all__ = ["analysis_html", "fit_html"]
@@ -62,16 +62,16 @@ def analysis_html(record: Mapping[str, Any], images: Mapping[str, bytes]) -> str
          "rad²"],
         ["lag window of the D fit", Cell(f"{fmt(lags[0])} .. {fmt(lags[1])}"), "s"],
     ]
-    intro = (f"<p class=\"note\">granex analyze of <code>{_esc(r.get('source', '?'))}</code>. "
+    intro = (f"<p class=\"note\">granex analyze of <code>{esc(r.get('source', '?'))}</code>. "
              "All numbers are those of <code>analysis.json</code>.</p>")
     sections = [
         Section("results", "Noise level, τ_x and D",
-                _table(["quantity", "value", "unit"], rows, "analysis-results")
-                + _warnings_html(r.get("warnings", []))),
-        Section("figures", "Noise spectrum and structure factor", _figures(
-            _figure("spectrum", "Noise spectrum", "Welch PSD with the fitted power law over "
+                html_table(["quantity", "value", "unit"], rows, "analysis-results")
+                + warnings_html(r.get("warnings", []))),
+        Section("figures", "Noise spectrum and structure factor", figures_html(
+            figure_html("spectrum", "Noise spectrum", "Welch PSD with the fitted power law over "
                     "the shaded band; the circle marks where |θ(f)|² is read.", images),
-            _figure("structure_factor", "Structure factor S(τ)", "S(τ) = <(θ(t+τ) − θ(t))²> "
+            figure_html("structure_factor", "Structure factor S(τ)", "S(τ) = <(θ(t+τ) − θ(t))²> "
                     "with the fitted line offset + 2Dτ over its lag window.", images))),
     ]
     return page("granex analyze: noise level and relaxation time", intro, sections)
@@ -86,12 +86,12 @@ def _comparison_html(comp: Mapping[str, Any], table_id: str) -> str:
         rows.append([t["law"], t.get("nvarys"), t.get("chisqr"), t.get("aicc"),
                      t.get("delta_aicc"), t.get("weight"), t.get("delta_bic"),
                      Cell(bounds, "errors not meaningful") if bounds else "-"])
-    out = [f'<p class="verdict">Best: <b>{_esc(comp.get("best", ""))}</b>; verdict against '
-           f"the runner-up: <b>{_esc(comp.get('verdict', ''))}</b> (ΔAICc &gt; 10 decisive, "
+    out = [f'<p class="verdict">Best: <b>{esc(comp.get("best", ""))}</b>; verdict against '
+           f"the runner-up: <b>{esc(comp.get('verdict', ''))}</b> (ΔAICc &gt; 10 decisive, "
            "2..10 weak, &lt; 2 indistinguishable).</p>",
-           _table(["law", "free parameters", "χ²", "AICc", "ΔAICc", "Akaike weight", "ΔBIC",
+           html_table(["law", "free parameters", "χ²", "AICc", "ΔAICc", "Akaike weight", "ΔBIC",
                    "at a bound"], rows, f"{table_id}-ranking")]
-    out.append(_param_table(list(fits.values()), f"{table_id}-params"))
+    out.append(param_table(list(fits.values()), f"{table_id}-params"))
     return "".join(out)
 
 
@@ -105,8 +105,8 @@ def fit_html(record: Mapping[str, Any], images: Mapping[str, bytes],
     ``paper_upsilon0`` [m^1/2]: the paper's Υ₀ (:data:`granex.laws.PAPER_FIG1B`), named in
     the sentence that tells the Υ₀ apart.
     """
-    intro = (f"<p class=\"note\">granex fit of <code>{_esc(record.get('source', '?'))}</code> "
-             f"({_esc(fmt(record.get('n_points')))} points). All numbers are those of "
+    intro = (f"<p class=\"note\">granex fit of <code>{esc(record.get('source', '?'))}</code> "
+             f"({esc(fmt(record.get('n_points')))} points). All numbers are those of "
              "<code>fit.json</code>.</p>")
     sections = []
     kind = record.get("kind", "tau")
@@ -115,40 +115,40 @@ def fit_html(record: Mapping[str, Any], images: Mapping[str, bytes],
               "compaction": ("compaction", "The compaction curve with the fitted laws"),
               "diffusion": ("diffusion", "D against 1/Υ with the fitted law")}.get(
                   kind, ("tau_upsilon", "The data with the fitted laws"))
-    fig_html = _figures(_figure(figure[0], figure[1],
+    fig_html = figures_html(figure_html(figure[0], figure[1],
                                 "Points with their errors and each fitted law.", images))
     body = ""
     if comp:
         body += _comparison_html(comp, "all")
     elif record.get("fits"):
-        body += _param_table(record["fits"], "all-params")
+        body += param_table(record["fits"], "all-params")
     if kind == "tau":
-        body += _upsilon0_note(paper_upsilon0, None, (comp or {}).get("fits", []))
+        body += upsilon0_note(paper_upsilon0, None, (comp or {}).get("fits", []))
     heading = {"tau": "Laws compared on all points", "compaction": "Compaction laws",
                "diffusion": "The diffusion law"}.get(kind, "Laws")
     sections.append(Section("laws", heading, body + fig_html))
     by_f = record.get("comparison_by_frequency", [])
     if by_f:
-        body = "".join(_details(f"f_s = {fmt(c['f_s'])} Hz: best {c.get('best')}, verdict "
+        body = "".join(details_html(f"f_s = {fmt(c['f_s'])} Hz: best {c.get('best')}, verdict "
                                 f"{c.get('verdict')}",
                                 _comparison_html(c, f"f{fmt(c['f_s'])}")) for c in by_f)
         sections.append(Section("by-frequency", "Laws compared at each frequency", body))
     col = record.get("collapse")
     if col:
-        rows = [[_SYMBOL.get(k, k), v.get("value"), _param_cell(v)]
+        rows = [[SYMBOL.get(k, k), v.get("value"), param_cell(v)]
                 for k, v in col.get("params", {}).items()]
         rows.append(["μ/λ", col.get("mu_over_lambda"), col.get("mu_over_lambda_stderr")])
         body = ("<p>Fit of τ_x = g(a_s<sup>λ</sup> ω_s<sup>μ</sup>) f_s<sup>−κ</sup>: μ/λ = 0 "
                 "if Υ = √a_s is the control parameter, 2 if Γ is; κ = 1 for one attempt per "
                 "cycle.</p>"
-                + _table(["parameter", "fitted", "std. error"], rows, "collapse-params")
-                + _table(["collapse variable", "residual spread (ln τ)"],
+                + html_table(["parameter", "fitted", "std. error"], rows, "collapse-params")
+                + html_table(["collapse variable", "residual spread (ln τ)"],
                          [["free collapse", col.get("spread")],
                           ["Υ (μ/λ = 0)", col.get("spread_upsilon")],
                           ["Γ (μ/λ = 2)", col.get("spread_gamma")]], "collapse-quality")
-                + _figures(_figure("collapse_upsilon", "Collapse against Υ", "τ_x of every "
+                + figures_html(figure_html("collapse_upsilon", "Collapse against Υ", "τ_x of every "
                                    "frequency against Υ = √a_s.", images),
-                           _figure("collapse_gamma", "The same data against Γ", "τ_x of every "
+                           figure_html("collapse_gamma", "The same data against Γ", "τ_x of every "
                                    "frequency against Γ = a_s ω² / g.", images)))
         sections.append(Section("collapse", "Υ or Γ: the collapse test", body))
     return page("granex fit: relaxation laws and the collapse test", intro, sections)

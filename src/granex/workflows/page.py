@@ -92,25 +92,25 @@ class Cell:
     flag: str = ""
 
 
-def _esc(text: Any) -> str:
+def esc(text: Any) -> str:
     return html.escape(str(text), quote=True)
 
 
 def _cell_html(cell: Any) -> str:
     if isinstance(cell, Cell):
-        flag = f' <span class="flag">{_esc(cell.flag)}</span>' if cell.flag else ""
-        return _esc(cell.text) + flag
-    return _esc(fmt(cell))
+        flag = f' <span class="flag">{esc(cell.flag)}</span>' if cell.flag else ""
+        return esc(cell.text) + flag
+    return esc(fmt(cell))
 
 
-def _table(headers: Sequence[str], rows: Iterable[Sequence[Any]], table_id: str,
+def html_table(headers: Sequence[str], rows: Iterable[Sequence[Any]], table_id: str,
            name_columns: int = 1, text_columns: Sequence[int] = ()) -> str:
     """A table in a horizontally scrolling container (it never widens the page)."""
-    out = [f'<div class="scroll"><table id="{_esc(table_id)}">', "<thead><tr>"]
+    out = [f'<div class="scroll"><table id="{esc(table_id)}">', "<thead><tr>"]
     for j, h in enumerate(headers):
         cls = (' class="name"' if j < name_columns else
                ' class="text"' if j in text_columns else "")
-        out.append(f"<th{cls}>{_esc(h)}</th>")
+        out.append(f"<th{cls}>{esc(h)}</th>")
     out.append("</tr></thead><tbody>")
     for row in rows:
         out.append("<tr>")
@@ -123,18 +123,18 @@ def _table(headers: Sequence[str], rows: Iterable[Sequence[Any]], table_id: str,
     return "".join(out)
 
 
-def _details(label: str, inner: str, open_: bool = False) -> str:
-    return (f"<details{' open' if open_ else ''}><summary>{_esc(label)}</summary>{inner}"
+def details_html(label: str, inner: str, open_: bool = False) -> str:
+    return (f"<details{' open' if open_ else ''}><summary>{esc(label)}</summary>{inner}"
             "</details>")
 
 
-def _figures(*figures: str) -> str:
+def figures_html(*figures: str) -> str:
     """Figures side by side where the window is wide enough (one column when narrow)."""
     inner = "".join(f for f in figures if f)
     return f'<div class="figures">{inner}</div>' if inner else ""
 
 
-def _get(mapping: Mapping[str, Any] | None, *keys: str, default: Any = None) -> Any:
+def get(mapping: Mapping[str, Any] | None, *keys: str, default: Any = None) -> Any:
     cur: Any = mapping
     for key in keys:
         if not isinstance(cur, Mapping) or key not in cur:
@@ -143,16 +143,16 @@ def _get(mapping: Mapping[str, Any] | None, *keys: str, default: Any = None) -> 
     return cur
 
 
-def _figure(stem: str, title: str, caption: str, images: Mapping[str, bytes]) -> str:
+def figure_html(stem: str, title: str, caption: str, images: Mapping[str, bytes]) -> str:
     data = images.get(stem)
     if data is None:
-        return (f'<p class="note">Figure <code>{_esc(stem)}</code> is missing from the results '
+        return (f'<p class="note">Figure <code>{esc(stem)}</code> is missing from the results '
                 "folder.</p>")
     b64 = base64.b64encode(data).decode("ascii")
-    return (f'<figure id="fig-{_esc(stem)}"><img alt="{_esc(title)}" '
-            f'src="data:image/png;base64,{b64}"><figcaption><b>{_esc(title)}.</b> '
-            f"{_esc(caption)} <span class=\"note\">(files: {_esc(stem)}.png, "
-            f"{_esc(stem)}.svg)</span></figcaption></figure>")
+    return (f'<figure id="fig-{esc(stem)}"><img alt="{esc(title)}" '
+            f'src="data:image/png;base64,{b64}"><figcaption><b>{esc(title)}.</b> '
+            f"{esc(caption)} <span class=\"note\">(files: {esc(stem)}.png, "
+            f"{esc(stem)}.svg)</span></figcaption></figure>")
 
 
 # --------------------------------------------------------------------------- the template
@@ -172,15 +172,15 @@ def page(title: str, intro: str, sections: Sequence[Section]) -> str:
 
     Every table of contents entry links to its section's ``id``.
     """
-    toc = "".join(f'<li><a href="#{_esc(s.anchor)}">{_esc(s.heading)}</a></li>'
+    toc = "".join(f'<li><a href="#{esc(s.anchor)}">{esc(s.heading)}</a></li>'
                   for s in sections)
     parts = ["<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">",
              '<meta name="viewport" content="width=device-width, initial-scale=1">',
-             f"<title>{_esc(title)}</title>", f"<style>{_CSS}</style></head><body>",
-             f"<h1>{_esc(title)}</h1>", intro,
+             f"<title>{esc(title)}</title>", f"<style>{_CSS}</style></head><body>",
+             f"<h1>{esc(title)}</h1>", intro,
              f'<nav class="toc" id="contents"><h2>Contents</h2><ol>{toc}</ol></nav>']
     for i, s in enumerate(sections, 1):
-        parts.append(f'<section id="{_esc(s.anchor)}"><h2>{i}. {_esc(s.heading)}</h2>'
+        parts.append(f'<section id="{esc(s.anchor)}"><h2>{i}. {esc(s.heading)}</h2>'
                      f"{s.body}</section>")
     parts.append("</body></html>\n")
     return "\n".join(parts)
@@ -196,11 +196,11 @@ LAW_PARAMETERS: Mapping[str, Mapping[str, str]] = {
     "arrhenius": {"A": "s", "B": "m^1/2"},
     "sqrt_vft": {"A": "s", "B": "m^1/4", "upsilon0": "m^1/2"},
 }
-_SYMBOL = {"upsilon0": "Υ₀", "lambda": "λ", "mu": "μ", "kappa": "κ", "mu/lambda": "μ/λ",
+SYMBOL = {"upsilon0": "Υ₀", "lambda": "λ", "mu": "μ", "kappa": "κ", "mu/lambda": "μ/λ",
            "beta": "β", "nu": "ν"}
 
 
-def _greek(text: str) -> str:
+def greek(text: str) -> str:
     """A record's ASCII label in the page's notation (Upsilon -> Υ, mu/lambda -> μ/λ, ...)."""
     for a, b in (("Upsilon", "Υ"), ("Gamma", "Γ"), ("mu/lambda", "μ/λ"), ("theta", "θ"),
                  ("tau", "τ")):
@@ -209,12 +209,12 @@ def _greek(text: str) -> str:
 
 
 def _param_label(law: str, name: str) -> str:
-    unit = _get(LAW_PARAMETERS, law, name, default="")
-    sym = _SYMBOL.get(name, name)
+    unit = get(LAW_PARAMETERS, law, name, default="")
+    sym = SYMBOL.get(name, name)
     return f"{sym} [{unit}]" if unit else sym
 
 
-_MATERIAL = {  # key -> (label, unit)
+MATERIAL = {  # key -> (label, unit)
     "a0": ("a0, elastic threshold (Υ₀ = √a0)", "m"),
     "theta_el": ("θ_el, elementary rotation", "rad"),
     "theta_f": ("θ_f, fracture threshold", "rad"),
@@ -227,7 +227,7 @@ _MATERIAL = {  # key -> (label, unit)
     "gamma_f": ("Γ_f, fluid limit", ""),
 }
 
-_TRUTH = {  # key -> (label, unit)
+TRUTH = {  # key -> (label, unit)
     "paper_form_A": ("A of the model's closed (paper) form", "s"),
     "paper_form_B": ("B of the closed form", "m^1/2"),
     "paper_form_upsilon0": ("Υ₀ of the closed form (= √a0)", "m^1/2"),
@@ -239,7 +239,7 @@ _TRUTH = {  # key -> (label, unit)
 }
 
 
-def _named_rows(record: Mapping[str, Any], names: Mapping[str, tuple[str, str]]) -> list[list]:
+def named_rows(record: Mapping[str, Any], names: Mapping[str, tuple[str, str]]) -> list[list]:
     rows = []
     for key, value in record.items():
         if key == "description" or isinstance(value, (dict, list)):
@@ -252,32 +252,32 @@ def _named_rows(record: Mapping[str, Any], names: Mapping[str, tuple[str, str]])
     return rows
 
 
-def _param_cell(par: Mapping[str, Any]) -> Cell:
+def param_cell(par: Mapping[str, Any]) -> Cell:
     """The standard error of a parameter: "fixed" for a held one, flagged at a bound."""
     if par.get("fixed"):
         return Cell("fixed")
     return Cell(fmt(par.get("stderr")), "at a bound" if par.get("at_bound") else "")
 
 
-def _upsilon0_note(paper_y0: Any, model_y0: Any, fits: Sequence[Mapping[str, Any]] = ()) -> str:
+def upsilon0_note(paper_y0: Any, model_y0: Any, fits: Sequence[Mapping[str, Any]] = ()) -> str:
     """The sentence that tells the different Υ₀ apart, where they appear."""
-    laws = [f"{f['law']}: {fmt(_get(f, 'params', 'upsilon0', 'value'))}" for f in fits
-            if _get(f, "params", "upsilon0") is not None]
+    laws = [f"{f['law']}: {fmt(get(f, 'params', 'upsilon0', 'value'))}" for f in fits
+            if get(f, "params", "upsilon0") is not None]
     text = ("<p class=\"note\"><b>Which Υ₀?</b> Three different quantities carry the name. "
-            + (f"The paper's Υ₀ = {_esc(fmt(paper_y0))} m^1/2 is a fit parameter of its VFT-p "
+            + (f"The paper's Υ₀ = {esc(fmt(paper_y0))} m^1/2 is a fit parameter of its VFT-p "
                "law to the measured τ_x. " if paper_y0 is not None else "")
             + "The model's Υ₀ = √a0"
-            + (f" = {_esc(fmt(model_y0))} m^1/2" if model_y0 is not None else "")
+            + (f" = {esc(fmt(model_y0))} m^1/2" if model_y0 is not None else "")
             + " is a property of the material: the amplitude below which no fluctuation can "
             "reach the fracture threshold (the elastic limit). Each fitted law has its own Υ₀, "
             "a fit parameter that absorbs the curvature of ln τ over the fitted range and need "
             "not equal either")
     if laws:
-        text += " (here " + _esc("; ".join(laws)) + " m^1/2)"
+        text += " (here " + esc("; ".join(laws)) + " m^1/2)"
     return text + ".</p>"
 
 
-def _ranking_table(fits: Sequence[Mapping[str, Any]], table_id: str, *,
+def ranking_table(fits: Sequence[Mapping[str, Any]], table_id: str, *,
                    joint: bool = False) -> str:
     headers = ["law", "rms ln τ", "χ²", "p (χ²)", "AICc", "ΔAICc", "Akaike weight", "ΔBIC",
                "at a bound"]
@@ -292,10 +292,10 @@ def _ranking_table(fits: Sequence[Mapping[str, Any]], table_id: str, *,
         if joint:
             row += [f.get("d2"), f.get("p_joint")]
         rows.append(row)
-    return _table(headers, rows, table_id)
+    return html_table(headers, rows, table_id)
 
 
-def _param_table(fits: Sequence[Mapping[str, Any]], table_id: str, *,
+def param_table(fits: Sequence[Mapping[str, Any]], table_id: str, *,
                  reference: str | None = None, reference_label: str = "") -> str:
     """One row per (law, parameter): value, s.e. ("fixed"; flagged at a bound), reference, z."""
     headers = ["law", "parameter", "fitted", "std. error"]
@@ -305,26 +305,26 @@ def _param_table(fits: Sequence[Mapping[str, Any]], table_id: str, *,
     for fit in fits:
         for name, par in fit.get("params", {}).items():
             row = [fit["law"], _param_label(fit["law"], name), par.get("value"),
-                   _param_cell(par)]
+                   param_cell(par)]
             if reference:
                 row += [par.get(reference), par.get("z")]
             rows.append(row)
-    return _table(headers, rows, table_id, name_columns=2)
+    return html_table(headers, rows, table_id, name_columns=2)
 
 
-def _params_text(law: str, params: Mapping[str, Mapping[str, Any]]) -> str:
+def params_text(law: str, params: Mapping[str, Mapping[str, Any]]) -> str:
     out = []
     for name, par in params.items():
-        unit = _get(LAW_PARAMETERS, law, name, default="")
-        out.append(f"{_SYMBOL.get(name, name)} = {fmt(par.get('value'))}"
+        unit = get(LAW_PARAMETERS, law, name, default="")
+        out.append(f"{SYMBOL.get(name, name)} = {fmt(par.get('value'))}"
                    + (f" {unit}" if unit else ""))
     return ", ".join(out)
 
 
-def _warnings_html(warnings: Sequence[str]) -> str:
+def warnings_html(warnings: Sequence[str]) -> str:
     if not warnings:
         return ""
     return ("<p class=\"warn\">Warnings:</p><ul>" + "".join(
-        f"<li>{_esc(w)}</li>" for w in warnings) + "</ul>")
+        f"<li>{esc(w)}</li>" for w in warnings) + "</ul>")
 
 

@@ -16,23 +16,23 @@ import signal
 from collections.abc import Iterator
 from pathlib import Path
 
-from granex.io.write._registry import _TMP_NAME, _pid_alive
+from granex.io.write._registry import TMP_NAME, pid_alive
 
-__all__ = ["_JOURNAL", "_finish_commit_of", "_move_in", "_recover", "_safe_relative",
-           "_signals_deferred"]
+__all__ = ["JOURNAL", "finish_commit_of", "move_in", "recover", "safe_relative",
+           "signals_deferred"]
 
 
 #: the commit journal: present only while (or if interrupted while) files are moved in
-_JOURNAL = ".granex-commit"
+JOURNAL = ".granex-commit"
 
 
-def _safe_relative(name: str) -> bool:
+def safe_relative(name: str) -> bool:
     parts = Path(name).parts
     return bool(parts) and not Path(name).is_absolute() and ".." not in parts
 
 
 @contextlib.contextmanager
-def _signals_deferred() -> Iterator[None]:
+def signals_deferred() -> Iterator[None]:
     """Hold SIGINT, SIGTERM and SIGHUP while a commit renames files (delivered after it)."""
     sigs = {signal.SIGINT, signal.SIGTERM, getattr(signal, "SIGHUP", signal.SIGTERM)}
     if not hasattr(signal, "pthread_sigmask"):
@@ -45,7 +45,7 @@ def _signals_deferred() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-def _move_in(staged: Path, dest: Path, files: list[str]) -> None:
+def move_in(staged: Path, dest: Path, files: list[str]) -> None:
     for rel in files:
         src = staged / rel
         if not os.path.lexists(src):
@@ -55,9 +55,9 @@ def _move_in(staged: Path, dest: Path, files: list[str]) -> None:
         os.replace(src, target)
 
 
-def _recover(dest: Path) -> bool:
+def recover(dest: Path) -> bool:
     """Finish a commit into ``dest`` that was interrupted (its journal is still there)."""
-    journal = dest / _JOURNAL
+    journal = dest / JOURNAL
     try:
         rec = json.loads(journal.read_text(encoding="utf-8"))
         staged_name, pid, files = rec["staged"], int(rec["pid"]), list(rec["files"])
@@ -65,30 +65,30 @@ def _recover(dest: Path) -> bool:
         return False
     except (OSError, ValueError, KeyError, TypeError):
         return False  # not a journal granex wrote: leave it alone
-    if pid != os.getpid() and _pid_alive(pid):
+    if pid != os.getpid() and pid_alive(pid):
         raise OSError(f"{str(dest)!r} is being written by another granex process (pid {pid})")
-    m = _TMP_NAME.match(staged_name) if isinstance(staged_name, str) else None
+    m = TMP_NAME.match(staged_name) if isinstance(staged_name, str) else None
     if m is None or "/" in staged_name or int(m.group(1)) != pid or \
-            not all(isinstance(f, str) and _safe_relative(f) for f in files):
+            not all(isinstance(f, str) and safe_relative(f) for f in files):
         return False
     staged = dest.parent / staged_name
-    with _signals_deferred():
+    with signals_deferred():
         if staged.is_dir():
-            _move_in(staged, dest, files)
+            move_in(staged, dest, files)
         journal.unlink()
     shutil.rmtree(staged, ignore_errors=True)
     return True
 
 
-def _finish_commit_of(staged: Path) -> bool:
+def finish_commit_of(staged: Path) -> bool:
     """If ``staged`` is the staged folder of an interrupted commit, finish that commit."""
-    m = _TMP_NAME.match(staged.name)
+    m = TMP_NAME.match(staged.name)
     suffix = f".{m.group(1)}." if m else None
     if suffix is None or suffix not in staged.name:
         return False
     dest = staged.parent / staged.name[1:staged.name.rindex(suffix)]
     try:
-        rec = json.loads((dest / _JOURNAL).read_text(encoding="utf-8"))
+        rec = json.loads((dest / JOURNAL).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return False
-    return isinstance(rec, dict) and rec.get("staged") == staged.name and _recover(dest)
+    return isinstance(rec, dict) and rec.get("staged") == staged.name and recover(dest)

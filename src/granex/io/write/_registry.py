@@ -16,7 +16,7 @@ import threading
 from pathlib import Path
 from typing import Any
 
-__all__ = ["_TMP_NAME", "_pid_alive", "_register", "_registry_state", "_state_dir"]
+__all__ = ["TMP_NAME", "pid_alive", "register", "registry_state", "state_dir"]
 
 
 # --------------------------------------------------------------------------- temporaries
@@ -30,12 +30,12 @@ __all__ = ["_TMP_NAME", "_pid_alive", "_register", "_registry_state", "_state_di
 # user's file named like a temporary is never touched.
 
 #: the name of a granex temporary: ``.<name>.<pid>.<random>.tmp``
-_TMP_NAME = re.compile(r"^\..+\.(\d+)\.[A-Za-z0-9_]+\.tmp$")
+TMP_NAME = re.compile(r"^\..+\.(\d+)\.[A-Za-z0-9_]+\.tmp$")
 _registry_lock = threading.Lock()
-_registry_state: dict[str, Any] = {"cleaned": -math.inf, "atexit": False}
+registry_state: dict[str, Any] = {"cleaned": -math.inf, "atexit": False}
 
 
-def _state_dir() -> Path:
+def state_dir() -> Path:
     env = os.environ.get("GRANEX_STATE_DIR")
     if env:
         return Path(env)
@@ -44,7 +44,7 @@ def _state_dir() -> Path:
 
 
 def _own_list() -> Path:
-    return _state_dir() / f"{os.getpid()}.tmplist"
+    return state_dir() / f"{os.getpid()}.tmplist"
 
 
 def _forget_own_list() -> None:  # at exit: every temporary of this process is gone by now
@@ -52,7 +52,7 @@ def _forget_own_list() -> None:  # at exit: every temporary of this process is g
         _own_list().unlink()
 
 
-def _register(path: Path) -> None:
+def register(path: Path) -> None:
     """Record a temporary this process created (path, device, inode); best effort."""
     import atexit
 
@@ -61,18 +61,18 @@ def _register(path: Path) -> None:
         line = json.dumps({"path": os.path.abspath(path), "dev": st.st_dev,
                            "ino": st.st_ino}) + "\n"
         with _registry_lock:
-            d = _state_dir()
+            d = state_dir()
             d.mkdir(parents=True, exist_ok=True)
             with open(_own_list(), "a", encoding="utf-8") as fh:
                 fh.write(line)
-            if not _registry_state["atexit"]:
+            if not registry_state["atexit"]:
                 atexit.register(_forget_own_list)
-                _registry_state["atexit"] = True
+                registry_state["atexit"] = True
     except OSError:  # no writable state directory: the temporary is just not cleanable later
         pass
 
 
-def _pid_alive(pid: int) -> bool:
+def pid_alive(pid: int) -> bool:
     if pid <= 0 or os.name == "nt":
         # not a pid a writer can have; on Windows os.kill(pid, 0) would end the process
         return True

@@ -18,15 +18,15 @@ from pathlib import Path
 from granex import __version__
 from granex.errors import InputFileError
 from granex.io.write._commit import (
-    _JOURNAL,
-    _move_in,
-    _recover,
-    _safe_relative,
-    _signals_deferred,
+    JOURNAL,
+    move_in,
+    recover,
+    safe_relative,
+    signals_deferred,
 )
-from granex.io.write._registry import _register
+from granex.io.write._registry import register
 from granex.io.write.files import write_bytes
-from granex.io.write.temporaries import _clean_once, _umask, _unwritable
+from granex.io.write.temporaries import clean_once, current_umask, unwritable
 
 __all__ = ["OUTPUT_MARKER", "OutputDirectory", "check_output_directory", "output_directory"]
 
@@ -47,7 +47,7 @@ def _read_marker(dest: Path) -> set[str] | None:
     if not isinstance(rec, dict) or rec.get("format") != _MARKER_FORMAT or \
             not isinstance(rec.get("files"), list):
         return None
-    return {f for f in rec["files"] if isinstance(f, str) and _safe_relative(f)}
+    return {f for f in rec["files"] if isinstance(f, str) and safe_relative(f)}
 
 
 def _is_root(dest: Path) -> bool:
@@ -57,7 +57,7 @@ def _is_root(dest: Path) -> bool:
 
 def _entries(dest: Path) -> set[str]:
     """The entries of an existing folder, granex's bookkeeping files left out."""
-    return set(os.listdir(dest)) - {OUTPUT_MARKER, _JOURNAL}
+    return set(os.listdir(dest)) - {OUTPUT_MARKER, JOURNAL}
 
 
 def check_output_directory(path: str | os.PathLike, *, force: bool = False,
@@ -190,24 +190,24 @@ def output_directory(path: str | os.PathLike, *, force: bool = False,
         ``stage / "name"`` is where to write ``name``; after the block, ``stage.replaced``
         lists the previous granex files that were replaced.
     """
-    _clean_once()
+    clean_once()
     dest = Path(path)
-    recovered = dest.is_dir() and _recover(dest)
+    recovered = dest.is_dir() and recover(dest)
     check_output_directory(dest, force=force)
     parent = dest.parent if str(dest.parent) else Path(".")
     try:
         tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.{os.getpid()}.", suffix=".tmp",
                                     dir=parent))
     except OSError as exc:
-        raise _unwritable(dest, parent, exc) from exc
-    _register(tmp)
-    os.chmod(tmp, 0o777 & ~_umask())
+        raise unwritable(dest, parent, exc) from exc
+    register(tmp)
+    os.chmod(tmp, 0o777 & ~current_umask())
     stage = OutputDirectory(tmp, dest)
     stage.recovered = recovered
     try:
         yield stage
-        new = set(_files_under(tmp)) - {OUTPUT_MARKER, _JOURNAL}
-        if dest.is_dir() and not _entries(dest) and not os.path.lexists(dest / _JOURNAL):
+        new = set(_files_under(tmp)) - {OUTPUT_MARKER, JOURNAL}
+        if dest.is_dir() and not _entries(dest) and not os.path.lexists(dest / JOURNAL):
             with contextlib.suppress(FileNotFoundError):
                 (dest / OUTPUT_MARKER).unlink()
             dest.rmdir()
@@ -220,15 +220,15 @@ def output_directory(path: str | os.PathLike, *, force: bool = False,
         stage.replaced = sorted(n for n in new if n in owned and os.path.lexists(dest / n))
         _write_marker(tmp, owned | new, command)
         files = sorted(new) + [OUTPUT_MARKER]
-        write_bytes(dest / _JOURNAL, json.dumps(
+        write_bytes(dest / JOURNAL, json.dumps(
             {"staged": tmp.name, "pid": os.getpid(), "files": files}).encode(), fsync=True)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     # from here on the commit goes forward: a failure leaves the journal and the staged folder
-    # for the next output into ``dest`` to finish (:func:`_recover`), never a mixed folder
+    # for the next output into ``dest`` to finish (:func:`recover`), never a mixed folder
     # with nothing to say so
-    with _signals_deferred():
-        _move_in(tmp, dest, files)
-        (dest / _JOURNAL).unlink()
+    with signals_deferred():
+        move_in(tmp, dest, files)
+        (dest / JOURNAL).unlink()
     shutil.rmtree(tmp, ignore_errors=True)

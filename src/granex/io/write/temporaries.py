@@ -15,25 +15,25 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
-from granex.io.write._commit import _finish_commit_of
+from granex.io.write._commit import finish_commit_of
 from granex.io.write._registry import (
-    _TMP_NAME,
-    _pid_alive,
-    _register,
-    _registry_state,
-    _state_dir,
+    TMP_NAME,
+    pid_alive,
+    register,
+    registry_state,
+    state_dir,
 )
 
 __all__ = ["atomic_path", "clean_stale_temporaries", "staged_outputs"]
 
 
-def _umask() -> int:
+def current_umask() -> int:
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
 
 
-def _unwritable(dest: Path, parent: Path, exc: OSError) -> OSError:
+def unwritable(dest: Path, parent: Path, exc: OSError) -> OSError:
     """The error for an output that cannot be created: it names the output, not the temporary."""
     reason = exc.strerror or type(exc).__name__
     return OSError(f"cannot write {str(dest)!r}: {str(parent)!r} is not writable ({reason}); "
@@ -54,7 +54,7 @@ def clean_stale_temporaries() -> list[Path]:
         The temporaries removed.
     """
     removed: list[Path] = []
-    d = _state_dir()
+    d = state_dir()
     try:
         lists = sorted(d.glob("*.tmplist"))
     except OSError:
@@ -64,7 +64,7 @@ def clean_stale_temporaries() -> list[Path]:
             pid = int(lst.name.split(".", 1)[0])
         except ValueError:
             continue
-        if pid == os.getpid() or _pid_alive(pid):
+        if pid == os.getpid() or pid_alive(pid):
             continue
         try:
             lines = lst.read_text(encoding="utf-8").splitlines()
@@ -77,7 +77,7 @@ def clean_stale_temporaries() -> list[Path]:
                 dev, ino = int(rec["dev"]), int(rec["ino"])
             except (ValueError, KeyError, TypeError):
                 continue
-            m = _TMP_NAME.match(path.name)
+            m = TMP_NAME.match(path.name)
             if m is None or int(m.group(1)) != pid:
                 continue
             try:
@@ -87,7 +87,7 @@ def clean_stale_temporaries() -> list[Path]:
             if (st.st_dev, st.st_ino) != (dev, ino):
                 continue
             try:
-                if path.is_dir() and not path.is_symlink() and _finish_commit_of(path):
+                if path.is_dir() and not path.is_symlink() and finish_commit_of(path):
                     removed.append(path)
                 elif path.is_dir() and not path.is_symlink():
                     shutil.rmtree(path)
@@ -101,17 +101,17 @@ def clean_stale_temporaries() -> list[Path]:
     return removed
 
 
-def _clean_once() -> None:
+def clean_once() -> None:
     """:func:`clean_stale_temporaries` when a writer started since the last time, else at most
     once a second (a sweep writes many files)."""
     now = time.monotonic()
     try:  # a new writer's list changes the folder's mtime: then clean at once
-        stamp = os.stat(_state_dir()).st_mtime_ns
+        stamp = os.stat(state_dir()).st_mtime_ns
     except OSError:
         return
-    if now - _registry_state["cleaned"] >= 1.0 or stamp != _registry_state.get("stamp"):
-        _registry_state["cleaned"] = now
-        _registry_state["stamp"] = stamp
+    if now - registry_state["cleaned"] >= 1.0 or stamp != registry_state.get("stamp"):
+        registry_state["cleaned"] = now
+        registry_state["stamp"] = stamp
         clean_stale_temporaries()
 
 
@@ -120,7 +120,7 @@ def _mkstemp_next_to(dest: Path) -> Path:
 
     Named ``.<name>.<pid>.<random>.tmp`` and recorded for :func:`clean_stale_temporaries`.
     """
-    _clean_once()
+    clean_once()
     parent = dest.parent if str(dest.parent) else Path(".")
     if not parent.is_dir():
         raise FileNotFoundError(f"output directory {str(parent)!r} does not exist")
@@ -128,10 +128,10 @@ def _mkstemp_next_to(dest: Path) -> Path:
         fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.{os.getpid()}.", suffix=".tmp",
                                    dir=parent)
     except OSError as exc:
-        raise _unwritable(dest, parent, exc) from exc
+        raise unwritable(dest, parent, exc) from exc
     os.close(fd)
-    _register(Path(tmp))
-    os.chmod(tmp, 0o666 & ~_umask())
+    register(Path(tmp))
+    os.chmod(tmp, 0o666 & ~current_umask())
     return Path(tmp)
 
 
