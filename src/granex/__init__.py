@@ -9,12 +9,14 @@ What granex is not: a plotting library or a GUI. The core (``units``, ``evt``, `
 ``simulate``, ``analysis``, ``laws``, ``fit``) computes on arrays; files, figures, sweeps and the
 ``granex`` command live at the edge (``io``, ``plots``, ``workflows``, ``sweep``, ``cli``).
 
-Submodules are imported lazily, so ``import granex`` stays cheap and ``granex.evt`` works.
+Submodules are imported lazily, so ``import granex`` stays cheap and ``granex.evt`` works
+(:func:`lazy_submodules`, granex's one way to import a package's submodules on first use).
 """
 
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable
 from typing import Any
 
 __version__ = "0.1.0"
@@ -40,10 +42,16 @@ _SUBMODULES = (
 __all__ = ["__version__", *_SUBMODULES]
 
 
-def __getattr__(name: str) -> Any:
-    if name in _SUBMODULES:
-        return importlib.import_module(f"granex.{name}")
-    raise AttributeError(f"module 'granex' has no attribute {name!r}")
+def lazy_submodules(package: str, names: tuple[str, ...]) -> Callable[[str], Any]:
+    """A module ``__getattr__`` (PEP 562) importing ``package.NAME`` for each of ``names``."""
+    def getattr_(name: str) -> Any:
+        if name in names:
+            return importlib.import_module(f"{package}.{name}")
+        raise AttributeError(f"module {package!r} has no attribute {name!r}")
+    return getattr_
+
+
+__getattr__ = lazy_submodules(__name__, _SUBMODULES)
 
 
 def __dir__() -> list[str]:

@@ -33,8 +33,7 @@ Submodules are imported on first use (``granex.workflows.reproduce`` works after
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from granex import lazy_submodules
 
 _SUBMODULES = ("materials", "records", "analyze", "fit_table", "simulate_file",
                "model_curves", "paper", "facts", "synthetic", "fracture", "figures",
@@ -42,12 +41,7 @@ _SUBMODULES = ("materials", "records", "analyze", "fit_table", "simulate_file",
                "compaction", "susceptibility", "dem", "calibration")
 
 __all__ = list(_SUBMODULES)
-
-
-def __getattr__(name: str) -> Any:
-    if name in _SUBMODULES:
-        return importlib.import_module(f"granex.workflows.{name}")
-    raise AttributeError(f"module 'granex.workflows' has no attribute {name!r}")
+__getattr__ = lazy_submodules(__name__, _SUBMODULES)
 
 
 def __dir__() -> list[str]:
