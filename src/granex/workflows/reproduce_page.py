@@ -221,8 +221,7 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
     if extra:
         sections.append(Section("other-figures", "Other figures",
                                 figures_html(*(fig(s) for s in extra))))
-    warn = sorted(set(paper.get("warnings", []) + synth.get("warnings", [])
-                      + (cal or {}).get("warnings", []) + (comp or {}).get("warnings", [])))
+    warn = summary.get("warnings", [])
     files = summary.get("files", [])
     if files or warn:
         body = warnings_html(warn)
