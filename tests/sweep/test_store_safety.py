@@ -1,19 +1,23 @@
 """A sweep never reads, writes or deletes what granex did not make, nor deletes results unasked.
 
 Through the ``granex sweep`` command on the session's cluster: a doctored manifest, a
-narrower grid, a spec of another kind.
+narrower grid, a spec of another kind, and a second run that loses the store's lock.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import shutil
+import subprocess
+import sys
+import textwrap
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from granex.sweep import Sweep, open_results, sweep_command
+from granex.sweep import Store, Sweep, open_results, sweep_command
 
 SPEC = """\
 kind = "{kind}"
@@ -150,3 +154,71 @@ def test_lost_points_equal_a_brute_force_count_over_point_keys(seed):
     expected = len(stored - _keys(new, "1"))
     assert lost_points(new.spec(), "1", [(s.spec(), v, c) for s, v, c in grids]) == (
         expected, len(stored))
+
+
+HOLDER = textwrap.dedent("""
+    import sys, time
+    from granex.sweep import Store
+    store = Store(sys.argv[1])
+    with store.lock():
+        print("holding", flush=True)
+        sys.stdin.readline()
+""")
+
+
+def test_a_run_refused_by_the_lock_never_removes_the_winners_store(client, tmp_path,
+                                                                   monkeypatch):
+    """The other run takes the new store's lock (a real process) while this one starts its
+    cluster: this one is refused and leaves the other's directory and lock alone."""
+    from granex.sweep import _run
+
+    store = tmp_path / "store"
+    holder = {}
+    checked = _run._check_workers
+
+    def other_run_starts(client, version):
+        holder["p"] = subprocess.Popen([sys.executable, "-c", HOLDER, str(store)],
+                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                       text=True)
+        assert holder["p"].stdout.readline().strip() == "holding"
+        checked(client, version)
+
+    monkeypatch.setattr(_run, "_check_workers", other_run_starts)
+    spec = tmp_path / "s.toml"
+    spec.write_text(SPEC.format(kind="model", num=3))
+    try:
+        result = invoke(spec, "--scheduler", client.scheduler.address, "--no-progress")
+        assert result.exit_code == 2
+        assert "in use by another sweep run" in result.stderr
+        assert store.is_dir() and (store / ".lock").is_file()
+        with pytest.raises(ValueError, match="in use"), Store(store).lock():
+            pass  # the other run still holds the lock at the store's path
+    finally:
+        holder["p"].communicate("\n", timeout=30)
+    monkeypatch.undo()
+    result = invoke(spec, "--scheduler", client.scheduler.address, "--no-progress")
+    assert result.exit_code == 0 and "6 done" in result.stdout
+
+
+@pytest.mark.slow  # starts two granex processes a few times
+def test_two_sweeps_started_together_on_a_new_store(client, tmp_path):
+    """Real processes, started at once: one computes the store, the other is refused, and
+    the store is complete (the refused one used to remove the winner's half-built store)."""
+    spec = tmp_path / "s.toml"
+    spec.write_text(SPEC.format(kind="model", num=3))
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    for attempt in range(2):
+        out = tmp_path / f"store{attempt}"
+        runs = [subprocess.Popen([sys.executable, "-m", "granex.cli", "sweep", str(spec),
+                                  "--out", str(out), "--scheduler", client.scheduler.address,
+                                  "--no-progress"], stdout=subprocess.PIPE,
+                                 stderr=subprocess.PIPE, text=True, env=env)
+                for _ in range(2)]
+        results = [(r.wait(timeout=120), r.stdout.read(), r.stderr.read()) for r in runs]
+        codes = sorted(code for code, _, _ in results)
+        assert codes in ([0, 0], [0, 2]), results
+        for code, _, err in results:
+            if code == 2:
+                assert "in use by another sweep run" in err, err
+        ds = open_results(out)
+        assert ds.attrs["n_done"] == 6, results

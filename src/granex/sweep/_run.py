@@ -200,18 +200,17 @@ def _client(scheduler, n_workers: int, memory_limit, cluster_config) -> Iterator
 
 
 @contextlib.contextmanager
-def _discard_if_unstarted(store: Store) -> Iterator[None]:
-    """On an error, remove the store directory this run created if it never got a manifest
-    (only its lock, or a group being created, is in it): a failed start leaves nothing."""
-    created = not store.path.exists()
-    try:
-        yield
-    except BaseException:
-        if created and store.path.is_dir() and not store.manifest_path.exists():
-            import shutil
-
-            shutil.rmtree(store.path, ignore_errors=True)
-        raise
+def _locked(store: Store) -> Iterator[None]:
+    """Hold the store's lock; on an error, remove the store directory if this run created it
+    (under the lock) and it never got a manifest: a failed start leaves nothing. A directory
+    another run created, or whose lock another run holds, is never removed."""
+    with store.lock() as created:
+        try:
+            yield
+        except BaseException:
+            if created and not store.manifest_path.exists():
+                store.discard()
+            raise
 
 
 def _dashboard(client) -> str | None:
@@ -451,14 +450,13 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
     if done_already is not None:  # nothing to compute: no cluster to start
         return SweepSummary(total=total, done=0, failed=0, skipped=total, lost=0,
                             store=str(Path(target)), batch_size=done_already)
-    with _discard_if_unstarted(store), \
-            _client(scheduler, n_workers, memory_limit, sweep.cluster) as client:
+    with _client(scheduler, n_workers, memory_limit, sweep.cluster) as client:
         _check_workers(client, version)
         dashboard = _dashboard(client)
         say(f"dask dashboard: {dashboard}" if dashboard else
             "dask dashboard: not available (install bokeh to serve it)")
         # one run at a time per store: a second one would compute the same batches again
-        with store.lock():
+        with _locked(store):
             manifest = store.read_manifest() if store.manifest_path.is_file() else None
             if manifest is not None:
                 store.clean_temporaries([g.name for g in manifest.grids])

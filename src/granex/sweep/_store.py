@@ -168,29 +168,44 @@ class Store:
                              "output directory")
         self.read_manifest()  # refuses foreign, damaged and 0.1 manifests
 
-    def create(self) -> None:
-        """Create the store directory (its parent must exist)."""
-        self.path.mkdir(exist_ok=True)
+    def create(self) -> bool:
+        """Create the store directory (its parent must exist); whether this call made it."""
+        try:
+            self.path.mkdir()
+        except FileExistsError:
+            return False
+        return True
 
     @contextlib.contextmanager
-    def lock(self) -> Iterator[None]:
+    def lock(self) -> Iterator[bool]:
         """Hold the store's lock (``LOCK_FILE``, an advisory ``flock``) for one run.
 
         A second run on the same store while the first is going would write the same
         batches again: it gets a ValueError at once. The lock is the operating system's, so
-        a run that dies frees it.
+        a run that dies frees it. Yields whether this run created the store directory (so
+        that only it may remove it, and only while it holds the lock: :meth:`discard`).
         """
-        self.create()
-        fd = os.open(self.path / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o644)
+        created = self.create()
+        path = self.path / LOCK_FILE
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
         try:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
+                held = os.fstat(fd)
+                now = os.stat(path)
+            except (BlockingIOError, FileNotFoundError):
+                held = now = None
+            if held is None or (held.st_dev, held.st_ino) != (now.st_dev, now.st_ino):
+                # held by another run, or the lock file of a store its creator removed
                 raise ValueError(f"store {str(self.path)!r} is in use by another sweep run "
                                  "(wait for it to finish, or give another output)") from None
-            yield
+            yield created
         finally:
             os.close(fd)
+
+    def discard(self) -> None:
+        """Remove the store directory (called under the lock, by the run that created it)."""
+        shutil.rmtree(self.path, ignore_errors=True)
 
     def clean_temporaries(self, groups: Sequence[str] = ()) -> int:
         """Remove the temporaries of writers that died; return how many.
