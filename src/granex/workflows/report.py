@@ -73,7 +73,10 @@ def write_report(directory: str | os.PathLike) -> Path:
     """Build ``DIRECTORY/report.html`` from ``DIRECTORY/summary.json`` and its PNG figures.
 
     A folder of ``granex analyze`` (``analysis.json``) or ``granex fit`` (``fit.json``) is
-    rebuilt with its own page.
+    rebuilt with its own page. The page is written by the output-folder rules
+    (:func:`granex.io.output_directory`): a ``report.html`` granex did not write (one the
+    folder's marker does not list) is never replaced, an interrupted commit into the folder
+    is finished before the results are read, and the marker lists the page.
 
     Raises
     ------
@@ -81,12 +84,23 @@ def write_report(directory: str | os.PathLike) -> Path:
         The directory does not exist.
     granex.errors.InputFileError
         The directory has no summary.json (nor analysis.json, fit.json), it is not valid
-        JSON, it does not have the layout its command writes, or it names a figure outside
-        ``directory`` (a stem like ``"../secret"``).
+        JSON, it does not have the layout its command writes, it names a figure outside
+        ``directory`` (a stem like ``"../secret"``), or it holds a ``report.html`` granex did
+        not write.
     """
+    from granex import io  # lazy: xarray (a second of start-up); `granex report` errors fast
+
     d = Path(directory)
     if not d.is_dir():
         raise FileNotFoundError(2, "No such results directory", str(d))
+    io.check_output_directory(d, force=True, names=[REPORT_NAME])
+    with io.output_directory(d, force=True, command="granex report") as stage:
+        write_page(stage.tmp, _page(d))
+    return d / REPORT_NAME
+
+
+def _page(d: Path) -> str:
+    """The HTML of the results folder ``d`` (see :func:`write_report`)."""
     for name, build, stems in ((SUMMARY_NAME, None, None),
                                ("analysis.json", analysis_html, ("spectrum", "structure_factor")),
                                ("fit.json", fit_html,
@@ -109,13 +123,12 @@ def write_report(directory: str | os.PathLike) -> Path:
         try:
             if build is None:
                 images = read_images(d, (f["stem"] for f in record.get("figures", [])))
-                return write_page(d, build_html(record, images))
+                return build_html(record, images)
             if build is fit_html:
                 from granex import laws  # lazy: scipy (seconds); only a fit folder needs it
 
-                return write_page(d, fit_html(record, read_images(d, stems),
-                                              laws.PAPER_FIG1B["upsilon0"]))
-            return write_page(d, build(record, read_images(d, stems)))
+                return fit_html(record, read_images(d, stems), laws.PAPER_FIG1B["upsilon0"])
+            return build(record, read_images(d, stems))
         except (KeyError, TypeError, AttributeError, IndexError) as exc:
             raise InputFileError(f"{str(path)!r} does not have the layout its command writes "
                                  f"({type(exc).__name__}: {exc})",
