@@ -88,11 +88,11 @@ def write_report(directory: str | os.PathLike) -> Path:
         ``directory`` (a stem like ``"../secret"``), or it holds a ``report.html`` granex did
         not write.
     """
-    from granex import io  # lazy: xarray (a second of start-up); `granex report` errors fast
-
     d = Path(directory)
     if not d.is_dir():
         raise FileNotFoundError(2, "No such results directory", str(d))
+    from granex import io  # lazy: xarray (a second of start-up); `granex report` errors fast
+
     io.check_output_directory(d, force=True, names=[REPORT_NAME])
     with io.output_directory(d, force=True, command="granex report") as stage:
         write_page(stage.tmp, _page(d))

@@ -9,12 +9,12 @@ from pathlib import Path
 from typing import Any, Literal
 
 from granex import __version__, io, simulate
+from granex.errors import InputFileError
 from granex.workflows._support import available_memory
 from granex.workflows.materials import build_model, read_material_file
 
 __all__ = ["SHAKING_PARAMETERS", "CSV_ATTRIBUTE_UNITS", "BYTES_PER_SAMPLE", "MEMORY_FRACTION",
-           "simulate_file",
-           "check_footprint"]
+           "simulate_file", "check_footprint", "check_output"]
 
 #: peak memory of ``granex simulate`` per sample [bytes], measured with /usr/bin/time (maximum
 #: resident set, 2e7 samples at 113 Hz, less the 0.2 GB of a 1-sample run): 15.8 for .nc
@@ -65,6 +65,50 @@ def check_footprint(output: str | os.PathLike, duration: float, sample_rate: flo
         raise ValueError(f"{what}: {str(output)!r} would take about {_gb(size)}, more than the "
                          f"{_gb(free)} free in {str(parent)!r}: {fix}")
 
+#: the first bytes of a CSV series granex simulate writes (its first comment)
+_CSV_HEAD = b"# granex: simulate "
+
+
+def _written_by_granex(path: Path) -> bool:
+    """Whether ``path`` is a series file ``granex simulate`` wrote (never a link)."""
+    if path.is_symlink() or not path.is_file():
+        return False
+    if path.suffix.lower() == ".csv":
+        with path.open("rb") as f:
+            return f.read(len(_CSV_HEAD)) == _CSV_HEAD
+    import xarray as xr
+
+    try:
+        with xr.open_dataset(path) as ds:
+            return "granex_version" in ds.attrs and "theta" in ds.variables
+    except Exception:  # not a netCDF file xarray reads: not granex's
+        return False
+
+
+def check_output(output: str | os.PathLike) -> None:
+    """Refuse, before anything is computed, an output file granex must not write.
+
+    The folders' rule for one file: the parent must exist, and an existing file is
+    replaced only when it is a series granex simulate wrote.
+
+    Raises
+    ------
+    granex.errors.InputFileError
+        A directory, a missing parent folder, or a file (or link) granex did not write.
+    """
+    path = Path(output)
+    parent = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise InputFileError(f"output {str(path)!r} is a directory", "give a file name")
+    if not parent.is_dir():
+        raise InputFileError(f"the folder {str(parent)!r} of the output does not exist",
+                             "create it first, or give another output")
+    if os.path.lexists(path) and not _written_by_granex(path):
+        raise InputFileError(f"{str(path)!r} exists and was not written by granex simulate",
+                             "move it away, or give another output file; a file of yours "
+                             "is never replaced")
+
+
 #: the shaking condition and simulation settings a material file's [shaking] table may give
 SHAKING_PARAMETERS: tuple[str, ...] = ("amplitude", "frequency", "duration", "sample_rate",
                                        "jump", "sensor_noise", "seed")
@@ -113,6 +157,9 @@ def simulate_file(output: str | os.PathLike, material: Mapping[str, Any] | None 
     ValueError
         A missing amplitude, frequency or duration, an output that is not .nc or .csv, or a
         series too large for the memory or the disk (:func:`check_footprint`).
+    granex.errors.InputFileError
+        An output granex must not write (:func:`check_output`): a file it did not write
+        is never replaced.
     """
     options = read_material_file(file) if file is not None else {}
     m = build_model({**options, **{k: v for k, v in (material or {}).items() if v is not None}})
@@ -129,6 +176,7 @@ def simulate_file(output: str | os.PathLike, material: Mapping[str, Any] | None 
     suffix = Path(output).suffix.lower()
     if suffix not in (".nc", ".csv"):
         raise ValueError(f"output {str(output)!r} must end in .nc or .csv")
+    check_output(output)
     rate = params["sample_rate"] if params["sample_rate"] is not None else params["frequency"]
     if all(isinstance(v, (int, float)) and v > 0 for v in (rate, params["duration"])):
         check_footprint(output, params["duration"], rate)  # the core checks the values
