@@ -33,6 +33,7 @@ def make_lab_record(
     drift: float = 1e-6,
     adc_step: float = 1e-6,
     gaps: int = 0,
+    relax: float | None = None,
     seed: int = 0,
 ):
     """A torsion-oscillator record as a lab would take it, written without granex.
@@ -47,7 +48,11 @@ def make_lab_record(
     - shaking lines at ``shaking`` [Hz] and its harmonics (amplitudes ``line_amplitudes``
       [rad], random phases) picked up by the sensor;
     - a linear drift [rad/s], ADC quantisation (step [rad]) and ``gaps`` NaN dropouts of
-      0.5 to 3 s.
+      0.5 to 3 s;
+    - ``relax`` [s]: a bound probe instead of a free walk. The configuration angle relaxes
+      back to 0 after each jump, ``c_k = e^{-dt/relax} c_{k-1} + J_k`` (an Ornstein-Uhlenbeck
+      shot noise: S(t) saturates at ``jump^2 relax / tau``, the spectrum is a Lorentzian of
+      corner ``1 / (2 pi relax)`` and 1/f^2 above it with the free walk's level).
 
     Returns ``(theta [rad] with NaN in the gaps, truth)``; truth holds D = jump^2/(2 tau),
     the level K2 = D/pi^2 (= the PSD at 1 Hz), tau, jump, and the realised jumps.
@@ -60,7 +65,11 @@ def make_lab_record(
     sizes = rng.normal(0.0, jump, n_jumps)
     steps = np.zeros(n)
     np.add.at(steps, np.minimum((times * sample_rate).astype(np.int64) + 1, n - 1), sizes)
-    c = np.cumsum(steps)
+    if relax is None:
+        c = np.cumsum(steps)
+    else:
+        decay = np.exp(-dt / relax)
+        c = scipy.signal.lfilter([1.0], [1.0, -decay], steps)
     zeta = 1.0 / (2.0 * q)
     w0 = 2.0 * np.pi * f0
     wd = w0 * np.sqrt(1.0 - zeta**2)
@@ -82,6 +91,7 @@ def make_lab_record(
     truth = {
         "D": D, "K2": D / np.pi**2, "tau": tau, "jump": jump, "n_jumps": int(n_jumps),
         "sum_j2": float(np.sum(sizes**2)), "f0": f0, "ring_down": q / (np.pi * f0),
+        "corner": None if relax is None else 1.0 / (2.0 * np.pi * relax),
     }
     return theta, truth
 

@@ -389,6 +389,7 @@ def choose_lag_window(
     sample_rate: float,
     resonance: Resonance | None = None,
     line_frequencies: tuple[float, ...] = (),
+    relaxation: float | None = None,
 ) -> LagWindow:
     """The structure-factor lag window: past the ring-down and the lines, where S is linear.
 
@@ -397,6 +398,11 @@ def choose_lag_window(
     (then 8) do not fit in the record, and at least ``3 t_min``. A record too short even for
     that gets the window that fits (8 blocks of 4 x the largest lag, at least 2 lags); the
     curvature check of the fit then speaks.
+
+    A bound probe (``relaxation`` tau_r, :mod:`granex.analysis.corner`) saturates past
+    tau_r: the window ends by ``max(tau_r, 3 t_min)``, and starts no later than
+    ``max(tau_r / 4, 3 ring-down times, 10 samples)`` (past 3 ring-down times the ringing
+    adds under 2 % to S(t)).
     """
     n = int(n_samples)
     fs = float(sample_rate)
@@ -407,14 +413,21 @@ def choose_lag_window(
         t_line = 2.0 / min(line_frequencies)
         if t_line > t_lo:
             t_lo, reason = t_line, "line period"
+    k_cap = None
+    if relaxation is not None:
+        ring = 3.0 * resonance.ring_down if resonance is not None else 0.0
+        early = max(relaxation / 4.0, ring, 10.0 / fs)
+        if early < t_lo:
+            t_lo, reason = early, reason + " (bound probe: before its relaxation time)"
+        k_cap = max(int(np.floor(relaxation * fs)), 3 * int(np.ceil(t_lo * fs - 1e-9)))
     k_lo = int(np.ceil(t_lo * fs - 1e-9))
-    k_hi = 10 * k_lo
+    k_hi = 10 * k_lo if k_cap is None else min(10 * k_lo, k_cap)
     nb = 16
     if n // nb < 4 * k_hi:
         k_hi = n // (nb * 4)
         if k_hi < 3 * k_lo:
             nb = 8
-            k_hi = min(10 * k_lo, n // (nb * 4))
+            k_hi = min(10 * k_lo if k_cap is None else min(10 * k_lo, k_cap), n // (nb * 4))
     if k_hi < 3 * k_lo:
         k_hi = max(n // 32, 2)
         k_lo = max(1, min(k_lo, k_hi // 3))

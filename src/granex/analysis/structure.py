@@ -269,6 +269,7 @@ def diffusion_coefficient(
     gaps: Gaps = "raise",
     block_lags: float = 20.0,
     structure: ArrayLike | None = None,
+    relaxation: float | None = None,
 ) -> DiffusionResult:
     """Diffusion coefficient D [rad^2/s] from S(t) = offset + 2 D t fitted over a lag window.
 
@@ -313,6 +314,10 @@ def diffusion_coefficient(
         S of the whole series (in rad^2) at lags 0 .. >= the window's largest lag, from
         :func:`structure_factor` (with ``gaps="pairs"`` for a series with NaN): reused
         instead of computed again.
+    relaxation : float, optional
+        tau_r [s] of a bound probe (:mod:`granex.analysis.corner`): S(t) = offset +
+        2 D tau_r (1 - e^{-t/tau_r}) is fitted instead of offset + 2 D t (D is still the
+        short-time slope, the free walk's).
 
     Returns
     -------
@@ -365,7 +370,12 @@ def diffusion_coefficient(
         )
     lags = np.arange(k_lo, k_hi + 1, dtype=np.int64)
     t = lags / fs
-    cols = [2.0 * t, np.ones_like(t)] + [1.0 - np.cos(2.0 * np.pi * fl * t) for fl in lines]
+    if relaxation is None:
+        walk = 2.0 * t
+    else:
+        tau_r = check_scalar("relaxation", relaxation, positive=True)
+        walk = 2.0 * tau_r * -np.expm1(-t / tau_r)
+    cols = [walk, np.ones_like(t)] + [1.0 - np.cos(2.0 * np.pi * fl * t) for fl in lines]
     design = np.column_stack(cols)  # (D, offset, b_l ...)
     pinv = np.linalg.pinv(design)
     scale_t = t / t[-1]

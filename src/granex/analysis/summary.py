@@ -30,6 +30,7 @@ from granex.analysis.bands import (
     detect_resonance,
 )
 from granex.analysis.checks import cross_checks, warning
+from granex.analysis.corner import Corner, detect_corner
 from granex.analysis.fills import find_filled
 from granex.analysis.jumps import jump_statistics, position_variance
 from granex.analysis.powerlaw import (
@@ -89,6 +90,28 @@ def _filled_as_gaps(x: NDArray[np.float64]) -> tuple[NDArray[np.bool_], Analysis
         "measurement has noise; they are analysed as gaps (NaN). Give the record with NaN in "
         "its gaps (granex skips them), or fills='keep' if those runs were measured",
     )
+
+
+def _find_corner(x: NDArray[np.float64], fs: float, spectrum: Any) -> Corner | None:
+    """The Lorentzian corner of a bound probe (:mod:`granex.analysis.corner`), from the
+    spectrum and from those of segments N/4 and N/2 long (finer at the lowest bins); the
+    most significant. A corner must lie below 10 bins of the spectrum that finds it (the
+    bins above it show the 1/f^2 law), else it is no corner (a flat, white spectrum)."""
+    found = []
+    spectra = [spectrum]
+    for part in (4, 2):
+        long_seg = 2 ** int(np.floor(np.log2(max(x.size // part, 16))))
+        if long_seg > spectrum.nperseg:
+            try:
+                spectra.append(power_spectrum(x, fs, nperseg=long_seg, gaps="skip",
+                                              full_output=True))
+            except ValueError:  # no segment that long without a gap
+                pass
+    for sp in spectra:
+        c = detect_corner(sp)
+        if c is not None and c.frequency < 10.0 * sp.df:
+            found.append(c)
+    return max(found, key=lambda c: c.likelihood_ratio) if found else None
 
 
 def _segments_used(x: NDArray[np.float64], spectrum: Any) -> NDArray[np.bool_]:
@@ -205,6 +228,13 @@ def summarize(
        :func:`~granex.analysis.jumps.position_variance`, over the record: its end
        segments and skipped ones count), and D's error is at least ``D / sqrt(N_eff)``.
        D from the spectrum, ``pi^2 K2``, carries K2's whole error.
+    6b. A bound probe (its spectrum a Lorentzian ``K2 / (f^2 + f_c^2)``, its S(t)
+       saturating: :mod:`granex.analysis.corner`): the corner is found in the lowest bins
+       (and in a spectrum of N/4-long segments), the spectrum compensated by
+       ``1 + f_c^2/f^2`` before the band, slope and level (whose error takes f_c's), S(t)
+       fitted as ``offset + 2 D tau_r (1 - e^{-t/tau_r})`` over a window that ends by
+       tau_r (D's error takes tau_r's), and the jumps' increments taken before tau_r/2.
+       ``summary.corner`` reports it.
     8. Cross-checks (:mod:`granex.analysis.checks`): each failed one is an AnalysisWarning,
        emitted (``warn=True``) and returned in ``summary.warnings``.
 
@@ -323,13 +353,27 @@ def summarize(
             seg = 2 * spectrum.nperseg
             continue
         break
-    fit = fit_power_law(spectrum, band=slope_band or fband, mask=lines.mask)
+    corner = _find_corner(x, fs, spectrum) if rule == "blind" and method == "welch" else None
+    fitted = spectrum
+    if corner is not None:
+        # a bound probe: its Lorentzian K2 / (f^2 + f_c^2) compensated to the walk's 1/f^2
+        fitted = dataclasses.replace(
+            spectrum, psd=spectrum.psd * (1.0 + (corner.frequency / spectrum.f) ** 2))
+        choice = choose_band(fitted, lines.mask, resonance)
+        fband, limit, slope_band = choice.band, choice.limit, choice.slope_band
+    fit = fit_power_law(fitted, band=slope_band or fband, mask=lines.mask)
     # the blind band carries a floor (fitted with the walk); the older rules a pure 1/f^2
-    walk = fit_walk_floor(spectrum, fband, mask=lines.mask, floor=rule == "blind")
+    walk = fit_walk_floor(fitted, fband, mask=lines.mask, floor=rule == "blind")
     log_k2, var_spec, n_band = walk.log_amplitude, walk.log_amplitude_var, walk.n_points
+    tau_r = None if corner is None else corner.relaxation_time
+    if corner is not None:
+        # ln K2 moves with ln f_c by the weighted mean of 2 f_c^2 / (f^2 + f_c^2)
+        fb = spectrum.f[walk.bins]
+        share = 2.0 * corner.frequency**2 / (fb**2 + corner.frequency**2)
+        var_spec += (float(np.sum(walk.weights * share)) * corner.log_stderr) ** 2
 
     if lag_range is None:
-        window = choose_lag_window(x.size, fs, resonance, lines.frequencies)
+        window = choose_lag_window(x.size, fs, resonance, lines.frequencies, relaxation=tau_r)
         lag_window, n_blocks, reason = window.lag_range, window.n_blocks, window.reason
     else:
         lag_window, n_blocks, reason = lag_range, None, "given"
@@ -340,18 +384,35 @@ def summarize(
         k_max = _check_max_lag(max_lag, x.size)
     # one structure factor of the whole series: returned, and reused by the D fit
     s = structure_factor(x, max(k_max, min(k_win, x.size - 1)), gaps="pairs")
-    diffusion = diffusion_coefficient(
-        x, fs, lag_window, n_blocks=n_blocks, line_frequencies=lines.frequencies,
-        gaps="pairs", block_lags=4.0, structure=s if s.size > k_win else None,
-    )
+    def fit_d(relaxation: float | None):
+        return diffusion_coefficient(
+            x, fs, lag_window, n_blocks=n_blocks, line_frequencies=lines.frequencies,
+            gaps="pairs", block_lags=4.0, structure=s if s.size > k_win else None,
+            relaxation=relaxation,
+        )
+
+    diffusion = fit_d(tau_r)
+    if corner is not None:
+        # the relaxation time's error, carried into D
+        spread = np.exp(corner.log_stderr)
+        d_hi, d_lo = fit_d(tau_r * spread).D, fit_d(tau_r / spread).D
+        diffusion = dataclasses.replace(
+            diffusion, stderr=float(np.hypot(diffusion.stderr, 0.5 * (d_hi - d_lo))))
     s = s[: k_max + 1]
     t_lo, t_hi = diffusion.lag_range
+    if tau_r is not None:
+        t_hi = max(t_lo, min(t_hi, 0.5 * tau_r))  # increments of a bound probe: before tau_r
     # the lag that resolves the jumps' fourth cumulant best, offset / (6 D), within the window
     jump_lag = t_lo
     if diffusion.D > 0 and diffusion.offset > 0:
         jump_lag = float(np.clip(diffusion.offset / (6.0 * diffusion.D), t_lo, t_hi))
+    d_increments = diffusion.D
+    if tau_r is not None:
+        # a bound probe's increments over L have the variance 2 D tau_r (1 - e^{-L/tau_r})
+        lag_k = max(1, int(round(jump_lag * fs))) / fs
+        d_increments = diffusion.D * tau_r * float(-np.expm1(-lag_k / tau_r)) / lag_k
     jumps = jump_statistics(
-        x, fs, jump_lag, diffusion.D, noise_variance=max(diffusion.offset, 0),
+        x, fs, jump_lag, d_increments, noise_variance=max(diffusion.offset, 0),
         line_frequencies=diffusion.line_frequencies, line_powers=diffusion.line_powers,
     )
     rel_jump = jumps.relative_variance if np.isfinite(jumps.relative_variance) else 0.0
@@ -425,5 +486,6 @@ def summarize(
         band_limit=limit,
         lag_window_reason=reason,
         n_missing=n_missing,
+        corner=corner,
         warnings=tuple(found),
     )

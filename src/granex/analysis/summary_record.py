@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from granex.analysis.bands import LineSet, Resonance
+from granex.analysis.corner import Corner
 from granex.analysis.jumps import JumpStatistics
 from granex.analysis.powerlaw import NoiseLevel, PowerLawFit, WalkFloorFit
 from granex.analysis.spectrum import Spectrum
@@ -74,7 +75,9 @@ class AnalysisSummary:
     lag_window_reason : str
         What started the lag window.
     n_missing : int
-        NaN samples (gaps) in the input.
+        NaN samples (gaps) in the input, and samples filled by interpolation made gaps.
+    corner : Corner or None
+        The Lorentzian corner of a bound probe (:mod:`granex.analysis.corner`), when found.
     warnings : tuple of AnalysisWarning
         The failed cross-checks (:mod:`granex.analysis.checks`), also emitted as warnings.
     """
@@ -105,6 +108,7 @@ class AnalysisSummary:
     band_limit: str = "given"
     lag_window_reason: str = "given"
     n_missing: int = 0
+    corner: Corner | None = None
     warnings: tuple[AnalysisWarning, ...] = ()
 
     def __repr__(self) -> str:
@@ -147,6 +151,12 @@ class AnalysisSummary:
             f"D from the spectrum, pi^2 K2 = {self.D_spectrum:.5g} +/- "
             f"{self.D_spectrum_stderr:.2g} rad^2/s",
         ]
+        if self.corner is not None:
+            c = self.corner
+            lines.append(f"bound probe: Lorentzian corner at {c.frequency:.4g} Hz (relaxation "
+                         f"time {c.relaxation_time:.3g} s): S(t) saturates; the 1/f^2 law is "
+                         "read above the corner, D from S(t) = offset + 2 D tau_r "
+                         "(1 - exp(-t/tau_r))")
         if self.jumps is not None:
             j = self.jumps
             lines.append(f"jumps: about {j.n_jumps:.3g} (N_eff = {j.n_eff:.3g}, kurtosis "
@@ -184,6 +194,8 @@ class AnalysisSummary:
             "offset_stderr": (d.offset_stderr, "rad^2", "standard error of the offset"),
             "n_jumps": (nan if j is None else j.n_jumps, "1", "estimated number of jumps"),
             "n_eff": (nan if j is None else j.n_eff, "1", "N E[J^2]^2 / E[J^4]"),
+            "corner_frequency": (nan if self.corner is None else self.corner.frequency, "Hz",
+                                 "Lorentzian corner of a bound probe (NaN: a free walk)"),
         }
         data_vars = {
             name: ((), float(v), {"units": u, "long_name": ln})

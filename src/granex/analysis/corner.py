@@ -1,0 +1,151 @@
+"""The Lorentzian corner of a bound probe: where its 1/f^2 spectrum flattens.
+
+Two kinds of probe make a 1/f^2 record. A **free walk** (the configuration angle itself,
+``theta = sum J_j``) keeps a 1/f^2 spectrum down to the lowest frequency and a structure
+factor that grows as ``2 D t`` for ever. A **bound probe** (a torsion spring holding the
+probe: after each jump of the medium it relaxes back in a time ``tau_r``; for the Zener
+oscillator of :mod:`granex.instrument`, ``tau_r = tau (1 + Delta)``) is an
+Ornstein-Uhlenbeck shot noise: ``S1(f) = K2 / (f^2 + f_c^2)``, ``f_c = 1 / (2 pi tau_r)``,
+the free walk's 1/f^2 law above the corner and flat below it, and ``S(t) = offset + 2 D
+tau_r (1 - e^{-t / tau_r})``, which saturates. Above the corner the level K2, hence tau_x
+and ``D = pi^2 K2``, are the free walk's (the same jumps at the same rate).
+
+:func:`detect_corner` fits ``K2 / (f^2 + f_c^2) + W`` by Whittle likelihood to the lowest
+16 ordinates of a Welch estimate, each modelled by its exact expectation (the spectrum
+seen through the segment's linear detrend and Hann taper, computed once on 512-sample
+segments in units of bins): the corner is reported when the likelihood ratio against
+``f_c = 0`` (the free walk) exceeds 16 (4 sigma for one parameter; the ordinates'
+correlation is divided out), and it lies above a tenth of a bin.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.signal
+from numpy.typing import NDArray
+
+from granex.analysis.spectrum import Spectrum
+
+__all__ = ["Corner", "detect_corner"]
+
+#: ordinates (from the first bin) that see the corner
+_N_BINS = 16
+#: segment length [samples] of the exact expectations (in bins they do not depend on it)
+_KERNEL_N = 512
+#: corner frequencies tried [bins]
+_GRID = np.geomspace(0.1, 12.0, 97)
+#: likelihood ratio that makes a corner
+_DETECT = 16.0
+
+
+@dataclass(frozen=True)
+class Corner:
+    """The Lorentzian corner of a bound probe's spectrum.
+
+    Attributes
+    ----------
+    frequency : float
+        f_c [Hz].
+    log_stderr : float
+        Standard error of ln f_c (from the profile likelihood's curvature).
+    relaxation_time : float
+        ``tau_r = 1 / (2 pi f_c)`` [s]: the probe's return after each jump.
+    likelihood_ratio : float
+        Against the free walk (f_c = 0), the ordinates' correlation divided out.
+    """
+
+    frequency: float
+    log_stderr: float
+    relaxation_time: float
+    likelihood_ratio: float
+
+
+@functools.lru_cache(maxsize=8)
+def _expectations(window: str, detrend: str) -> NDArray[np.float64]:
+    """E[P_k] k^2 / (K2 / df^2) for bins k = 1.._N_BINS, rows: f_c = 0 then _GRID [bins]."""
+    n, pad = _KERNEL_N, 8
+    h = scipy.signal.get_window(window, n)
+    t = np.arange(n, dtype=np.float64)
+    cols = {"linear": [np.ones(n), t - t.mean()], "constant": [np.ones(n)]}.get(detrend, [])
+    q = np.linalg.qr(np.column_stack(cols))[0] if cols else np.zeros((n, 0))
+    size = n * pad
+    u = np.abs(np.fft.fftfreq(size, 1.0 / n))  # [bins]
+    rows = np.zeros((_GRID.size + 1, _N_BINS))
+    u2 = u * u
+    for k in range(1, _N_BINS + 1):
+        g = h * np.exp(-2j * np.pi * k * t / n)
+        g = g - q @ (q.T @ g)  # the segment's detrend, then the taper
+        kern = np.abs(np.fft.fft(g, size)) ** 2 / (size * float(np.sum(h * h)))
+        walk = np.zeros(size)
+        walk[1:] = 1.0 / u2[1:]  # the detrend removes the constant: kern[0] ~ 0
+        rows[0, k - 1] = float(walk @ kern) * k * k
+        for i, uc in enumerate(_GRID):
+            rows[i + 1, k - 1] = float(kern @ (1.0 / (u2 + uc * uc))) * k * k
+    return rows
+
+
+def _whittle(p: NDArray[np.float64], shape: NDArray[np.float64], floor: float) -> float:
+    """-sum(ln mu + p / mu) at the best amplitude A of mu = A shape + floor."""
+    a = float(np.mean(p / shape))
+    for _ in range(30):
+        mu = a * shape + floor
+        # Newton on the score sum(shape (p - mu) / mu^2) = 0
+        score = float(np.sum(shape * (p - mu) / mu**2))
+        info = float(np.sum(shape**2 / mu**2))
+        step = score / info
+        a = max(a + step, 1e-3 * a)
+        if abs(step) <= 1e-10 * a:
+            break
+    mu = a * shape + floor
+    return -float(np.sum(np.log(mu) + p / mu))
+
+
+def detect_corner(spectrum: Spectrum, mask: NDArray[np.bool_] | None = None,
+                  floor: float = 0.0) -> Corner | None:
+    """The Lorentzian corner of a bound probe (module docstring), or None (a free walk, or
+    a corner below a tenth of a bin: the record is too short to see it).
+
+    Parameters
+    ----------
+    spectrum : Spectrum
+        A Welch estimate with a named taper (other estimates give None).
+    mask : ndarray of bool, optional
+        Ordinates to use (lines left out).
+    floor : float
+        The flat floor W [rad^2/Hz] (from :func:`~granex.analysis.fit_walk_floor`), held.
+    """
+    if spectrum.method != "welch" or not isinstance(spectrum.window, str) or (
+            spectrum.detrend not in ("linear", "constant")):
+        return None
+    n = min(_N_BINS, spectrum.f.size)
+    keep = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)[:n]
+    if keep.sum() < 8:
+        return None
+    rows = _expectations(spectrum.window, spectrum.detrend)[:, :n][:, keep]
+    k = np.arange(1, n + 1, dtype=np.float64)[keep]
+    p = spectrum.psd[:n][keep]
+    scale = float(np.mean(p * k * k))
+    pn, fl = p / scale, floor / scale
+    ll = np.array([_whittle(pn, row / (k * k), fl) for row in rows])
+    c = spectrum.ordinate_covariance
+    # the likelihood of correlated ordinates: M per ordinate, divided by the correlation's
+    # inflation of a sum of squares (1 + 2 sum_d rho_d^2)
+    rho = c[1:] / c[0]
+    weight = spectrum.n_averaged / (1.0 + 2.0 * float(np.sum(rho**2)))
+    lr = 2.0 * weight * (ll[1:] - ll[0])
+    best = int(np.argmax(lr))
+    if not lr[best] > _DETECT or best == 0:
+        return None
+    # curvature of the profile in ln f_c (the grid is uniform in ln f_c)
+    step = float(np.log(_GRID[1] / _GRID[0]))
+    lo, hi = max(best - 2, 0), min(best + 2, _GRID.size - 1)
+    x = np.log(_GRID[lo : hi + 1])
+    coef = np.polyfit(x - x.mean(), weight * ll[1:][lo : hi + 1], 2)
+    curv = -2.0 * coef[0]
+    sd = float(1.0 / np.sqrt(curv)) if curv > 0 else float(step * (hi - lo))
+    fc = float(_GRID[best] * spectrum.df)
+    return Corner(frequency=fc, log_stderr=sd, relaxation_time=float(1.0 / (2.0 * np.pi * fc)),
+                  likelihood_ratio=float(lr[best]))
