@@ -10,6 +10,7 @@ __all__ = [
     "AsymptoticValidityWarning",
     "ConvergenceWarning",
     "DEMWarning",
+    "DegenerateFitWarning",
     "FitError",
     "FluidRegimeWarning",
     "GranexWarning",
@@ -49,6 +50,12 @@ class NonRegularLikelihoodWarning(GranexWarning):
 class UnstableVerdictWarning(GranexWarning):
     """A model comparison's answer changes between independent replicas of the same data
     (e.g. serially correlated residuals make each verdict look more decisive than it is)."""
+
+
+class DegenerateFitWarning(GranexWarning):
+    """A model comparison's lead rests on a degenerate fit (an infinite or undefined error, a
+    parameter at a bound or far outside the data, an asymptote the data already passed): the
+    verdict is not "decisive" (:data:`granex.fit.VERDICT_RULES`)."""
 
 
 class InputFileError(ValueError):

@@ -135,3 +135,74 @@ def test_reproduce_fits_the_d_law_weighted_and_draws_it(quick_results):
     assert (out / "fig1b_inset.png").stat().st_size > 0
     if test["rejected"]:
         assert "The D law does not describe the synthetic D" in (out / "report.html").read_text()
+
+
+def _kww(t, rho_inf=0.83, rho_0=0.5, tau=40.0, beta=0.8):
+    return rho_inf - (rho_inf - rho_0) * np.exp(-((t / tau) ** beta))
+
+
+def test_a_degenerate_best_fit_is_never_decisive():
+    # issue 22: knight_log won "decisively" with tau = 8.7e7 taps (1e4 simulated) and an
+    # infinite standard error. Data that saturate (a stretched exponential, seeded here)
+    # and a knight_log held at such a tau: its lead over kww cannot be decisive.
+    from granex import fit
+    from granex.errors import DegenerateFitWarning
+
+    t = np.arange(1.0, 10001.0)
+    rng = np.random.default_rng(3)
+    sig = np.full(t.size, 0.004)
+    rho = _kww(t) + rng.normal(0.0, sig)
+    # the regular case first: kww best, knight_log (degenerate) far behind: decisive
+    c = fit.compare_compaction(t, rho, sigma=sig)
+    assert c.best == "kww" and c.verdict == "decisive" and not c.caveats
+    # kww held far from the data's shape: knight_log is best, with its tau far beyond the data
+    with pytest.warns(DegenerateFitWarning, match="not decisive"):
+        c = fit.compare_compaction(t, rho, sigma=sig,
+                                   fixed={"kww": {"beta": 0.2, "tau": 5.0}})
+    assert c.best == "knight_log" and c.table[1].delta_aicc > 10
+    assert c.verdict == "weak"
+    assert any("far outside the data" in x or "standard error" in x for x in c.caveats)
+    assert "caveat: knight_log" in c.report()
+
+
+def test_compaction_checks_against_the_data():
+    from types import SimpleNamespace
+
+    from granex.fit._compaction import compaction_checks
+
+    t = np.arange(1.0, 10001.0)
+    rho = _kww(t)
+    sig = np.full(t.size, 0.004)
+    far = SimpleNamespace(params={"rho_inf": 0.9, "rho_0": 0.5, "B": 1.0, "tau": 8.7e7},
+                          stderr={"rho_inf": 0.01, "rho_0": 0.01, "B": 1.0, "tau": 1e7})
+    out = compaction_checks(far, t, rho, sig)
+    assert len(out) == 1 and "8.7e+07 lies far outside the data" in out[0]
+    # rho_inf 0.80 with s.e. 0.001, the last 5 % of the data at 0.83 +- 0.004/sqrt(500):
+    # 0.03 / hypot(0.001, 1.8e-4) = 30 standard errors short of what was reached
+    passed = SimpleNamespace(params={"rho_inf": 0.80, "rho_0": 0.5, "tau": 40.0},
+                             stderr={"rho_inf": 0.001, "rho_0": 0.01, "tau": 1.0})
+    out = compaction_checks(passed, t, rho, sig)
+    z = 0.03 / math.hypot(0.001, 0.004 / math.sqrt(500))
+    assert len(out) == 1 and "below the density already reached" in out[0]
+    assert f"{z:.3g} standard errors" in out[0]
+    fine = SimpleNamespace(params={"rho_inf": 0.83, "rho_0": 0.5, "tau": 40.0},
+                           stderr={"rho_inf": 0.001, "rho_0": 0.01, "tau": 1.0})
+    assert compaction_checks(fine, t, rho, sig) == []
+
+
+def test_one_verdict_table_for_every_legend():
+    # issue 22: "indistinguishable" was printed for dAICc 2.5-3.9 beside a legend calling
+    # 2..10 "weak": the rule that gave it (the runner-up fits as well, losing on its parameter
+    # count) was not in the legend. Every legend is now written from fit.VERDICT_RULES.
+    from granex import fit
+    from granex.workflows.reproduce_page import build_html
+
+    assert fit.verdict(3.0, -0.5) == "indistinguishable"
+    legend = fit.verdict_legend()
+    for v, rule in fit.VERDICT_RULES:
+        assert f"{v}: {rule}" in legend
+    assert "runner-up fits at least as well" in legend
+    html = build_html({"synthetic": {"law_fits": [{"law": "vft", "params": {}}],
+                                     "verdict": "indistinguishable", "best": "vft"}}, {})
+    from html import escape
+    assert escape(legend, quote=False) in html or escape(legend) in html

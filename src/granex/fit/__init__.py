@@ -29,13 +29,16 @@ from granex.fit._compaction import (
 )
 from granex.fit._compare import (
     DECISIVE,
+    VERDICT_RULES,
     WEAK,
     Comparison,
     ComparisonRow,
     Discrimination,
     compare_laws,
     discrimination,
+    fit_degeneracies,
     verdict,
+    verdict_legend,
 )
 from granex.fit._diffusion import fit_diffusion
 from granex.fit._law_fit import fit_law, fit_vft_p
@@ -44,6 +47,7 @@ from granex.fit._result import FitResult
 
 __all__ = [
     "DECISIVE",
+    "VERDICT_RULES",
     "WEAK",
     "BootstrapResult",
     "CollapseResult",
@@ -60,9 +64,11 @@ __all__ = [
     "compare_laws",
     "discrimination",
     "fit_compaction",
+    "fit_degeneracies",
     "fit_diffusion",
     "fit_law",
     "fit_model",
     "fit_vft_p",
     "verdict",
+    "verdict_legend",
 ]

@@ -424,7 +424,45 @@ def compare_compaction(t: ArrayLike, rho: ArrayLike,
                                                   profile=False)
         except FitError as exc:
             errors[lw.name] = str(exc)
-    return rank_fits(fits, errors, tt.size, who="compare_compaction")
+    return rank_fits(fits, errors, tt.size, who="compare_compaction",
+                     checks=lambda f: compaction_checks(f, tt, r, s))
+
+
+#: A compaction time tau beyond this many times the data's last time is far outside the data.
+TAU_BEYOND_DATA = 100.0
+#: An asymptote this many standard errors short of the density already reached is passed.
+PASSED_ASYMPTOTE_Z = 3.0
+
+
+def compaction_checks(res: FitResult, t: NDArray, rho: NDArray, sigma: NDArray | None
+                      ) -> list[str]:
+    """Why a compaction fit cannot carry a verdict on its data (empty when it can).
+
+    * ``tau`` beyond :data:`TAU_BEYOND_DATA` times the last time of the data: the law's own
+      time scale lies far outside what was measured;
+    * an asymptote ``rho_inf`` the data have already passed (compaction that goes up and a
+      ``rho_inf`` more than :data:`PASSED_ASYMPTOTE_Z` combined standard errors below the
+      density reached over the last 5 % of the points, or the mirror image going down).
+    """
+    out = []
+    p, e = dict(res.params), dict(res.stderr)
+    t_max = float(np.max(t))
+    if "tau" in p and p["tau"] > TAU_BEYOND_DATA * t_max:
+        out.append(f"tau = {p['tau']:.3g} lies far outside the data (last time {t_max:.3g}, "
+                   f"{p['tau'] / t_max:.3g} times beyond)")
+    if "rho_inf" in p and "rho_0" in p:
+        k = max(1, int(math.ceil(0.05 * t.size)))
+        reached = float(np.mean(rho[-k:]))
+        se_reached = (float(np.sqrt(np.mean(sigma[-k:] ** 2) / k)) if sigma is not None
+                      else 0.0)
+        se = math.hypot(float(e.get("rho_inf", math.nan)), se_reached)
+        up = p["rho_inf"] >= p["rho_0"]
+        short = (reached - p["rho_inf"]) if up else (p["rho_inf"] - reached)
+        if math.isfinite(se) and se > 0 and short > PASSED_ASYMPTOTE_Z * se:
+            out.append(f"rho_inf = {p['rho_inf']:.4g} lies {short / se:.3g} standard errors "
+                       f"{'below' if up else 'above'} the density already reached "
+                       f"({reached:.4g}): an asymptote the data have passed")
+    return out
 
 
 def compaction_discrimination(law_a: str | _laws.Law, params_a: Mapping[str, float],

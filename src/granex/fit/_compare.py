@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -14,21 +15,24 @@ from numpy.typing import ArrayLike, NDArray
 from granex import laws as _laws
 from granex._repr import short_repr
 from granex._validation import as_float_array, check_choice, check_int, check_positive
-from granex.errors import FitError
+from granex.errors import DegenerateFitWarning, FitError
 from granex.fit._checks import check_data, check_fixed, check_mapping, tau_law
 from granex.fit._law_fit import fit_law_logs
 from granex.fit._result import FitResult
 
 __all__ = [
     "DECISIVE",
+    "VERDICT_RULES",
     "WEAK",
     "Comparison",
     "ComparisonRow",
     "Discrimination",
     "compare_laws",
     "discrimination",
+    "fit_degeneracies",
     "rank_fits",
     "verdict",
+    "verdict_legend",
 ]
 
 #: delta-AICc above which the evidence is "decisive" (Burnham & Anderson: essentially no
@@ -38,6 +42,34 @@ DECISIVE = 10.0
 WEAK = 2.0
 
 Verdict = Literal["decisive", "weak", "indistinguishable"]
+
+#: The one table of verdict rules (the verdict, and the rule that gives it, in words): every
+#: legend (:func:`verdict_legend`, the reports) is written from it.
+VERDICT_RULES: tuple[tuple[str, str], ...] = (
+    ("decisive", f"dAICc > {DECISIVE:g}, the best law's fit regular"),
+    ("weak", f"{WEAK:g} <= dAICc <= {DECISIVE:g}, or a dAICc > {DECISIVE:g} whose best law's "
+             "fit is degenerate (an infinite or undefined error, a parameter at a bound or far "
+             "outside the data, an asymptote the data have passed)"),
+    ("indistinguishable", f"dAICc < {WEAK:g}, or the runner-up fits at least as well and "
+                          "loses on its parameter count alone"),
+)
+
+
+def verdict_legend() -> str:
+    """The verdict rules of :data:`VERDICT_RULES` in one line."""
+    return "; ".join(f"{v}: {rule}" for v, rule in VERDICT_RULES)
+
+
+def fit_degeneracies(res: FitResult) -> list[str]:
+    """Why a fit cannot carry a conclusion: free parameters with an infinite or undefined
+    standard error, parameters at a bound of the fit (empty when none)."""
+    out = []
+    for name in res.free:
+        err = float(dict(res.stderr).get(name, math.nan))
+        if not math.isfinite(err):
+            out.append(f"the standard error of {name} is {'undefined' if math.isnan(err) else err}")
+    out += [f"{name} is at a bound of the fit" for name in res.at_bounds]
+    return out
 
 
 def verdict(delta: float, delta_fit: float | None = None) -> Verdict:
@@ -97,12 +129,17 @@ class Comparison:
         "indistinguishable" when the runner-up fits at least as well (:func:`verdict`).
     fits : mapping
         law name -> FitResult of the successful fits.
+    caveats : tuple of str
+        Why the best law's fit cannot carry a conclusion
+        (:func:`fit_degeneracies`, and the caller's checks against the data); with any, the
+        verdict is never "decisive" (:data:`VERDICT_RULES`).
     """
 
     table: tuple[ComparisonRow, ...]
     best: str
     verdict: Verdict
     fits: Mapping[str, FitResult]
+    caveats: tuple[str, ...] = ()
 
     def __repr__(self) -> str:
         """The headline numbers only, no arrays (``.report()``: the detail)."""
@@ -136,8 +173,8 @@ class Comparison:
             lines.append(f"{r.law:>10} {r.nvarys:>3} {r.chisqr:>12.5g} {r.aicc:>11.5g} "
                          f"{r.delta_aicc:>9.3g} {r.weight:>8.3g} {r.delta_bic:>9.3g}")
         lines.append(f"best: {self.best}; verdict against the runner-up: {self.verdict} "
-                     f"(dAICc > {DECISIVE:g} decisive, {WEAK:g}..{DECISIVE:g} weak, "
-                     f"< {WEAK:g} or no better fit: indistinguishable)")
+                     f"({verdict_legend()})")
+        lines += [f"caveat: {c}" for c in self.caveats]
         return "\n".join(lines)
 
 
@@ -273,11 +310,13 @@ def discriminate(la: _laws.Law, lb: _laws.Law, params_a: Mapping[str, float],
 
 
 def rank_fits(fits: Mapping[str, FitResult], errors: Mapping[str, str], ndata: int, *,
-              who: str) -> Comparison:
+              who: str, checks: Callable[[FitResult], list[str]] | None = None) -> Comparison:
     """Rank fits of several laws to the same data by AICc (the core of every comparison).
 
     ``fits``: law name -> successful fit; ``errors``: law name -> why its fit failed; ``who``
-    names the caller in error messages.
+    names the caller in error messages; ``checks``: the caller's reasons a fit cannot carry a
+    conclusion on its data (beyond :func:`fit_degeneracies`). A degenerate best law caps the
+    verdict below "decisive" with a :class:`granex.errors.DegenerateFitWarning`.
     """
     if len(fits) < 2:
         raise FitError(f"{who}: fewer than two laws could be fitted: "
@@ -299,8 +338,19 @@ def rank_fits(fits: Mapping[str, FitResult], errors: Mapping[str, str], ndata: i
                            delta_aicc=math.inf, weight=0.0, bic=math.inf, delta_bic=math.inf,
                            success=False, message=m) for k, m in errors.items()]
     v = verdict(rows[1].delta_aicc, rows[1].neg2_loglik - rows[0].neg2_loglik)
+    # the verdict rests on the best law's fit (a degenerate runner-up that fits far worse
+    # is still decisively beaten)
+    best = fits[rows[0].law]
+    caveats = [f"{rows[0].law}: {c}"
+               for c in fit_degeneracies(best) + (checks(best) if checks is not None else [])]
+    if caveats and v == "decisive":
+        v = "weak"
+        warnings.warn(
+            f"{who}: {rows[0].law} leads {rows[1].law} by dAICc = {rows[1].delta_aicc:.3g}, "
+            "but the verdict is not decisive: " + "; ".join(caveats) + "; extend the data "
+            "(longer run) or fix the degenerate parameter", DegenerateFitWarning, stacklevel=3)
     return Comparison(table=tuple(rows), best=rows[0].law, verdict=v,
-                      fits=MappingProxyType(dict(fits)))
+                      fits=MappingProxyType(dict(fits)), caveats=tuple(caveats))
 
 
 # --------------------------------------------------------------------------- discrimination

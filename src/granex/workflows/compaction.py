@@ -23,7 +23,7 @@ from scipy import stats
 
 from granex import fit
 from granex._validation import as_float_array, check_int, check_scalar
-from granex.errors import PoorFitWarning, UnstableVerdictWarning
+from granex.errors import DegenerateFitWarning, PoorFitWarning, UnstableVerdictWarning
 from granex.model import Crossover, ExtremeEventModel
 from granex.simulate import parking_lot
 from granex.simulate.parking import ratio_of_gamma
@@ -130,7 +130,8 @@ class CompactionSection:
                         "delta_aicc": second.delta_aicc, "runner_up": second.law,
                         "rho_inf": best.params["rho_inf"],
                         "rho_inf_stderr": best.stderr["rho_inf"],
-                        "tau": best.params["tau"], "tau_stderr": best.stderr["tau"]})
+                        "tau": best.params["tau"], "tau_stderr": best.stderr["tau"],
+                        "caveats": list(r.comparison.caveats)})
         return out
 
     @property
@@ -179,7 +180,8 @@ class CompactionSection:
                 f"{row['best']}, {row['verdict']} against {row['runner_up']} "
                 f"(dAICc {row['delta_aicc']:.3g}; best on {row['replicas_agreeing']} of "
                 f"{row['replicas']} replicas alone); rho_inf = {row['rho_inf']:.4f} +- "
-                f"{row['rho_inf_stderr']:.2g}")
+                f"{row['rho_inf_stderr']:.2g}"
+                + ("; not decisive: " + "; ".join(row["caveats"]) if row["caveats"] else ""))
         return lines
 
 
@@ -266,7 +268,9 @@ def compaction_section(upsilon: ArrayLike, D: ArrayLike, sigma_ln_D: ArrayLike |
         rho.attrs.update(replicas=nrep, gamma=g)
         taps = rho.tap.values
         comp = fit.compare_compaction(taps, mean, sigma=sigma)
-        alone = tuple(fit.compare_compaction(taps, s.values).best for s in series)
+        with warnings.catch_warnings():  # each replica alone only votes for a best law
+            warnings.simplefilter("ignore", DegenerateFitWarning)
+            alone = tuple(fit.compare_compaction(taps, s.values).best for s in series)
         run = CompactionRun(gamma=g, ratio=ratio, n_taps=n, replicas=nrep, rho=rho,
                             sigma=sigma, comparison=comp, replica_best=alone)
         if run.agreement < 1.0:

@@ -46,6 +46,7 @@ The parts live in their own modules: :mod:`~granex.workflows.paper` (1),
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -54,7 +55,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from granex import __version__, io, model, plots, simulate
+from granex import __version__, errors, io, model, plots, simulate
 from granex.workflows import report as rep
 from granex.workflows._support import (
     close_all,
@@ -208,8 +209,11 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
         truth = {
             "description": (
                 "Ground truth of the synthetic experiment: the model's closed-form "
-                f"(paper-form) parameters at {pl.law_frequency:g} Hz, and the VFT-p law fitted "
-                "to the model's own exact curve (granex.model.ExtremeEventModel.effective_vft)."),
+                f"(paper-form) parameters at {pl.law_frequency:g} Hz, and, for orientation "
+                "only, the VFT-p law fitted to the model's exact curve over its whole "
+                "rare-event range (granex.fit.effective_vft). The laws' comparisons below use "
+                "another reference: each law fitted to the model's exact tau_x at the measured "
+                "amplitudes, with the same weights."),
             "paper_form_A": float(A), "paper_form_B": float(B),
             "paper_form_upsilon0": float(y0),
             "effective_A": eff.A, "effective_B": eff.B, "effective_upsilon0": eff.upsilon0,
@@ -232,6 +236,7 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
             "compaction": compaction,
         }
         summary["synthetic"]["truth"] = truth
+        summary["alerts"] = alerts(summary)
         curves = {"paper": paper_curve, "fracture": fracture_curve}
         plots.use_file_backend()
         figs = figures(summary, curves, synth, m, fig1a)
@@ -277,6 +282,21 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
                 "fig1a_series.nc": ds_fig1a}
     summary["meta"]["elapsed_s"] = time.perf_counter() - t0
     return {"summary": summary, "tables": tables, "datasets": datasets, "figures": figs}
+
+
+#: The warnings that qualify a headline result (a verdict, a law, the calibration): they go
+#: on the terminal and at the top of the report, not only in the list of all warnings.
+ALERT_CATEGORIES: tuple[str, ...] = ("DegenerateFitWarning", "PoorFitWarning",
+                                     "CalibrationRegimeWarning", "UnstableVerdictWarning")
+
+
+def alerts(summary: Mapping[str, Any]) -> list[str]:
+    """The warnings of :data:`ALERT_CATEGORIES` among the calibration's, the synthetic
+    experiment's and the compaction section's (each "Category: message")."""
+    seen = [*summary.get("calibration", {}).get("warnings", []),
+            *summary.get("synthetic", {}).get("warnings", []),
+            *summary.get("compaction", {}).get("warnings", [])]
+    return sorted({w for w in seen if w.split(":", 1)[0] in ALERT_CATEGORIES})
 
 
 def reproduce(out: str | Path = "granex-results", *, quick: bool = False, seed: int = 20030101,
@@ -342,6 +362,11 @@ def reproduce(out: str | Path = "granex-results", *, quick: bool = False, seed: 
     finally:
         bar.close()
         close_all()
+    for text in summary.get("alerts", []):
+        name, _, message = text.partition(": ")
+        category = getattr(errors, name, errors.GranexWarning)
+        warnings.warn(message, category if isinstance(category, type) else
+                      errors.GranexWarning, stacklevel=2)
     return ReproduceResult(out=out, summary=io.to_jsonable(summary), files=tuple(written),
                            replaced=tuple(tmp.replaced))
 
@@ -377,7 +402,8 @@ def summary_text(summary: Mapping[str, Any]) -> str:
     pts = synth["points"]
     lines.append(f"synthetic: {len(pts)} series, tau_x from the noise level: "
                  + tau_check_text(synth["tau_check"]))
-    lines.append(f"laws on recovered tau_x: verdict '{synth['verdict']}' (best {synth['best']})")
+    lines.append(f"laws on recovered tau_x: verdict '{synth['verdict']}' (best {synth['best']})"
+                 + "".join(f"; {c}" for c in synth.get("verdict_caveats", [])))
     col = synth.get("collapse", {}).get("params", {})
     if col:
         lines.append("collapse: " + ", ".join(

@@ -12,6 +12,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from granex.fit import verdict_legend
 from granex.workflows.page import (
     _MATERIAL,
     _SYMBOL,
@@ -66,6 +67,10 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
              f"{', quick mode' if meta.get('quick') else ''}, in "
              f"{_esc(fmt(meta.get('elapsed_s')))} s. All numbers below are those of "
              "<code>summary.json</code>.</p>")
+    if summary.get("alerts"):
+        intro += ('<p class="warn"><b>Warnings on the results below</b> (also printed by '
+                  "<code>granex reproduce</code>):</p><ul>" + "".join(
+                      f"<li>{_esc(a)}</li>" for a in summary["alerts"]) + "</ul>")
 
     def fig(stem: str) -> str:
         f = figs.get(stem)
@@ -147,11 +152,16 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
             f"recovered τ_x at {_esc(fmt(synth.get('law_frequency')))} Hz, weighted by their "
             "standard errors.</p><p class=\"verdict\">Verdict of the comparison: "
             f"<b>{_esc(synth.get('verdict', ''))}</b> (best: {_esc(synth.get('best', ''))}; "
-            "ΔAICc &gt; 10 decisive, 2..10 weak, &lt; 2 indistinguishable).</p><p>The ground "
+            f"{_esc(verdict_legend())}).</p>"
+            + _caveats_html(synth.get("verdict_caveats", [])) + "<p>The ground "
             "truth of each parameter is the same law fitted to the model's exact τ_x at the "
             "same amplitudes and weights; |fitted − ref| / s.e. is the distance in standard "
-            "errors; d² is the distance of the whole parameter vector in the fit's covariance "
-            "(χ² with as many degrees of freedom as parameters when the errors are right). A "
+            "errors (A's including the calibration's common error); d² is the likelihood-ratio "
+            "distance of the whole parameter vector: the data's χ² about the law at the true "
+            "parameters (the calibration's common offset allowed within its error) minus the "
+            "fit's, χ² with as many degrees of freedom as free parameters when the errors are "
+            "right (no covariance is inverted, so it stays meaningful where the parameters are "
+            "nearly degenerate, as VFT-p's). A "
             "parameter at a bound of its fit is flagged: its error, and the distances of that "
             "law, are not meaningful.</p>")
         body.append(_ranking_table(sf, "synthetic-ranking", joint=True))
@@ -266,6 +276,14 @@ def _calibration_html(cal: Mapping[str, Any]) -> str:
     return text
 
 
+def _caveats_html(caveats: Sequence[str]) -> str:
+    """The reasons a verdict is not decisive, beside it."""
+    if not caveats:
+        return ""
+    return ('<p class="warn">Not decisive: the fit it rests on is degenerate: '
+            + _esc("; ".join(caveats)) + ".</p>")
+
+
 def _compaction_html(comp: Mapping[str, Any]) -> str:
     """The inset's D law, the model's crossover and compaction beyond Gamma_f."""
     test = comp.get("diffusion_test", {})
@@ -286,6 +304,11 @@ def _compaction_html(comp: Mapping[str, Any]) -> str:
                      f"{_esc(fmt(test.get('p_value')))}): its D0 and B summarise a law the "
                      "data reject, and their errors assume it holds.</p>")
     runs = comp.get("runs", [])
+    for r in runs:
+        if r.get("caveats"):
+            parts.append(_caveats_html([f"Γ = {fmt(r.get('gamma'))}: {c}"
+                                        for c in r["caveats"]]))
+    parts.append(f"<p class=\"note\">Verdicts: {_esc(verdict_legend())}.</p>")
     if runs:
         cols = [("gamma", "Γ"), ("n_taps", "taps"), ("replicas", "replicas"),
                 ("rho_end", "ρ at the end"), ("best", "best law"), ("verdict", "verdict"),

@@ -22,17 +22,19 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import xarray as xr
+from scipy import stats
 
 from granex import analysis, fit, simulate, units
 from granex.errors import FitError
-from granex.workflows._support import quiet, upsilon_for_tau
+from granex.workflows._support import ln_tau_of, quiet, upsilon_for_tau
 from granex.workflows.paper import LAW_NAMES
 from granex.workflows.records import collapse_truth_record, ranked_fit_records
 
 if TYPE_CHECKING:  # the plan is defined with the orchestration, which imports this module
     from granex.workflows.reproduce import Plan
 
-__all__ = ["synthetic_grid", "series_plan", "analyse_series", "synthetic_experiment", "tau_check"]
+__all__ = ["synthetic_grid", "series_plan", "analyse_series", "synthetic_experiment", "tau_check",
+           "likelihood_ratio_distance"]
 
 
 def synthetic_grid(m: Any, pl: Plan) -> list[tuple[float, float]]:
@@ -131,6 +133,31 @@ def tau_check(points: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+def likelihood_ratio_distance(law: str, upsilon: np.ndarray, ln_tau: np.ndarray,
+                              sigma: np.ndarray, truth: dict[str, float], chisqr_fit: float,
+                              ln_a_extra_sd: float, dof: int) -> dict[str, Any]:
+    """The distance of the ground-truth parameters from the fit, in the data's own likelihood.
+
+    ``d2 = min_c [chi2(truth, ln A + c) + c^2 / s_C^2] - chi2(fit)``: the chi-square of the
+    data about the law at the true parameters, with the calibration's common offset c of ln
+    tau (standard error ``s_C``) as a Gaussian nuisance, minus the fit's. Under the truth it
+    follows a chi-square law with as many degrees of freedom as free parameters (Wilks), with
+    no covariance matrix to invert: the Mahalanobis form is meaningless where the parameters
+    are nearly degenerate (VFT-p: d2 ~ 1e4 with every parameter within 2 s.e. of its truth).
+    """
+    r = ln_tau - ln_tau_of(law, upsilon, truth)
+    w = 1.0 / np.asarray(sigma, dtype=float) ** 2
+    if not np.all(np.isfinite(r)):
+        return {"d2": None, "p_joint": None, "joint_dof": dof, "joint_method": "likelihood ratio"}
+    prior = 1.0 / ln_a_extra_sd**2 if ln_a_extra_sd > 0 else math.inf
+    c = float(np.sum(w * r) / (np.sum(w) + prior)) if math.isfinite(prior) else 0.0
+    chi2_truth = float(np.sum(w * (r - c) ** 2) + (c * c * prior if math.isfinite(prior)
+                                                    else 0.0))
+    d2 = max(chi2_truth - float(chisqr_fit), 0.0)
+    return {"d2": d2, "p_joint": float(stats.chi2.sf(d2, dof)), "joint_dof": dof,
+            "joint_method": "likelihood ratio"}
+
+
 def synthetic_experiment(m: Any, pl: Plan, seed: int, bar: Any,
                          calibration: float | None = None,
                          calibration_rel_err: float = 0.0) -> dict[str, Any]:
@@ -208,6 +235,11 @@ def synthetic_experiment(m: Any, pl: Plan, seed: int, bar: Any,
     # the calibration's error is common to every tau: it moves A alone
     law_records = ranked_fit_records(comparison, u, np.log(tau), truth_fits, key="truth",
                                      ln_a_extra_var=calibration_rel_err**2)
+    for rec in law_records:
+        if rec["law"] in truth_fits and "chisqr" in rec:
+            rec.update(likelihood_ratio_distance(rec["law"], u, np.log(tau), sig,
+                                                 truth_fits[rec["law"]], rec["chisqr"],
+                                                 calibration_rel_err, len(rec["free"])))
 
     a_all = np.array([p["a_s"] for p in points])
     f_all = np.array([p["f_s"] for p in points])
@@ -233,6 +265,7 @@ def synthetic_experiment(m: Any, pl: Plan, seed: int, bar: Any,
         "points": points, "tau_check": tau_check(points), "law_frequency": pl.law_frequency,
         "law_fits": law_records,
         "verdict": str(comparison.verdict), "best": comparison.best,
+        "verdict_caveats": list(comparison.caveats),
         "truth_fits": truth_fits, "collapse": collapse, "warnings": sorted(set(warn)),
         "analysis": ("blind: granex.analysis.summarize with its defaults (every band and "
                      "window from the data); calibration: "
