@@ -18,7 +18,7 @@ attribute gives ``C = 2 pi^2 f_ref^2 / jump^2``, and every point says which it u
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -26,18 +26,17 @@ from scipy import stats
 
 from granex import analysis, fit, simulate, units
 from granex.errors import FitError
+from granex.model import ExtremeEventModel
 from granex.workflows._support import ln_tau_of, quiet, upsilon_for_tau
 from granex.workflows.paper import LAW_NAMES
+from granex.workflows.plan import Plan
 from granex.workflows.records import collapse_truth_record, ranked_fit_records
-
-if TYPE_CHECKING:  # the plan is defined with the orchestration, which imports this module
-    from granex.workflows.reproduce import Plan
 
 __all__ = ["synthetic_grid", "series_plan", "analyse_series", "synthetic_experiment", "tau_check",
            "likelihood_ratio_distance"]
 
 
-def synthetic_grid(m: Any, pl: Plan) -> list[tuple[float, float]]:
+def synthetic_grid(m: ExtremeEventModel, pl: Plan) -> list[tuple[float, float]]:
     """(f_s, a_s) of the series: common Upsilon values, log-spaced in tau at law_frequency."""
     u_hi = upsilon_for_tau(m, pl.tau_range[0], pl.law_frequency)
     u_lo = upsilon_for_tau(m, pl.tau_range[1], pl.law_frequency)
@@ -54,7 +53,8 @@ def synthetic_grid(m: Any, pl: Plan) -> list[tuple[float, float]]:
     return grid
 
 
-def series_plan(m: Any, a_s: float, f_s: float, pl: Plan) -> tuple[float, float, float]:
+def series_plan(m: ExtremeEventModel, a_s: float, f_s: float, pl: Plan
+                ) -> tuple[float, float, float]:
     """(tau_plan, duration, sample_rate) of one series."""
     tau = float(m.tau(a_s, f_s))
     cycles_per_sample = max(1, int(math.floor(tau * f_s / pl.samples_per_tau)))
@@ -158,7 +158,7 @@ def likelihood_ratio_distance(law: str, upsilon: np.ndarray, ln_tau: np.ndarray,
             "joint_method": "likelihood ratio"}
 
 
-def synthetic_experiment(m: Any, pl: Plan, seed: int, bar: Any,
+def synthetic_experiment(m: ExtremeEventModel, pl: Plan, seed: int, bar: Any,
                          calibration: float | None = None,
                          calibration_rel_err: float = 0.0) -> dict[str, Any]:
     """Simulate and analyse every series of the plan; fit the laws and the collapse.
