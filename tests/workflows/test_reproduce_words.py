@@ -206,3 +206,32 @@ def test_one_verdict_table_for_every_legend():
                                      "verdict": "indistinguishable", "best": "vft"}}, {})
     from html import escape
     assert escape(legend, quote=False) in html or escape(legend) in html
+
+
+def test_the_joint_distance_is_the_likelihood_ratio():
+    # issue 22: vft_p's d2 = 4.1e4 (p = 0) with every parameter 0.8-2.1 s.e. from its truth:
+    # the Mahalanobis form inverted a near-singular covariance. The likelihood ratio needs no
+    # inversion: checked here against its definition (a scalar minimisation over the common
+    # offset) and, over seeds of data drawn from the law, against its chi-square law.
+    from scipy import optimize, stats
+
+    from granex import fit, laws
+    from granex.workflows.synthetic import likelihood_ratio_distance
+
+    truth = dict(A=5e-4, B=0.0185, upsilon0=1.8e-4, p=0.82)
+    u = np.linspace(6.5e-4, 1.3e-3, 14)
+    s = np.full(u.size, 0.05)
+    d2s = []
+    for seed in range(12):
+        rng = np.random.default_rng(100 + seed)
+        y = np.asarray(laws.vft_p(u, **truth)) + rng.normal(0.0, s)
+        res = fit.fit_law(u, np.exp(y), "vft_p", sigma=s, profile=False)
+        rec = likelihood_ratio_distance("vft_p", u, y, s, truth, res.chisqr, 0.03, 4)
+        r = y - np.asarray(laws.vft_p(u, **truth))
+        brute = optimize.minimize_scalar(
+            lambda c, r=r: float(np.sum(((r - c) / s) ** 2) + (c / 0.03) ** 2)).fun - res.chisqr
+        assert rec["d2"] == pytest.approx(max(brute, 0.0), rel=1e-6, abs=1e-9)
+        assert rec["p_joint"] == pytest.approx(stats.chi2.sf(rec["d2"], 4))
+        d2s.append(rec["d2"])
+    # chi-square with 4 degrees of freedom: mean 4, and no draw beyond its 0.1 % tail
+    assert np.mean(d2s) < 8 and max(d2s) < stats.chi2.isf(1e-3, 4), d2s
