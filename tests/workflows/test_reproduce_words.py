@@ -235,3 +235,75 @@ def test_the_joint_distance_is_the_likelihood_ratio():
         d2s.append(rec["d2"])
     # chi-square with 4 degrees of freedom: mean 4, and no draw beyond its 0.1 % tail
     assert np.mean(d2s) < 8 and max(d2s) < stats.chi2.isf(1e-3, 4), d2s
+
+
+def _checks(**kw):
+    base = {"psd_top_slope": -2.0, "s_first_slope": 0.9, "s_offset": 1e-9,
+            "s_offset_stderr": 1e-9, "scatter_ln_tau": 0.1,
+            "competitors": [{"law": "vft", "rms": 0.0042, "within_scatter": True,
+                             "delta_aic_paper_range": -0.96},
+                            {"law": "arrhenius", "rms": 0.17, "within_scatter": False,
+                             "delta_aic_paper_range": 95.0}],
+            "fracture_gap_decades": {"gumbel": 36.6, "paper": 36.6},
+            "collapse_spread_upsilon": 0.047, "collapse_spread_gamma": 0.38,
+            "collapse_delta_aicc_gamma": 120.0, "kappa": 0.1, "kappa_stderr": 0.06}
+    return {**base, **kw}
+
+
+def test_figure_checks_measure_the_figure_data():
+    # seeded-free closed forms: a pure 1/f^2 spectrum, a 1/f^2 walk over a white floor, and
+    # S(lag) = offset + 2 D lag with and without a visible offset
+    from types import SimpleNamespace
+
+    from granex.workflows.figures import figure_checks
+
+    f = np.linspace(0.01, 50.0, 5000)
+    lags = np.geomspace(0.01, 20.0, 300)
+    dif = SimpleNamespace(offset=0.0, offset_stderr=0.0)
+    walk = figure_checks({}, f, f**-2.0, (0.1, 1.0), lags, 2 * lags, dif)
+    assert walk["psd_top_slope"] == pytest.approx(-2.0, abs=1e-9)
+    assert walk["s_first_slope"] == pytest.approx(1.0, abs=1e-9)
+    floor = figure_checks({}, f, 1e-3 * f**-2.0 + 1.0, (0.1, 1.0), lags, 1.0 + 1e-3 * lags,
+                          dif)
+    assert abs(floor["psd_top_slope"]) < 0.01 and floor["s_first_slope"] < 0.01
+
+
+def test_each_caption_claims_only_what_its_check_found():
+    from granex.workflows.figures import figure_captions
+
+    # issue 22: "flat floor", "plateau" and "differ by less than typical experimental scatter"
+    # were printed whatever the data; Arrhenius was ruled out (dAIC 95) beside that sentence
+    cap = {k: v[1] for k, v in figure_captions(_checks(psd_top_slope=-0.7,
+                                                       s_first_slope=0.48)).items()}
+    assert "flat floor" in cap["spectrum_example"] and "without reaching" in cap[
+        "spectrum_example"]
+    assert "no plateau" in cap["structure_factor_example"]
+    assert "less than typical experimental scatter" not in cap["fig1b_paper"]
+    assert "vft (rms 0.0042) stays within" in cap["fig1b_paper"]
+    assert "arrhenius departs from it by an rms of 0.17, ruled out" in cap["fig1b_paper"]
+    assert "Γ is not the control parameter" in cap["collapse_gamma"]
+    cap = {k: v[1] for k, v in figure_captions(_checks(psd_top_slope=-0.1, s_first_slope=0.05,
+                                                       collapse_spread_gamma=0.05)).items()}
+    assert "give a flat floor" in cap["spectrum_example"]
+    assert "levels off on a plateau" in cap["structure_factor_example"]
+    assert "not the control parameter" not in cap["collapse_gamma"]
+    cap = figure_captions(_checks())["spectrum_example"][1]
+    assert "continues up to the Nyquist" in cap and "floor" not in cap
+
+
+@pytest.mark.slow
+def test_reproduce_captions_follow_their_figure_checks(quick_results):
+    from granex.workflows.figures import FLOOR_SLOPE, PLATEAU_SLOPE
+
+    _, summary, _ = quick_results
+    checks = summary["figure_checks"]
+    cap = {f["stem"]: f["caption"] for f in summary["figures"]}
+    floor = abs(checks["psd_top_slope"]) < FLOOR_SLOPE
+    assert ("give a flat floor" in cap["spectrum_example"]) == floor
+    plateau = checks["s_first_slope"] < PLATEAU_SLOPE
+    assert ("levels off on a plateau" in cap["structure_factor_example"]) == plateau
+    for c in checks["competitors"]:
+        rms = next(r["rms"] for r in summary["paper"]["law_fits"] if r["law"] == c["law"])
+        assert c["within_scatter"] == (rms < 0.1)
+        word = "stay" if c["within_scatter"] else "departs"
+        assert c["law"] in cap["fig1b_paper"] and word in cap["fig1b_paper"]

@@ -67,8 +67,8 @@ from granex.workflows._support import (
 from granex.workflows.calibration import instrument_calibration
 from granex.workflows.compaction import compaction_record, compaction_section
 from granex.workflows.facts import FACTS_CAPTIONS, FACTS_FIGURES, facts_figures, frequency_facts
-from granex.workflows.figures import CAPTIONS, figures
 from granex.workflows.figures import FIGURES as SERIES_FIGURES
+from granex.workflows.figures import figure_captions, figures
 from granex.workflows.fracture import fracture_side
 from granex.workflows.page import REPORT_NAME, SUMMARY_NAME
 from granex.workflows.paper import paper_side
@@ -194,7 +194,7 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
         plots.use_file_backend()
         figs = figures(summary, curves, synth, m, fig1a)
         figs.update(facts_figures(facts_curve, pl.frequencies))
-        captions = {**CAPTIONS, **FACTS_CAPTIONS}
+        captions = {**figure_captions(summary["figure_checks"]), **FACTS_CAPTIONS}
         summary["figures"] = [{"stem": s, "title": captions[s][0], "caption": captions[s][1]}
                               for s in FIGURES]
         bar.update(1)
