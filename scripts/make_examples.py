@@ -3,10 +3,13 @@
     python scripts/make_examples.py
 
 - example_series.csv: a synthetic torsion-oscillator series theta(t) (columns time [s],
-  theta_mrad [mrad]) of the paper material shaken at 113 Hz, a_s = 0.64 um, sampled every
-  10th cycle (11.3 Hz) for about 6 minutes (granex.simulate.vibration, event method).
+  theta_mrad [mrad]) of the paper material (granex.model.paper_material, named so in the
+  file) shaken at 113 Hz, a_s = 0.64 um, sampled every 10th cycle (11.3 Hz) for about 6
+  minutes (granex.simulate.vibration, event method), in granex's own CSV format: its header
+  states the jump, the calibration ``granex analyze`` then uses (and says so).
 - example_tau.csv: relaxation times tau_x of the paper material at 30, 60 and 113 Hz with 5 %
-  log-normal scatter (columns a_s [m], f_s [Hz], tau [s], tau_err [s]), for ``granex fit``.
+  log-normal scatter (columns a_s [m], f_s [Hz], tau [s], tau_err [s]), for ``granex fit``
+  (one attempt per cycle: the collapse's kappa comes out near 1).
 - example_material.toml: the paper material and a shaking condition, for ``granex simulate``.
 """
 
@@ -18,23 +21,34 @@ from pathlib import Path
 import numpy as np
 
 from granex import io, model, simulate
+from granex.workflows.simulate_file import CSV_ATTRIBUTE_UNITS
 
 DATA = Path(__file__).resolve().parents[1] / "src" / "granex" / "data"
 SEED = 20030101
 
 
+#: How the files name their material (explicitly: the default material may change).
+MATERIAL_NAME = ("the paper material (granex.model.paper_material: Gaussian fluctuations, one "
+                 "attempt per shaking cycle)")
+
+
 def make_series(m: model.ExtremeEventModel) -> str:
+    """The series in granex's own CSV format (as ``granex simulate -o x.csv`` writes it): its
+    header states the material and the jump, which ``granex analyze`` uses as calibration."""
     f_s, a_s = 113.0, 0.64e-6
     theta = simulate.vibration(m, a_s, f_s, duration=4000 / 11.3, sample_rate=11.3, seed=SEED)
+    comments: dict[str, object] = {
+        "granex": f"make_examples (scripts/make_examples.py, seed {SEED}); column theta_mrad "
+                  "in mrad, time in s; the metadata below in SI units as marked (angles in "
+                  "rad)",
+        "material": MATERIAL_NAME,
+    }
+    comments.update({k: (f"{float(v)!r} {CSV_ATTRIBUTE_UNITS[k]}"
+                         if k in CSV_ATTRIBUTE_UNITS and isinstance(v, (int, float)) else v)
+                     for k, v in sorted(theta.attrs.items())
+                     if isinstance(v, (int, float, str)) and k not in ("units", "long_name")})
+    lines = [f"# {k}: {v}" for k, v in comments.items()] + ["time,theta_mrad"]
     t = theta["time"].values
-    lines = [
-        "# Synthetic torsion-oscillator series from granex (scripts/make_examples.py, seed "
-        f"{SEED}).",
-        f"# default material, f_s = {f_s:g} Hz, a_s = {a_s:g} m, sample_rate = 11.3 Hz; "
-        f"ground truth tau_x = {theta.attrs['tau_x']:.6g} s, D = {theta.attrs['D']:.6g} rad^2/s,"
-        f" jump = {theta.attrs['jump']:.6g} rad, {theta.attrs['n_fractures']} fractures.",
-        "time,theta_mrad",
-    ]
     lines += [f"{ti:.6f},{th * 1e3:.6f}" for ti, th in zip(t, theta.values, strict=True)]
     return "\n".join(lines) + "\n"
 
@@ -43,8 +57,9 @@ def make_tau(m: model.ExtremeEventModel) -> str:
     rng = np.random.default_rng(SEED + 1)
     rel = 0.05
     lines = [
-        "# Relaxation times of granex's default material (exact model) with 5 % log-normal",
-        f"# scatter (scripts/make_examples.py, seed {SEED + 1}); tau_err = 5 % of tau.",
+        f"# Relaxation times of {MATERIAL_NAME}, exact model, with",
+        f"# 5 % log-normal scatter (scripts/make_examples.py, seed {SEED + 1}); tau_err = 5 % of "
+        "tau; one attempt per cycle: tau ~ 1/f_s at fixed a_s (kappa = 1).",
         "a_s,f_s,tau,tau_err",
     ]
     for f_s in (30.0, 60.0, 113.0):

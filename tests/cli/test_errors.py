@@ -139,11 +139,14 @@ def test_unwritable_output_in_a_real_subprocess(tmp_path):
 
 def test_analyze_C_is_in_mrad_units(tmp_path):
     # --C is read in mrad^-2 s, summarize's default C_units: the paper's 2 pi 1500 given
-    # explicitly reproduces the default, and tau_x = 1/(C level[mrad^2/Hz]).
+    # explicitly reproduces the default, and tau_x = 1/(C level[mrad^2/Hz]). (The series
+    # without its header, whose stated jump would otherwise be the default calibration.)
+    plain = tmp_path / "plain.csv"
+    plain.write_text("".join(ln for ln in open(SERIES).readlines() if not ln.startswith("#")))
     runs = {}
     for name, extra in (("default", []), ("paper", ["--C", repr(2 * math.pi * 1500)])):
         out = tmp_path / name
-        res = CliRunner().invoke(cli.main, ["analyze", SERIES, "--out", str(out), *extra])
+        res = CliRunner().invoke(cli.main, ["analyze", str(plain), "--out", str(out), *extra])
         assert res.exit_code == 0, res.output
         runs[name] = json.loads((out / "analysis.json").read_text())
     paper, default = runs["paper"], runs["default"]

@@ -52,11 +52,15 @@ def test_analyze_the_shipped_series(tmp_path):
                           "spectrum.png",
                           "spectrum.svg", "structure_factor.png", "structure_factor.svg"]
     rec = json.loads((out / "analysis.json").read_text())
-    # an independent reading of the file: numpy, mrad -> rad by hand
-    raw = np.loadtxt(series, delimiter=",", comments="#", skiprows=3)
+    # an independent reading of the file: numpy, mrad -> rad by hand; the calibration is the
+    # jump its header states (2 pi^2 f_ref^2 / J^2 at f_ref = 1 Hz, written out)
+    rows = [ln for ln in series.read_text().splitlines() if not ln.startswith("#")][1:]
+    raw = np.array([[float(x) for x in ln.split(",")] for ln in rows])
     t, theta = raw[:, 0], raw[:, 1] * 1e-3
     fs = (t.size - 1) / (t[-1] - t[0])
-    ref = analysis.summarize(theta, fs)
+    jump = next(float(ln.split(":")[1].split()[0]) for ln in series.read_text().splitlines()
+                if ln.startswith("# jump:"))
+    ref = analysis.summarize(theta, fs, C=2 * np.pi**2 / jump**2, C_units="rad^-2 s")
     assert rec["n_samples"] == 4000
     assert rec["sample_rate"] == pytest.approx(11.3, rel=1e-6)
     for key, value in (("tau_x", ref.tau_x), ("D", ref.diffusion.D), ("alpha", ref.fit.alpha),
@@ -113,9 +117,9 @@ def test_analyze_with_a_jump_calibration_recovers_the_shipped_truth(tmp_path):
     import re
 
     series = _copy("example_series.csv", tmp_path)
-    header = series.read_text().splitlines()[1]
-    tau_true = float(re.search(r"tau_x = ([0-9.eE+-]+) s", header).group(1))
-    jump = float(re.search(r"jump = ([0-9.eE+-]+) rad", header).group(1))
+    header = series.read_text()
+    tau_true = float(re.search(r"^# tau_x: ([0-9.eE+-]+) s$", header, re.M).group(1))
+    jump = float(re.search(r"^# jump: ([0-9.eE+-]+) rad$", header, re.M).group(1))
     res = _run("analyze", str(series), "--jump", f"{jump * 1e3!r}mrad", "--out",
                str(tmp_path / "a"))
     assert res.exit_code == 0, res.output

@@ -50,7 +50,7 @@ def test_fit_the_shipped_tau_table(tmp_path):
     best = next(f for f in rec["comparison"]["fits"] if f["law"] == ref.best)
     for name, value in ref.fits[ref.best].params.items():
         assert best["params"][name]["value"] == pytest.approx(value, rel=1e-9)
-    # the shipped table comes from the default material: tau ~ 1/f_s at fixed a_s, and the
+    # the shipped table comes from the paper material: tau ~ 1/f_s at fixed a_s, and the
     # collapse finds the amplitude (mu = 0) and kappa = 1 within 3 standard errors
     col = rec["collapse"]
     assert abs(col["mu_over_lambda"]) < 3 * col["mu_over_lambda_stderr"]

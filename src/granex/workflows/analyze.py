@@ -11,12 +11,12 @@ from pathlib import Path
 from typing import Any
 
 from granex import analysis, io, plots
-from granex.errors import GranexWarning
+from granex.errors import AnalysisWarning, GranexWarning
 from granex.workflows import report as rep
 from granex.workflows._support import default_output_dir, replaced_note
 from granex.workflows.records import analysis_record
 
-__all__ = ["AnalyzeResult", "analyze_file"]
+__all__ = ["AnalyzeResult", "analyze_file", "stated_jump"]
 
 
 @dataclass(frozen=True)
@@ -84,6 +84,52 @@ def _calibration_from_jump(jump: float) -> float:
     return C
 
 
+def stated_jump(file: str | os.PathLike) -> float | None:
+    """The rms jump [rad] a granex CSV states in its header (``# jump: X rad``), else None.
+
+    Only a file whose first line is granex's own (``# granex: ...``, as ``granex simulate``
+    and ``scripts/make_examples.py`` write) is read this way; the value is its own
+    calibration (``C = 2 pi^2 f_ref^2 / jump^2``). netCDF files carry it as an attribute.
+    """
+    if Path(file).suffix.lower() not in (".csv", ".txt", ".tsv"):
+        return None
+    try:
+        with open(file, encoding="utf-8-sig") as fh:
+            first = fh.readline()
+            if not first.startswith("# granex:"):
+                return None
+            for line in fh:
+                if not line.startswith("#"):
+                    return None
+                key, _, value = line[1:].partition(":")
+                if key.strip() == "jump":
+                    number, _, unit = value.strip().partition(" ")
+                    jump = float(number)
+                    if unit.strip() not in ("", "rad") or not (math.isfinite(jump)
+                                                               and jump > 0):
+                        raise ValueError(f"{file}: the stated jump {value.strip()!r} is not a "
+                                         "positive angle in rad")
+                    return jump
+    except (OSError, UnicodeDecodeError):
+        return None
+    return None
+
+
+def _sampling_check(summary: Any, theta: Any) -> Any:
+    """A tau_x shorter than the sampling interval cannot be measured: an AnalysisWarning."""
+    fs = theta.attrs.get("sample_rate")
+    tau = summary.tau_x
+    if not (isinstance(fs, (int, float)) and fs > 0 and math.isfinite(tau)) or tau >= 1 / fs:
+        return summary
+    w = AnalysisWarning(
+        f"tau_x = {tau:.3g} s is shorter than the sampling interval 1/f = {1 / fs:.3g} s: a "
+        "series sampled this sparsely cannot resolve such a relaxation, so the level gives no "
+        "tau_x; check the calibration (--C or --jump, " + summary.calibration + ") and the "
+        "sample rate")
+    w.code = "sampling"
+    return dataclasses.replace(summary, warnings=(*summary.warnings, w))
+
+
 def analyze_file(file: str | os.PathLike, *, sample_rate: float | None = None,
                  units: str | None = None, column: str | None = None, C: float | None = None,
                  jump: float | None = None,
@@ -106,8 +152,10 @@ def analyze_file(file: str | os.PathLike, *, sample_rate: float | None = None,
         The time column when not ``time``/``t``, and its unit when the header states none.
     C : float, optional
         Calibration of ``1/|theta(f_ref)|^2 = C tau_x`` [mrad^-2 s] at the reference frequency
-        f_ref = 1 Hz (default: the file's ``jump`` attribute where a granex file has one, else
-        the paper's 2 pi 1500; ``analysis.json`` says which).
+        f_ref = 1 Hz (default: the file's ``jump`` where a granex file states one, as a netCDF
+        attribute or a ``# jump: X rad`` header line of a granex CSV (:func:`stated_jump`),
+        else the paper's 2 pi 1500; ``analysis.json`` and the text say which). A tau_x
+        shorter than the sampling interval is an AnalysisWarning.
     jump : float, optional
         A known rms fracture jump [rad] instead of ``C``: ``C = 2 pi^2 f_ref^2 / jump^2`` (a
         synthetic series' calibration). Not together with ``C``.
@@ -142,13 +190,21 @@ def analyze_file(file: str | os.PathLike, *, sample_rate: float | None = None,
     for w in caught:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     kwargs: dict[str, Any] = {} if C is None else {"C": C}
-    if jump is not None:
-        kwargs = {"C": _calibration_from_jump(jump), "C_units": "rad^-2 s"}
+    # a granex CSV states its own calibration in its header: used unless one is given
+    stated = stated_jump(file) if C is None and jump is None else None
+    given = jump if jump is not None else stated
+    if given is not None:
+        kwargs = {"C": _calibration_from_jump(given), "C_units": "rad^-2 s"}
     # the blind pipeline; its warnings are returned (and printed one per line), not raised
     summary = analysis.summarize(theta, warn=False, **kwargs)
     if jump is not None:
         summary = dataclasses.replace(
             summary, calibration=f"--jump {jump:.4g} rad: C = 2 pi^2 f_ref^2 / jump^2")
+    elif stated is not None:
+        summary = dataclasses.replace(
+            summary, calibration=f"the file's stated jump ('# jump: {stated:.4g} rad' in its "
+                                 "header): C = 2 pi^2 f_ref^2 / jump^2")
+    summary = _sampling_check(summary, theta)
     # the reader converts to rad: the file's own unit, where the reader records it
     input_units = units or theta.attrs.get("input_units") or theta.attrs.get("file_units")
     record = analysis_record(summary, input_units=input_units or "rad")

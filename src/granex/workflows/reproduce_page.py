@@ -12,7 +12,6 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from granex.fit import verdict_legend
 from granex.workflows.page import (
     _MATERIAL,
     _SYMBOL,
@@ -201,9 +200,8 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
     if col:
         body.append("<p>Fit of τ_x = g(a_s<sup>λ</sup> ω_s<sup>μ</sup>) f_s<sup>−κ</sup> on the "
                     "series of all frequencies. The paper's claim is μ = 0 (Υ = √a_s is the "
-                    "control parameter); Γ would give μ/λ = 2. The default material has a fixed "
-                    "attempt time, so τ itself collapses: κ = 0 (one attempt per cycle would "
-                    "give κ = 1). The ground truth column is the same collapse "
+                    "control parameter); Γ would give μ/λ = 2. " + _attempt_sentence(mat)
+                    + " The ground truth column is the same collapse "
                     "fitted to the model's exact τ_x at the same points; λ is held fixed (it "
                     "only sets the scale of g's argument).</p>")
         rows = [[_SYMBOL.get(k, k), v.get("value"), _param_cell(v), v.get("truth"),
@@ -254,7 +252,7 @@ def _calibration_html(cal: Mapping[str, Any]) -> str:
         f"material: a torsion oscillator (K = {_esc(fmt(osc.get('stiffness')))} N m/rad, "
         f"resonance {_esc(fmt(osc.get('natural_frequency')))} Hz, medium stiffness k_g = "
         f"{_esc(fmt(osc.get('medium_stiffness')))} N m/rad, Δ = k_g/K = "
-        f"{_esc(fmt(cal.get('delta')))}) immersed in the default material shaken at "
+        f"{_esc(fmt(cal.get('delta')))}) immersed in the simulated material shaken at "
         f"{_esc(fmt(scan.get('f_s')))} Hz is driven at f_p = "
         f"{_esc(fmt(scan.get('drive_frequency')))} Hz over {len(scan.get('a_s', []))} "
         "amplitudes; the lock-in loss factor locates the peak (Zener fit, with the "
@@ -274,6 +272,25 @@ def _calibration_html(cal: Mapping[str, Any]) -> str:
              "level made of N jumps, √(3/N) with N = "
              + _esc(fmt(cal.get("n_jumps_at_peak"))) + " at the peak.</p>")
     return text
+
+
+def verdict_legend() -> str:
+    """:func:`granex.fit.verdict_legend` (imported when a page is built: ``granex report``'s
+    usage errors stay free of numpy and scipy)."""
+    from granex.fit import verdict_legend as legend
+
+    return legend()
+
+
+def _attempt_sentence(mat: Mapping[str, Any]) -> str:
+    """What kappa the simulated material's attempt time implies (from its record)."""
+    if mat.get("coupling") == "fixed":
+        return ("The simulated material has a fixed attempt time, so τ itself collapses: "
+                "κ = 0 (one attempt per cycle would give κ = 1).")
+    if mat.get("coupling") is not None:
+        return ("The simulated material has one attempt per shaking cycle, so τ f_s "
+                "collapses: κ = 1 (a fixed attempt time would give κ = 0).")
+    return "A fixed attempt time gives κ = 0, one attempt per cycle κ = 1."
 
 
 def _caveats_html(caveats: Sequence[str]) -> str:
