@@ -307,3 +307,18 @@ def test_reproduce_captions_follow_their_figure_checks(quick_results):
         assert c["within_scatter"] == (rms < 0.1)
         word = "stay" if c["within_scatter"] else "departs"
         assert c["law"] in cap["fig1b_paper"] and word in cap["fig1b_paper"]
+
+
+def test_an_indistinguishable_verdict_above_dAICc_2_says_which_rule_gave_it():
+    from granex import fit
+    from granex.workflows.reproduce_page import build_html
+
+    # the nested case of fit.verdict: dAICc 3.1 but the runner-up's chi-square no worse
+    assert fit.verdict(3.1, -0.2) == "indistinguishable"
+    fits = [{"law": "vft", "params": {}, "delta_aicc": 0.0, "chisqr": 11.0},
+            {"law": "vft_p", "params": {}, "delta_aicc": 3.1, "chisqr": 10.8}]
+    html = build_html({"synthetic": {"law_fits": fits, "verdict": "indistinguishable",
+                                     "best": "vft"}}, {})
+    assert "vft_p trails by ΔAICc = 3.1 but fits the data at least as well" in html
+    html = build_html({"synthetic": {"law_fits": fits, "verdict": "weak", "best": "vft"}}, {})
+    assert "trails by" not in html

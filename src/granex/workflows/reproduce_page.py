@@ -151,7 +151,7 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
             f"recovered τ_x at {_esc(fmt(synth.get('law_frequency')))} Hz, weighted by their "
             "standard errors.</p><p class=\"verdict\">Verdict of the comparison: "
             f"<b>{_esc(synth.get('verdict', ''))}</b> (best: {_esc(synth.get('best', ''))}; "
-            f"{_esc(verdict_legend())}).</p>"
+            f"{_esc(verdict_legend())}).{_nested_note(synth.get('verdict'), sf)}</p>"
             + _caveats_html(synth.get("verdict_caveats", [])) + "<p>The ground "
             "truth of each parameter is the same law fitted to the model's exact τ_x at the "
             "same amplitudes and weights; |fitted − ref| / s.e. is the distance in standard "
@@ -280,6 +280,20 @@ def verdict_legend() -> str:
     from granex.fit import verdict_legend as legend
 
     return legend()
+
+
+def _nested_note(verdict: Any, fits: Sequence[Mapping[str, Any]]) -> str:
+    """Which rule gave "indistinguishable" when the runner-up's dAICc is 2 or more."""
+    if verdict != "indistinguishable" or len(fits) < 2:
+        return ""
+    best, second = fits[0], fits[1]
+    d = second.get("delta_aicc")
+    if not isinstance(d, (int, float)) or d < 2:
+        return ""
+    return (f" Here {_esc(second.get('law', ''))} trails by ΔAICc = {_esc(fmt(d, 3))} but fits "
+            f"the data at least as well as {_esc(best.get('law', ''))} (χ² "
+            f"{_esc(fmt(second.get('chisqr'), 4))} against {_esc(fmt(best.get('chisqr'), 4))}): "
+            "it loses on its parameter count alone, so the data do not tell the two apart.")
 
 
 def _attempt_sentence(mat: Mapping[str, Any]) -> str:
