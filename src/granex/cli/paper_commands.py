@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import sys
+import warnings
 
 import click
 
 from granex.cli.group import echo_warnings
 from granex.cli.options import _FORCE
+from granex.errors import GranexWarning
 from granex.workflows import report as report_workflow
 from granex.workflows import reproduce as reproduce_workflow
 
@@ -33,9 +35,11 @@ def reproduce(out: str, quick: bool, seed: int, no_progress: bool, force: bool) 
       granex reproduce --out granex-results
       granex reproduce --quick --out /tmp/quick --seed 1
     """
-    result = reproduce_workflow.reproduce(out, quick=quick, seed=seed,
-                                          progress=not no_progress and sys.stderr.isatty(),
-                                          force=force)
+    with warnings.catch_warnings():  # printed from the result, the list its JSON holds
+        warnings.simplefilter("ignore", GranexWarning)
+        result = reproduce_workflow.reproduce(out, quick=quick, seed=seed,
+                                              progress=not no_progress and sys.stderr.isatty(),
+                                              force=force)
     click.echo(reproduce_workflow.summary_text(result.summary))
     echo_warnings(result.summary["warnings"])
     click.echo(f"wrote {len(result.files)} files to {out}/ (open {out}/report.html)")

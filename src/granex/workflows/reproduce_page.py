@@ -66,6 +66,10 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
              f"{', quick mode' if meta.get('quick') else ''}, in "
              f"{esc(fmt(meta.get('elapsed_s')))} s. All numbers below are those of "
              "<code>summary.json</code>.</p>")
+    if summary.get("alerts"):
+        intro += ('<p class="warn"><b>Warnings on the results below</b> (also printed by '
+                  "<code>granex reproduce</code>):</p><ul>" + "".join(
+                      f"<li>{esc(a)}</li>" for a in summary["alerts"]) + "</ul>")
 
     def fig(stem: str) -> str:
         f = figs.get(stem)
@@ -147,11 +151,16 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
             f"recovered τ_x at {esc(fmt(synth.get('law_frequency')))} Hz, weighted by their "
             "standard errors.</p><p class=\"verdict\">Verdict of the comparison: "
             f"<b>{esc(synth.get('verdict', ''))}</b> (best: {esc(synth.get('best', ''))}; "
-            "ΔAICc &gt; 10 decisive, 2..10 weak, &lt; 2 indistinguishable).</p><p>The ground "
+            f"{esc(verdict_legend())}).{_nested_note(synth.get('verdict'), sf)}</p>"
+            + _caveats_html(synth.get("verdict_caveats", [])) + "<p>The ground "
             "truth of each parameter is the same law fitted to the model's exact τ_x at the "
             "same amplitudes and weights; |fitted − ref| / s.e. is the distance in standard "
-            "errors; d² is the distance of the whole parameter vector in the fit's covariance "
-            "(χ² with as many degrees of freedom as parameters when the errors are right). A "
+            "errors (A's including the calibration's common error); d² is the likelihood-ratio "
+            "distance of the whole parameter vector: the data's χ² about the law at the true "
+            "parameters (the calibration's common offset allowed within its error) minus the "
+            "fit's, χ² with as many degrees of freedom as free parameters when the errors are "
+            "right (no covariance is inverted, so it stays meaningful where the parameters are "
+            "nearly degenerate, as VFT-p's). A "
             "parameter at a bound of its fit is flagged: its error, and the distances of that "
             "law, are not meaningful.</p>")
         body.append(ranking_table(sf, "synthetic-ranking", joint=True))
@@ -191,9 +200,8 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
     if col:
         body.append("<p>Fit of τ_x = g(a_s<sup>λ</sup> ω_s<sup>μ</sup>) f_s<sup>−κ</sup> on the "
                     "series of all frequencies. The paper's claim is μ = 0 (Υ = √a_s is the "
-                    "control parameter); Γ would give μ/λ = 2. The default material has a fixed "
-                    "attempt time, so τ itself collapses: κ = 0 (one attempt per cycle would "
-                    "give κ = 1). The ground truth column is the same collapse "
+                    "control parameter); Γ would give μ/λ = 2. " + _attempt_sentence(mat)
+                    + " The ground truth column is the same collapse "
                     "fitted to the model's exact τ_x at the same points; λ is held fixed (it "
                     "only sets the scale of g's argument).</p>")
         rows = [[SYMBOL.get(k, k), v.get("value"), param_cell(v), v.get("truth"),
@@ -243,7 +251,7 @@ def _calibration_html(cal: Mapping[str, Any]) -> str:
         f"material: a torsion oscillator (K = {esc(fmt(osc.get('stiffness')))} N m/rad, "
         f"resonance {esc(fmt(osc.get('natural_frequency')))} Hz, medium stiffness k_g = "
         f"{esc(fmt(osc.get('medium_stiffness')))} N m/rad, Δ = k_g/K = "
-        f"{esc(fmt(cal.get('delta')))}) immersed in the default material shaken at "
+        f"{esc(fmt(cal.get('delta')))}) immersed in the simulated material shaken at "
         f"{esc(fmt(scan.get('f_s')))} Hz is driven at f_p = "
         f"{esc(fmt(scan.get('drive_frequency')))} Hz over {len(scan.get('a_s', []))} "
         "amplitudes; the lock-in loss factor locates the peak (Zener fit, with the "
@@ -263,6 +271,47 @@ def _calibration_html(cal: Mapping[str, Any]) -> str:
              "level made of N jumps, √(3/N) with N = "
              + esc(fmt(cal.get("n_jumps_at_peak"))) + " at the peak.</p>")
     return text
+
+
+def verdict_legend() -> str:
+    """:func:`granex.fit.verdict_legend` (imported when a page is built: ``granex report``'s
+    usage errors stay free of numpy and scipy)."""
+    from granex.fit import verdict_legend as legend
+
+    return legend()
+
+
+def _nested_note(verdict: Any, fits: Sequence[Mapping[str, Any]]) -> str:
+    """Which rule gave "indistinguishable" when the runner-up's dAICc is 2 or more."""
+    if verdict != "indistinguishable" or len(fits) < 2:
+        return ""
+    best, second = fits[0], fits[1]
+    d = second.get("delta_aicc")
+    if not isinstance(d, (int, float)) or d < 2:
+        return ""
+    return (f" Here {esc(second.get('law', ''))} trails by ΔAICc = {esc(fmt(d, 3))} but fits "
+            f"the data at least as well as {esc(best.get('law', ''))} (χ² "
+            f"{esc(fmt(second.get('chisqr'), 4))} against {esc(fmt(best.get('chisqr'), 4))}): "
+            "it loses on its parameter count alone, so the data do not tell the two apart.")
+
+
+def _attempt_sentence(mat: Mapping[str, Any]) -> str:
+    """What kappa the simulated material's attempt time implies (from its record)."""
+    if mat.get("coupling") == "fixed":
+        return ("The simulated material has a fixed attempt time, so τ itself collapses: "
+                "κ = 0 (one attempt per cycle would give κ = 1).")
+    if mat.get("coupling") is not None:
+        return ("The simulated material has one attempt per shaking cycle, so τ f_s "
+                "collapses: κ = 1 (a fixed attempt time would give κ = 0).")
+    return "A fixed attempt time gives κ = 0, one attempt per cycle κ = 1."
+
+
+def _caveats_html(caveats: Sequence[str]) -> str:
+    """The reasons a verdict is not decisive, beside it."""
+    if not caveats:
+        return ""
+    return ('<p class="warn">Not decisive: the fit it rests on is degenerate: '
+            + esc("; ".join(caveats)) + ".</p>")
 
 
 def _compaction_html(comp: Mapping[str, Any]) -> str:
@@ -285,6 +334,11 @@ def _compaction_html(comp: Mapping[str, Any]) -> str:
                      f"{esc(fmt(test.get('p_value')))}): its D0 and B summarise a law the "
                      "data reject, and their errors assume it holds.</p>")
     runs = comp.get("runs", [])
+    for r in runs:
+        if r.get("caveats"):
+            parts.append(_caveats_html([f"Γ = {fmt(r.get('gamma'))}: {c}"
+                                        for c in r["caveats"]]))
+    parts.append(f"<p class=\"note\">Verdicts: {esc(verdict_legend())}.</p>")
     if runs:
         cols = [("gamma", "Γ"), ("n_taps", "taps"), ("replicas", "replicas"),
                 ("rho_end", "ρ at the end"), ("best", "best law"), ("verdict", "verdict"),
