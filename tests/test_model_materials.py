@@ -4,6 +4,7 @@ Gaussian per-cycle reading does not; the three attempt mechanisms predict what t
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -145,3 +146,74 @@ def test_rate_coupling_needs_the_frequency_for_s():
     m = _rate_model()
     with pytest.raises(ValueError, match="f_s is required for coupling 'rate'"):
         m.log_fracture_probability(1e-6)
+
+
+# --- the criterion's named alternative and the degeneracy of the fit (issue 22) ------------
+
+def test_rate_material_is_one_attempt_per_cycle_with_fluctuations_at_a_rate():
+    m = model.rate_material()
+    assert m.coupling == "rate" and m.attempt == "cycle"
+    assert isinstance(m.parent, evt.StretchedExponential)
+    assert m.rate == pytest.approx(3287.7, rel=1e-4)
+    assert m.parent.beta == pytest.approx(1.0815, rel=1e-4)
+    assert m.a0 == pytest.approx(46.3e-9, rel=1e-3)
+    assert m.theta_f / m.theta_el == pytest.approx(18.2, rel=1e-3)
+    assert m.theta_f == model.default_material().theta_f
+    # n = rate/f_s fluctuations per cycle: 29 at 113 Hz
+    assert float(m.n_fluctuations(1e-6, 113.0)) == pytest.approx(29.1, abs=0.05)
+    # tau(x_f) from evt directly: (1/f_s)/[1 - F(x_f)^(rate/f_s)]
+    a, f = 6e-7, 113.0
+    x = m.theta_f / (m.theta_el * math.sqrt((a - m.a0) / m.a0))
+    expected = -math.log(f) - evt.log_exceedance(x, m.rate / f, m.parent)
+    assert float(m.log_tau(a, f)) == pytest.approx(float(expected), rel=1e-12)
+
+
+def _domain_fit_rms(**kw):
+    # fixed attempt time, stretched exponential, on the criterion's domain (f_s-independent)
+    u = np.linspace(5e-4, 1.0212e-3, 100)
+    r = fit.fit_model(u, np.exp(paper_ln_tau(u)), parent="stretched", profile=False, **kw)
+    return math.sqrt(r.chisqr / u.size)
+
+
+@pytest.mark.parametrize(("kw", "lo", "hi"), [
+    (dict(n=3.0, fixed={"upsilon0": math.sqrt(1e-9)}), 0.0, 0.007),     # a0 = 1 nm
+    (dict(n=3.0, fixed={"upsilon0": math.sqrt(80e-9)}), 0.0, 0.011),    # a0 = 80 nm
+    (dict(n=3.0, fixed={"upsilon0": math.sqrt(120e-9)}), 0.0, 0.025),   # a0 = 120 nm
+    (dict(n=3.0, fixed={"upsilon0": math.sqrt(200e-9)}), 0.1, 1.0),     # a0 = 200 nm: misses
+    (dict(n=3.0), 0.0, 0.0005),                                         # the optimum
+    (dict(n=1.5), 0.0, 0.0005),
+    (dict(n=100.0), 0.0, 0.002),
+    (dict(n=3.0, fixed={"beta": 0.8}), 0.0, 0.011),
+    (dict(n=3.0, fixed={"beta": 1.6}), 0.0, 0.025),
+    (dict(n=3.0, fixed={"beta": 2.0}), 0.08, 0.09),                     # Gaussian-shaped
+])
+def test_the_fit_pins_down_neither_a0_nor_n_nor_beta(kw, lo, hi):
+    # the README's degeneracy table: each parameter held, the others refitted
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # held parameters far from the optimum warn; fine here
+        rms = _domain_fit_rms(**kw)
+    assert lo <= rms < hi
+
+
+@pytest.mark.parametrize(("parent", "lo", "hi"),
+                         [("stretched", 0.0, 0.07), ("gaussian", 0.13, 0.15)])
+def test_per_cycle_attempt_at_the_stated_113_hz_alone(parent, lo, hi):
+    # one frequency: a per-cycle attempt is a fixed attempt time of 1/113 s; fit_model's
+    # tau0 = A n^2/sqrt(4 pi ln n) held there (n = 3)
+    a_held = (1.0 / 113.0) * math.sqrt(4.0 * math.pi * math.log(3.0)) / 9.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        u = np.linspace(5e-4, 1.0212e-3, 100)
+        r = fit.fit_model(u, np.exp(paper_ln_tau(u)), parent=parent, n=3.0, profile=False,
+                          fixed={"A": a_held})
+    assert lo <= math.sqrt(r.chisqr / u.size) < hi
+
+
+def test_gaussian_with_the_papers_a0_misses_the_criterion():
+    # fixed attempt time, Gaussian, a0 = Upsilon0^2 = 18.8 nm held: just outside 0.1
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        u = np.linspace(5e-4, 1.0212e-3, 100)
+        r = fit.fit_model(u, np.exp(paper_ln_tau(u)), parent="gaussian", n=3.0, profile=False,
+                          fixed={"upsilon0": P["upsilon0"]})
+    assert math.sqrt(r.chisqr / u.size) == pytest.approx(0.116, abs=0.002)

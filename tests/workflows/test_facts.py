@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from granex import fit, model
+from granex import evt, fit, model
 from granex.workflows import facts
 
 
@@ -57,3 +57,81 @@ def test_attempt_discrimination_thresholds():
 def test_attempt_discrimination_bad_input(kw, match):
     with pytest.raises(ValueError, match=match):
         facts.attempt_discrimination(**kw)
+
+
+# --- the default-material criterion (issue 22) ---------------------------------------------
+
+def _paper_tau(u):
+    # the paper's Fig. 1b law written out (A = 6.5e-4 s, B = 0.0072, p = 0.95, U0 = 1.37e-4)
+    return 6.5e-4 * np.exp(0.0072 / (u - 1.37e-4) ** 0.95)
+
+
+def test_criterion_domain_is_ten_cycles_at_the_lowest_frequency():
+    u = facts.criterion_domain()
+    assert facts.CRITERION_FREQUENCIES == (50.0, 113.0, 200.0)
+    assert facts.CRITERION_STATED == (113.0,)
+    assert u[0] == 5e-4
+    assert _paper_tau(u[-1]) == pytest.approx(10.0 / 50.0, rel=1e-9)
+    assert u[-1] == pytest.approx(1.02e-3, abs=5e-6)
+    assert _paper_tau(u[0]) == pytest.approx(410.0, rel=0.01)
+    # Gamma at the top and 200 Hz is far below 1
+    assert u[-1] ** 2 * (2 * math.pi * 200.0) ** 2 / 9.81 < 0.2
+    with pytest.raises(ValueError, match="frequencies must be positive"):
+        facts.criterion_domain((0.0, 50.0))
+    with pytest.raises(ValueError, match="no Upsilon"):
+        facts.criterion_domain((0.01, 50.0))
+
+
+def test_named_materials_against_the_criterion():
+    c = {k: facts.material_criterion(m) for k, m in model.named_materials().items()}
+    assert c["default_material"]["follows"] and c["rate_material"]["follows"]
+    assert max(c["default_material"]["rms_ln_tau"]) < 0.004
+    assert max(c["rate_material"]["rms_ln_tau"]) < 0.009
+    assert not c["paper_material"]["follows"]
+    assert [round(r, 2) for r in c["paper_material"]["rms_ln_tau"]] == [0.40, 0.45, 1.01]
+    assert c["default_material"]["stated"] == [113.0]
+
+
+def test_a_per_cycle_attempt_with_fixed_n_cannot_follow_at_50_to_200_hz():
+    # tau = (1/f_s)/S_n(Upsilon): ln tau + ln f_s is one curve, so against ONE curve the
+    # residuals at each Upsilon are at least ln f_s - mean(ln f_s): rms over all frequencies
+    # >= sd(ln f_s) = 0.569 for 50, 113, 200 Hz, whatever the parent and parameters
+    ln_f = np.log(facts.CRITERION_FREQUENCIES)
+    bound = float(np.sqrt(np.mean((ln_f - ln_f.mean()) ** 2)))
+    assert bound == pytest.approx(0.569, abs=1e-3)
+    rng = np.random.default_rng(7)
+    for _ in range(6):
+        m = model.ExtremeEventModel(a0=rng.uniform(1e-9, 1e-7), theta_el=1e-5,
+                                    theta_f=rng.uniform(5, 40) * 1e-5, n=rng.uniform(2, 20),
+                                    parent=evt.StretchedExponential(rng.uniform(0.6, 2.5)))
+        assert facts.material_criterion(m)["rms_all"] >= bound - 1e-9
+
+
+@pytest.mark.parametrize(("mat", "rms_max"), [
+    # the script's best Gaussian fits (a0 -> 0, only c = ratio sqrt(a0) fitted): they follow
+    (dict(n=3.0, attempt=11.94e-3, c=2.159e-3), 0.086),
+    (dict(coupling="rate", rate=250.21, c=2.158e-3), 0.089),
+])
+def test_gaussian_fits_that_follow_the_criterion(mat, rms_max):
+    c = mat.pop("c")
+    u0 = 1e-8
+    m = model.ExtremeEventModel(a0=u0**2, theta_el=1e-5, theta_f=c / u0 * 1e-5,
+                                parent=evt.Gaussian(), **mat)
+    r = facts.material_criterion(m)
+    assert r["follows"] and max(r["rms_ln_tau"]) < rms_max
+    assert min(r["rms_ln_tau"]) > 0.08  # not better than 8 %: the Gaussian's curvature
+
+
+def test_pre64_exponents_of_the_named_materials():
+    pre = facts.pre64_exponents()
+    assert pre["published"] == [0.5, 0.6]
+    rows = pre["materials"]
+    assert set(rows) == {"default_material", "rate_material", "paper_material"}
+    assert rows["default_material"]["n"] == pytest.approx(0.5, abs=1e-4)  # a fixed attempt
+    assert rows["default_material"]["rms_ln_tau"] < 1e-6
+    # fluctuations at a rate: far tail, tau ~ 1/(rate sf): no f_s dependence left
+    assert rows["rate_material"]["n"] == pytest.approx(0.5, abs=0.005)
+    # one attempt per cycle: n = 1/(2 - 1/|G'|) between the ends of the domain (0.530 .. 0.59)
+    assert 0.53 < rows["paper_material"]["n"] < 0.56
+    assert rows["paper_material"]["rms_ln_tau"] > 0.3
+    assert all(r["inside_published"] for r in rows.values())

@@ -53,7 +53,7 @@ from granex.model.extreme_event import (
     METHODS,
     ExtremeEventModel,
 )
-from granex.model.materials import default_material, paper_material
+from granex.model.materials import default_material, named_materials, paper_material, rate_material
 from granex.model.results import Crossover, EffectiveVFT, VFTParameters
 
 __all__ = [
@@ -62,7 +62,9 @@ __all__ = [
     "VFTParameters",
     "EffectiveVFT",
     "default_material",
+    "named_materials",
     "paper_material",
+    "rate_material",
     "METHODS",
     "COUPLINGS",
     "ASYMPTOTIC_Z_MIN",

@@ -1,4 +1,9 @@
-"""The named materials: :func:`default_material` and :func:`paper_material`."""
+"""The named materials: :func:`default_material`, :func:`rate_material`, :func:`paper_material`.
+
+How they were chosen, and what the choice does not show: :func:`default_material`'s docstring
+(the criterion, :func:`granex.workflows.facts.material_criterion`, and
+``scripts/calibrate_default_material.py``, which reproduces every number quoted here).
+"""
 
 from __future__ import annotations
 
@@ -8,12 +13,12 @@ from granex import evt
 from granex.laws import PAPER_FIG1B
 from granex.model.extreme_event import ExtremeEventModel
 
-__all__ = ["default_material", "paper_material"]
+__all__ = ["default_material", "rate_material", "paper_material", "named_materials"]
 
-#: The calibration of :func:`default_material`: a fit of the exact model (stretched-exponential
-#: parent, coupling "fixed" with n = 3, a fixed attempt time) to the paper's Fig. 1b law on 200
-#: points of Upsilon = 5e-4 .. 2e-3 m^1/2 by :func:`granex.fit.fit_model`
-#: (``scripts/calibrate_default_material.py`` prints the selection table).
+#: The constants of :func:`default_material`: :func:`granex.fit.fit_model` (stretched-exponential
+#: parent, coupling "fixed" with n = 3, a fixed attempt time) fitted to the paper's Fig. 1b law on
+#: 200 points of its whole range, Upsilon = 5e-4 .. 2e-3 m^1/2 (granex 0.2's calibration; one
+#: point of a flat valley, see the docstring).
 _DEFAULT_N = 3.0
 _DEFAULT_BETA = 1.0857644830527187
 _DEFAULT_A0 = 4.9320743319689176e-08  # m
@@ -26,6 +31,12 @@ _DEFAULT_ATTEMPT = 1.035718644524838e-03  # s
 #: J = sqrt(2 pi^2 (1 Hz)^2 / (2 pi 1500e6 rad^-2 s^-2)) (:data:`granex.analysis.PAPER_JUMP`).
 _DEFAULT_THETA_F = math.sqrt(2.0 * math.pi**2 / (2.0 * math.pi * 1500.0 * 1e6))
 
+#: The calibration of :func:`rate_material`: one attempt per shaking cycle, fluctuations at a
+#: fixed rate, stretched-exponential parent, fitted by least squares in ln tau to the paper's
+#: Fig. 1b law at 50, 113 and 200 Hz at once on the criterion's domain
+#: (:func:`granex.workflows.facts.criterion_domain`; ``scripts/calibrate_default_material.py``).
+_RATE_Q = (-8.444415693276326, -5.542942682876041, 8.09794670710238, 1.0815436218732248)
+
 #: The paper's own Gaussian reading (:func:`paper_material`).
 _PAPER_N = 3.0
 _PAPER_THETA_EL = 5.0e-5  # rad
@@ -33,36 +44,52 @@ _PAPER_RATIO = 15.2  # theta_f / theta_el
 
 
 def default_material() -> ExtremeEventModel:
-    """The material that reproduces the paper's Fig. 1b law at every frequency.
+    """granex's default: a fixed attempt time, stretched-exponential fluctuations.
 
     The paper fits ONE curve ``tau = A exp[B/(Upsilon - Upsilon0)^p]`` (``A = 6.5e-4 s``,
     ``B = 0.0072``, ``p = 0.95``, ``Upsilon0 = 1.37e-4 m^1/2``, :data:`granex.laws.PAPER_FIG1B`)
-    to its data at all shaking frequencies: tau depends on ``Upsilon = sqrt(a_s)`` alone.
+    to data at "various forcing frequencies"; it states one, 113 Hz (Fig. 1a).
 
-    How the material was chosen: the exact model was fitted (least squares in ``ln tau``,
-    200 points of ``Upsilon = 5e-4 .. 2e-3 m^1/2`` at 30, 60 and 113 Hz, where ``Gamma <= 1``)
-    with each combination of parent and attempt mechanism, every other parameter refitted
-    (n = 3 where it is a constant); rms of ``ln tau`` at 30 / 60 / 113 Hz:
+    The criterion (:func:`granex.workflows.facts.material_criterion`): a material follows the
+    paper's law when its rms deviation in ``ln tau`` is at most 0.1 (10 % on tau, an assumption:
+    the paper gives no error bars) at 50, 113 and 200 Hz (113 Hz stated; 50-200 Hz an assumption,
+    the range of D'Anna & Gremaud, PRE 64, 011306, 2001), inside the model's domain (tau >= 10
+    shaking cycles at every frequency, Gamma <= 1: Upsilon = 5e-4 .. 1.02e-3 m^1/2). Each
+    mechanism and parent refitted to all three frequencies at once, rms of ``ln tau`` at
+    50 / 113 / 200 Hz (``scripts/calibrate_default_material.py``):
 
-    ==============================================  =====================
-    parent, attempt                                 rms ln tau
-    ==============================================  =====================
-    Gaussian, one cycle                             1.14 / 0.66 / 0.69
-    stretched exp., one cycle                       1.07 / 0.59 / 0.69
-    Gaussian, fixed attempt time (a0 -> 0)          0.25 / 0.25 / 0.25
-    stretched exp., fixed attempt time (this)       0.003 / 0.003 / 0.003
-    Gaussian, fluctuation rate (coupling "rate")    0.55 / 0.36 / 0.29
-    stretched exp., fluctuation rate                0.45 / 0.14 / 0.12
-    ==============================================  =====================
+    ===================================================  =======================  =======
+    parent, mechanism                                    rms ln tau               follows
+    ===================================================  =======================  =======
+    Gaussian, one attempt per cycle, n = 3               0.71 / 0.16 / 0.69       no
+    stretched exp., one attempt per cycle, n = 3         0.74 / 0.10 / 0.65       no
+    Gaussian, fixed attempt time (a0 -> 0)               0.085 at every f_s       yes
+    stretched exp., fixed attempt time                   0.0003 at every f_s      yes
+    Gaussian, per cycle, fluctuations at a rate (a0->0)  0.088 / 0.084 / 0.083    yes
+    stretched exp., per cycle, fluctuations at a rate    0.008 / 0.002 / 0.006    yes
+    ===================================================  =======================  =======
 
-    A per-cycle attempt cannot collapse the frequencies (tau f_s collapses instead), and the
-    Gaussian tail gives the wrong curvature (effective VFT exponent about 1.6, not 0.95); an
-    exponential-like tail with a fixed attempt time fits the paper's law to 0.3 % in tau. The
-    winning parameters are those of :func:`granex.fit.fit_model` (parent "stretched",
-    ``n = 3``): ``beta = 1.086``, ``a0 = 4.93e-8 m`` (``sqrt(a0) = 2.22e-4 m^1/2``: the model's
-    elastic threshold, not the paper's VFT-p fit parameter ``Upsilon0``, which belongs to a
-    different law), ``theta_f/theta_el = 17.28`` and ``tau_0 = 1.036 ms``. ``n`` trades off with
-    ``theta_f/theta_el`` (n = 2 or 5 fit as well: rms 0.002, 0.004) and is kept at 3.
+    What that shows, and no more: a per-cycle attempt with a fixed number of fluctuations per
+    cycle fails only because a frequency range is assumed (its ``tau f_s`` collapses, so
+    against one curve it misses by at least the spread of ``ln f_s``, 0.57 for 50, 113 and
+    200 Hz); fitted to the stated 113 Hz alone every row but the Gaussian per-cycle one (0.14)
+    follows. The other four rows are not told apart: a fixed attempt time and one attempt per
+    cycle with fluctuations at a fixed rate both make tau independent of ``f_s`` in the
+    rare-event regime, and the Gaussian parent fits to 0.085 only with ``a0 -> 0`` (at the
+    fit's bound: ``a0`` is not determined); with the paper's ``a0 = Upsilon0^2 = 18.8 nm`` it
+    misses by 0.116 (fixed attempt). The paper's own reading (Gaussian, one attempt per cycle)
+    follows in its fixed-rate form with that undetermined ``a0``, so it cannot be calibrated
+    into a material here; this material is kept as the default for continuity, not because the
+    data prefer it, with :func:`rate_material` (one attempt per cycle, the same parent) beside
+    it on an equal footing.
+
+    Its constants are one point of a flat valley: :func:`granex.fit.fit_model` on the paper's
+    whole range (``beta = 1.086``, ``a0 = 49.3 nm``, ``theta_f/theta_el = 17.28``,
+    ``tau_0 = 1.036 ms``, ``n = 3``; rms 0.0035 in the domain). On the domain, with ``a0`` held
+    anywhere from 1 to 120 nm, ``n`` from 1.5 to 100 or ``beta`` from 0.8 to 1.6 and the other
+    parameters refitted, the rms stays below 0.025; only ``a0 >= 200 nm`` or a Gaussian shape
+    (``beta = 2``: 0.085) fit worse. PRE 64's collapse exponent is 1/2 exactly (a fixed
+    attempt time; :func:`granex.workflows.facts.pre64_exponents`).
 
     ``theta_el`` is not identifiable from tau (only ``theta_f/theta_el`` enters): it is set so
     that ``theta_f`` = 4.58e-5 rad, the jump size for which the paper's calibration
@@ -86,19 +113,19 @@ def default_material() -> ExtremeEventModel:
 
 
 def paper_material() -> ExtremeEventModel:
-    """The paper's own reading: Gaussian fluctuations, one attempt per shaking cycle.
+    """The paper's own reading: Gaussian fluctuations, n = 3 per cycle, one attempt per cycle.
 
     ``a0 = Upsilon0^2 = 18.77 nm`` (the paper's Fig. 1b Upsilon0), ``n = 3``,
     ``theta_el = 5e-5 rad``, ``theta_f = 15.2 theta_el = 7.6e-4 rad``, attempt ``"cycle"``
     (granex 0.1's default material). ``n`` and the ratio come from a least-squares fit of the
     exact ``ln tau_x`` at 113 Hz to the paper's curve on 200 points of
     ``Upsilon = 4e-4 .. 2e-3 m^1/2`` (integer ``n`` scanned, ratio free: n = 3 gives the smallest
-    residual; rms 0.45 there). Over the paper's range ``Upsilon = 5e-4 .. 2e-3 m^1/2`` it misses
-    the paper's curve by an rms of 0.43 in ``ln tau`` at 113 Hz, 0.80 at 60 Hz and 1.43 at
-    30 Hz: its per-cycle attempt makes tau scale as ``1/f_s`` (at fixed Upsilon its 30 Hz curve
-    lies 3.8 times above the 113 Hz one), which contradicts the paper's first fact, and its
-    Gaussian tail gives an effective VFT exponent of about 1.6, not 0.95
-    (:meth:`ExtremeEventModel.effective_vft`). Kept as the contrast that it is.
+    residual; rms 0.45 there). By the criterion of :func:`default_material` (rms of ``ln tau``
+    on Upsilon = 5e-4 .. 1.02e-3 m^1/2) it misses the paper's curve by 0.40 / 0.45 / 1.01 at
+    50 / 113 / 200 Hz: at the stated 113 Hz its Gaussian tail bends the curve (effective VFT
+    exponent about 1.6, not 0.95, :meth:`ExtremeEventModel.effective_vft`), and its per-cycle
+    attempt makes tau scale as ``1/f_s``, so over an assumed 50-200 Hz it cannot follow one curve.
+    PRE 64's collapse exponent of its curves: 0.55, inside the published 0.5-0.6.
 
     Returns
     -------
@@ -115,3 +142,38 @@ def paper_material() -> ExtremeEventModel:
     )
 
 
+
+
+def rate_material() -> ExtremeEventModel:
+    """A named alternative: one attempt per shaking cycle, fluctuations at a fixed rate.
+
+    Coupling ``"rate"``: a cycle holds ``n = rate/f_s`` fluctuations (``rate = 3288 /s``: 29
+    per cycle at 113 Hz), so in the far tail ``tau ~ 1/(rate sf(x_f))`` does not depend on
+    ``f_s`` although the attempt is once per cycle; stretched-exponential parent
+    (``beta = 1.082``), ``a0 = 46.3 nm``, ``theta_f/theta_el = 18.2``. Fitted (least squares in
+    ``ln tau``) to the paper's Fig. 1b law at 50, 113 and 200 Hz at once on the criterion's
+    domain (:func:`granex.workflows.facts.material_criterion`): it follows the paper's law as
+    well as :func:`default_material` by that criterion. ``theta_f`` as in
+    :func:`default_material` (the paper's calibration C at 1 Hz).
+
+    Returns
+    -------
+    ExtremeEventModel
+    """
+    ln_u0, ln_c, ln_rate, beta = _RATE_Q
+    ratio = math.exp(ln_c - ln_u0)
+    return ExtremeEventModel(
+        a0=math.exp(2.0 * ln_u0),
+        theta_el=_DEFAULT_THETA_F / ratio,
+        theta_f=_DEFAULT_THETA_F,
+        parent=evt.StretchedExponential(beta),
+        coupling="rate",
+        rate=math.exp(ln_rate),
+        attempt="cycle",
+    )
+
+
+def named_materials() -> dict[str, ExtremeEventModel]:
+    """The named materials, by the name of their builder: default, rate and paper."""
+    return {"default_material": default_material(), "rate_material": rate_material(),
+            "paper_material": paper_material()}

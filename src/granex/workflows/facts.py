@@ -24,18 +24,31 @@ chi-square (the noncentrality, equal to the delta-AIC at equal parameter counts)
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-from granex import fit, laws, model, plots
+from granex import fit, laws, model, plots, units
 
-__all__ = ["ATTEMPT_NOISE", "ATTEMPT_POINTS", "frequency_facts", "attempt_discrimination",
-           "facts_figures", "FACTS_FIGURES", "FACTS_CAPTIONS"]
+__all__ = ["ATTEMPT_NOISE", "ATTEMPT_POINTS", "CRITERION_FREQUENCIES", "CRITERION_STATED",
+           "CRITERION_CYCLES", "CRITERION_RMS", "criterion_domain", "material_criterion",
+           "pre64_exponents", "frequency_facts", "attempt_discrimination", "facts_figures",
+           "FACTS_FIGURES", "FACTS_CAPTIONS"]
 
 #: error of ln tau assumed when asking which data reject the per-cycle attempt (10 % on tau)
 ATTEMPT_NOISE = 0.1
+#: the frequencies [Hz] of the default-material criterion: 113 Hz is the one the EPL states
+#: (Fig. 1a); 50 and 200 Hz are an assumption, the range of the group's susceptibility study
+#: (D'Anna & Gremaud, PRE 64, 011306, 2001), for Fig. 1b's "various forcing frequencies"
+CRITERION_FREQUENCIES: tuple[float, ...] = (50.0, 113.0, 200.0)
+#: those of them the paper states
+CRITERION_STATED: tuple[float, ...] = (113.0,)
+#: the model's domain: rare events, tau at least this many shaking cycles at every frequency
+CRITERION_CYCLES = 10.0
+#: a material "follows the paper's law" where its rms deviation in ln tau is at most this at
+#: every frequency: an error of 10 % on tau (an assumption: the paper gives no error bars)
+CRITERION_RMS = ATTEMPT_NOISE
 #: points per frequency in that question (a sparse experiment)
 ATTEMPT_POINTS = 10
 #: the figure stems :func:`facts_figures` draws
@@ -89,6 +102,95 @@ def attempt_discrimination(ratio: float, noise: float = ATTEMPT_NOISE,
         "ratio_decisive": math.exp(math.sqrt(2.0 * fit.DECISIVE * noise**2 / n)),
         "noise_decisive": math.log(ratio) * math.sqrt(n / (2.0 * fit.DECISIVE)),
     }
+
+
+def criterion_domain(frequencies: Sequence[float] = CRITERION_FREQUENCIES,
+                     n_points: int = 100) -> np.ndarray:
+    """Upsilon [m^1/2] where the paper's law is the model's to reproduce at every frequency.
+
+    The paper's Fig. 1b range (:data:`granex.laws.PAPER_FIG1B_UPSILON_RANGE`) cut to where the
+    paper's tau is at least :data:`CRITERION_CYCLES` cycles of the lowest frequency (rare events:
+    one attempt per cycle or fewer) and Gamma <= 1 at the highest; ``n_points`` evenly spaced.
+    For 50-200 Hz: Upsilon = 5e-4 .. 1.02e-3 m^1/2, tau = 410 s .. 0.2 s.
+    """
+    freqs = sorted(float(f) for f in frequencies)
+    if not freqs or freqs[0] <= 0.0:
+        raise ValueError(f"frequencies must be positive, got {list(frequencies)!r}")
+    p = laws.PAPER_FIG1B
+    lo, hi = laws.PAPER_FIG1B_UPSILON_RANGE
+    # tau(U) = A exp[B/(U - U0)^p] >= cycles/f_min  <=>  U <= U0 + (B/ln(cycles/(f_min A)))^(1/p)
+    ln_ratio = math.log(CRITERION_CYCLES / (freqs[0] * p["A"]))
+    u_cycles = p["upsilon0"] + (p["B"] / ln_ratio) ** (1.0 / p["p"]) if ln_ratio > 0 else hi
+    u_fluid = float(units.upsilon(units.amplitude(1.0, freqs[-1])))
+    top = min(hi, u_cycles, u_fluid)
+    if top <= lo:
+        raise ValueError(f"no Upsilon of the paper's range has tau >= {CRITERION_CYCLES:g} cycles "
+                         f"at {freqs[0]:g} Hz and Gamma <= 1 at {freqs[-1]:g} Hz")
+    return np.linspace(lo, top, int(n_points))
+
+
+def material_criterion(material: Any, frequencies: Sequence[float] = CRITERION_FREQUENCIES,
+                       n_points: int = 100) -> dict[str, Any]:
+    """How well a material follows the paper's one Fig. 1b curve at every frequency, in domain.
+
+    The criterion that chose the default material: the rms of ``ln tau`` of ``material`` against
+    the paper's law on :func:`criterion_domain` at each frequency; it *follows the paper's law*
+    when that rms is at most :data:`CRITERION_RMS` at every frequency.
+
+    Returns
+    -------
+    dict
+        ``frequencies``, ``stated`` (those the paper states), ``upsilon_range``, ``n_points``,
+        ``rms_ln_tau`` and ``max_abs_ln_tau`` per frequency, ``rms_all`` (all frequencies),
+        ``threshold`` and ``follows`` (bool).
+    """
+    freqs = tuple(sorted(float(f) for f in frequencies))
+    u = criterion_domain(freqs, n_points)
+    paper = np.asarray(laws.vft_p(u, **laws.PAPER_FIG1B), dtype=float)
+    dev = np.array([np.asarray(material.log_tau(u**2, f), dtype=float) - paper for f in freqs])
+    rms = np.sqrt(np.mean(dev**2, axis=1))
+    return {"frequencies": list(freqs),
+            "stated": [f for f in freqs if f in CRITERION_STATED],
+            "upsilon_range": [float(u[0]), float(u[-1])], "n_points": int(u.size),
+            "rms_ln_tau": rms.tolist(), "max_abs_ln_tau": np.max(np.abs(dev), axis=1).tolist(),
+            "rms_all": float(np.sqrt(np.mean(dev**2))), "threshold": CRITERION_RMS,
+            "follows": bool(np.all(rms <= CRITERION_RMS))}
+
+
+def pre64_exponents(materials: Mapping[str, Any] | None = None,
+                    frequencies: Sequence[float] = CRITERION_FREQUENCIES,
+                    n_points: int = 60) -> dict[str, Any]:
+    """PRE 64's collapse exponent of each named material, beside the published 0.5-0.6.
+
+    For each material, tau on :func:`criterion_domain` at each frequency (the same amplitudes
+    everywhere) and the ``n`` of :func:`granex.fit.collapse_exponent` that collapses it on
+    ``tau_v = Gamma^n / (2 pi f_s)`` (D'Anna & Gremaud, PRE 64, 011306, 2001, published
+    ``n = 0.5-0.6`` over 50-200 Hz), with the collapse's rms in ``ln tau`` there and at the
+    published ends. Default materials: :func:`granex.model.named_materials`.
+
+    Returns
+    -------
+    dict
+        ``published`` (the range), ``source``, ``frequencies``, ``upsilon_range`` and per
+        material ``n``, ``rms_ln_tau`` (at ``n``), ``rms_at_published`` (at 0.5 and 0.6) and
+        ``inside_published`` (bool).
+    """
+    mats = dict(model.named_materials()) if materials is None else dict(materials)
+    freqs = sorted(float(f) for f in frequencies)
+    u = criterion_domain(freqs, n_points)
+    a = np.tile(u**2, len(freqs))
+    f = np.repeat(freqs, u.size)
+    lo, hi = fit.PRE64_EXPONENT_RANGE
+    rows = {}
+    for name, m in mats.items():
+        r = fit.collapse_exponent(a, f, np.exp(np.asarray(m.log_tau(a, f), dtype=float)))
+        rows[name] = {"n": r.n, "rms_ln_tau": r.rms,
+                      "rms_at_published": [r.rms_at(lo), r.rms_at(hi)],
+                      "inside_published": bool(lo <= r.n <= hi)}
+    return {"published": [lo, hi],
+            "source": "D'Anna & Gremaud, Phys. Rev. E 64, 011306 (2001), f_s = 50-200 Hz",
+            "frequencies": freqs, "upsilon_range": [float(u[0]), float(u[-1])],
+            "materials": rows}
 
 
 def frequency_facts(frequencies: Sequence[float], n_points: int = 200
