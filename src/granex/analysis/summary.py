@@ -30,6 +30,7 @@ from granex.analysis.bands import (
     detect_resonance,
 )
 from granex.analysis.checks import cross_checks, warning
+from granex.analysis.fills import find_filled
 from granex.analysis.jumps import jump_statistics, position_variance
 from granex.analysis.powerlaw import (
     NoiseLevel,
@@ -76,6 +77,29 @@ def _blind_nperseg(x: NDArray[np.float64]) -> int:
     return seg
 
 
+def _filled_as_gaps(x: NDArray[np.float64]) -> tuple[NDArray[np.bool_], AnalysisWarning] | None:
+    """The samples that look filled by interpolation, and the warning that says so."""
+    runs = find_filled(x)
+    if not runs.runs:
+        return None
+    return runs.mask, warning(
+        "filled",
+        f"{runs.n_samples} samples look filled by interpolation, not measured: "
+        f"{runs.describe()} of zero differences (or values off the ADC grid) where a "
+        "measurement has noise; they are analysed as gaps (NaN). Give the record with NaN in "
+        "its gaps (granex skips them), or fills='keep' if those runs were measured",
+    )
+
+
+def _segments_used(x: NDArray[np.float64], spectrum: Any) -> NDArray[np.bool_]:
+    """Which of the record's segments (starts 0, step, 2 step, ...) the spectrum averaged:
+    those without NaN (:func:`~granex.analysis.spectrum.power_spectrum`, ``gaps="skip"``)."""
+    seg = spectrum.nperseg
+    starts = np.arange(0, x.size - seg + 1, seg - spectrum.noverlap)
+    bad = np.concatenate(([0], np.cumsum(np.isnan(x))))
+    return (bad[starts + seg] - bad[starts]) == 0
+
+
 def _calibration(theta: Any, C: float | None, C_units: str, calibration: str, at: float):
     """(C, C_units, source) of :func:`summarize`."""
     check_choice("calibration", calibration, ("auto", "jump", "paper"))
@@ -96,7 +120,7 @@ def _calibration(theta: Any, C: float | None, C_units: str, calibration: str, at
                 "calibration='jump' needs a series with a positive 'jump' attribute (rms jump "
                 f"[rad], as granex.simulate writes), got {jump!r}"
             )
-    c = PAPER_C if C_units == "mrad^-2 s" else PAPER_C * 1e6
+    c = PAPER_C * C_UNITS["mrad^-2 s"] / C_UNITS[C_units]
     return c, C_units, "paper (2 pi 1500 mrad^-2 s at 1 Hz)"
 
 
@@ -151,6 +175,7 @@ def summarize(
     lag_range: tuple[float, float] | None = None,
     shaking_frequency: float | None = None,
     gaps: Literal["skip", "raise"] = "skip",
+    fills: Literal["gaps", "keep"] = "gaps",
     warn: bool = True,
 ) -> AnalysisSummary:
     """The blind analysis of one record: spectrum, 1/f^2 level, tau_x, structure factor, D.
@@ -158,6 +183,8 @@ def summarize(
     Every window is chosen from the data (and metadata a measurement has), never from a
     model: see :mod:`granex.analysis.bands`. In order:
 
+    0. Runs filled by interpolation (held, linear or spline: zero differences where a
+       measurement has none, :mod:`granex.analysis.fills`) become NaN gaps, with a warning.
     1. Welch spectrum (Hann, linear detrend), segments the largest power of two <= N/16
        (shorter where NaN gaps would leave less than half the data in whole segments);
        segments that contain NaN are skipped (never interpolated).
@@ -175,8 +202,9 @@ def summarize(
     7. Jump statistics from increments past the ring-down (:mod:`granex.analysis.jumps`):
        the finite-jump term ``(1 + v)/N_eff`` is added to the level's relative variance (v
        from the jumps' random places in the tapered segments,
-       :func:`~granex.analysis.jumps.position_variance`), and D's error is at least
-       ``D / sqrt(N_eff)``.
+       :func:`~granex.analysis.jumps.position_variance`, over the record: its end
+       segments and skipped ones count), and D's error is at least ``D / sqrt(N_eff)``.
+       D from the spectrum, ``pi^2 K2``, carries K2's whole error.
     8. Cross-checks (:mod:`granex.analysis.checks`): each failed one is an AnalysisWarning,
        emitted (``warn=True``) and returned in ``summary.warnings``.
 
@@ -212,6 +240,10 @@ def summarize(
         f_s [Hz]: its harmonics are masked (and fitted in S) even where not detected.
     gaps : {"skip", "raise"}
         NaN samples are gaps (default) or an error.
+    fills : {"gaps", "keep"}
+        Runs that look filled by interpolation (held values, straight lines, cubic splines:
+        :mod:`granex.analysis.fills`) are made gaps again (default, with ``gaps="skip"``:
+        an AnalysisWarning ``filled`` says how many; ``n_missing`` counts them) or kept.
     warn : bool
         Emit the AnalysisWarnings with :func:`warnings.warn` (they are returned either way).
 
@@ -229,10 +261,16 @@ def summarize(
     u = resolve_units(theta, units)
     check_choice("gaps", gaps, ("skip", "raise"))
     x = angle_series_rad(theta, u, min_length=16, allow_nan=gaps == "skip")
+    check_choice("fills", fills, ("gaps", "keep"))
+    filled = _filled_as_gaps(x) if fills == "gaps" and gaps == "skip" else None
+    if filled is not None:
+        x = np.where(filled[0], np.nan, x)
     n_missing = int(np.count_nonzero(np.isnan(x)))
     if n_missing > x.size // 2:
         raise ValueError(f"theta has {n_missing} NaN samples out of {x.size}: too few to analyse")
     found = _scale_checks(x, fs, u)
+    if filled is not None:
+        found.append(filled[1])
     nyq = fs / 2.0
     if at is not None:
         at = check_scalar("at", at, positive=True)
@@ -321,7 +359,8 @@ def summarize(
     taper = scipy.signal.get_window(spectrum.window, spectrum.nperseg) if isinstance(
         spectrum.window, str | tuple) else np.ones(spectrum.nperseg)
     v_pos = position_variance(taper, spectrum.nperseg - spectrum.noverlap, walk.bins,
-                              walk.weights, detrend=spectrum.detrend)
+                              walk.weights, detrend=spectrum.detrend,
+                              segment_valid=_segments_used(x, spectrum), n_samples=x.size)
     var_ln = var_spec + rel_jump * (1.0 + v_pos)
     log_level = log_k2 - 2.0 * np.log(f_ref)
     with np.errstate(over="ignore", under="ignore"):
@@ -344,11 +383,13 @@ def summarize(
         floor = diffusion.D * float(np.sqrt(rel_jump))
         if floor > diffusion.stderr:
             diffusion = dataclasses.replace(diffusion, stderr=floor)
+    # D from the spectrum is pi^2 K2: K2's whole error (spectral and finite-jump) is its own
     d_spec = float(np.pi**2 * k2)
-    d_spec_err = d_spec * float(np.sqrt(var_spec))
+    d_spec_err = d_spec * float(np.sqrt(var_ln))
     found += cross_checks(
         D=diffusion.D, D_stderr=diffusion.stderr, D_spectrum=d_spec,
-        D_spectrum_stderr=d_spec_err, alpha=fit.alpha, alpha_stderr=fit.alpha_stderr,
+        D_spectrum_stderr=d_spec_err, shared_relative_variance=rel_jump,
+        alpha=fit.alpha, alpha_stderr=fit.alpha_stderr,
         band=fband, band_points=n_band, band_limit=limit, slope_band=fit.band,
         resonance=None if resonance is None else resonance.frequency,
         n_jumps=jumps.n_jumps, curvature_z=diffusion.curvature_z,

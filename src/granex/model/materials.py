@@ -12,6 +12,7 @@ import math
 from granex import evt
 from granex.laws import PAPER_FIG1B
 from granex.model.extreme_event import ExtremeEventModel
+from granex.units import PAPER_JUMP
 
 __all__ = ["default_material", "rate_material", "paper_material", "named_materials"]
 
@@ -28,8 +29,8 @@ _DEFAULT_ATTEMPT = 1.035718644524838e-03  # s
 #: (:func:`granex.simulate.vibration`'s default ``jump``) that makes the paper's calibration
 #: C = 2 pi 1500 mrad^-2 s hold at the analysis' reference frequency (1 Hz): a walk of jumps of
 #: rms J every tau_x has |theta(f)|^2 = J^2 / (2 pi^2 f^2 tau_x), so C = 2 pi^2 f_ref^2 / J^2,
-#: J = sqrt(2 pi^2 (1 Hz)^2 / (2 pi 1500e6 rad^-2 s^-2)) (:data:`granex.analysis.PAPER_JUMP`).
-_DEFAULT_THETA_F = math.sqrt(2.0 * math.pi**2 / (2.0 * math.pi * 1500.0 * 1e6))
+#: J = sqrt(2 pi^2 (1 Hz)^2 / (2 pi 1500e6 rad^-2 s^-2)) (:data:`granex.units.PAPER_JUMP`).
+_DEFAULT_THETA_F = PAPER_JUMP
 
 #: The calibration of :func:`rate_material`: one attempt per shaking cycle, fluctuations at a
 #: fixed rate, stretched-exponential parent, fitted by least squares in ln tau to the paper's
@@ -123,7 +124,7 @@ def paper_material() -> ExtremeEventModel:
     residual; rms 0.45 there). By the criterion of :func:`default_material` (rms of ``ln tau``
     on Upsilon = 5e-4 .. 1.02e-3 m^1/2) it misses the paper's curve by 0.40 / 0.45 / 1.01 at
     50 / 113 / 200 Hz: at the stated 113 Hz its Gaussian tail bends the curve (effective VFT
-    exponent about 1.6, not 0.95, :meth:`ExtremeEventModel.effective_vft`), and its per-cycle
+    exponent about 1.6, not 0.95, :func:`granex.fit.effective_vft`), and its per-cycle
     attempt makes tau scale as ``1/f_s``, so over an assumed 50-200 Hz it cannot follow one curve.
     PRE 64's collapse exponent of its curves: 0.55, inside the published 0.5-0.6.
 

@@ -1,25 +1,24 @@
-"""The closed form of the extreme-event model and the VFT laws fitted to its exact curve.
+"""The closed form of the extreme-event model.
 
-The closed form's parameters (:meth:`ExtremeEventModel.vft_parameters`), the material behind a
-closed form (:meth:`ExtremeEventModel.from_vft_parameters`) and the effective VFT-p law of the
-exact curve (:meth:`ExtremeEventModel.effective_vft`); the class methods delegate here.
+The norming constants' kind and the material behind a closed form
+(:meth:`ExtremeEventModel.from_vft_parameters` builds the model from it); the closed form's
+parameters are :meth:`ExtremeEventModel.vft_parameters`. The VFT-p law fitted to the exact curve
+is :func:`granex.fit.effective_vft` (fit sits above the model).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 from scipy import optimize
 
 from granex import evt
-from granex._validation import as_float_array, check_scalar, scalar_or_array
+from granex._validation import check_scalar
 from granex.evt.parents import check_parent
-from granex.model.results import EffectiveVFT, VFTParameters
-from granex.units import G
 
-__all__ = ["norming_kind_of", "vft_parameters", "from_vft_parameters", "effective_vft"]
+__all__ = ["norming_kind_of", "vft_material"]
 
 
 def norming_kind_of(parent: evt.Parent) -> Literal["galambos", "quantile"]:
@@ -27,37 +26,11 @@ def norming_kind_of(parent: evt.Parent) -> Literal["galambos", "quantile"]:
     return "galambos" if isinstance(parent, evt.Gaussian) else "quantile"
 
 
-def vft_parameters(model: Any, f_s: Any = None) -> VFTParameters:
-    """:meth:`granex.model.ExtremeEventModel.vft_parameters` (see there)."""
-    if model.coupling != "fixed":
-        raise ValueError(
-            f"vft_parameters needs coupling 'fixed': with {model.coupling!r} n varies with "
-            "the shaking and tau has no closed form"
-        )
-    if model.n <= 1.0:
-        raise ValueError(f"vft_parameters needs n > 1 (the norming constants diverge at "
-                         f"n = 1), got n={model.n}")
-    f = None if f_s is None else model._frequency(f_s)
-    per_cycle = f is None and model.attempt == "cycle"
-    log_tau0 = 0.0 if per_cycle else model._log_tau0(f)
-    c_n, d_n = _norming(model, model.n)
-    A = np.exp(log_tau0 - c_n / d_n)
-    B = (model.theta_f / model.theta_el) * model.upsilon0 / d_n
-    A_out = float(A) if f_s is None else scalar_or_array(A, f_s)
-    return VFTParameters(A=A_out, B=float(B), upsilon0=model.upsilon0,
-                         time_unit="cycle" if per_cycle else "s")
-
-
-def _norming(model: Any, n: float) -> tuple[float, float]:
-    c_n, d_n = evt.norming_constants(n, model.parent, kind=model.norming_kind)
-    return float(c_n), float(d_n)
-
-
-def from_vft_parameters(cls: Any, A: float, B: float, upsilon0: float, n: float | None = None,
-                        *, f_s: float | None = None, theta_el: float = 5.0e-5,
-                        parent: evt.Parent | None = None, gamma_f: float = 1.0,
-                        g: float = G) -> Any:
-    """:meth:`granex.model.ExtremeEventModel.from_vft_parameters` (see there)."""
+def vft_material(A: float, B: float, upsilon0: float, n: float | None = None, *,
+                 f_s: float | None = None, theta_el: float = 5.0e-5,
+                 parent: evt.Parent | None = None) -> dict[str, object]:
+    """The material fields (``a0``, ``theta_el``, ``theta_f``, ``n``, ``parent``, ``coupling``,
+    ``attempt``) of :meth:`granex.model.ExtremeEventModel.from_vft_parameters` (see there)."""
     A = check_scalar("A", A, positive=True)
     B = check_scalar("B", B, positive=True)
     upsilon0 = check_scalar("upsilon0", upsilon0, positive=True)
@@ -98,8 +71,8 @@ def from_vft_parameters(cls: Any, A: float, B: float, upsilon0: float, n: float 
         attempt = "cycle"
     _, d_n = evt.norming_constants(n, parent, kind=kind)
     theta_f = B * float(d_n) * theta_el / upsilon0
-    return cls(a0=upsilon0**2, theta_el=theta_el, theta_f=theta_f, n=n, parent=parent,
-               coupling="fixed", attempt=attempt, gamma_f=gamma_f, g=g)
+    return dict(a0=upsilon0**2, theta_el=theta_el, theta_f=theta_f, n=n, parent=parent,
+                coupling="fixed", attempt=attempt)
 
 
 
@@ -120,44 +93,3 @@ def _solve_n(ratio_c_d, target: float) -> float | None:
         xtol=1e-14, rtol=1e-14,
     )
     return float(np.exp(root))
-
-
-def effective_vft(model: Any, upsilon_range, f_s, method: str, n_points: int,
-                  max_probability: float) -> EffectiveVFT:
-    """:meth:`granex.model.ExtremeEventModel.effective_vft` (see there)."""
-    lo_hi = as_float_array("upsilon_range", upsilon_range)
-    if lo_hi.shape != (2,):
-        raise ValueError(f"upsilon_range must be (low, high), got shape {lo_hi.shape}")
-    u_lo, u_hi = (float(v) for v in lo_hi)
-    if not u_lo > model.upsilon0:
-        raise ValueError(
-            f"upsilon_range must start above Upsilon0 = sqrt(a0) = {model.upsilon0:.6g}, "
-            f"got {u_lo!r} (tau is infinite at and below it)"
-        )
-    if not u_hi > u_lo:
-        raise ValueError(f"upsilon_range must be increasing, got ({u_lo!r}, {u_hi!r})")
-    f = check_scalar("f_s", f_s, positive=True)
-    n_points = int(check_scalar("n_points", n_points, minimum=5.0))
-    max_probability = check_scalar("max_probability", max_probability, positive=True)
-    u = np.linspace(u_lo, u_hi, n_points)
-    a_s = u**2
-    rate_f = np.full(a_s.shape, f) if model.coupling == "rate" else None
-    log_s = model._log_fracture(a_s, "exact", stacklevel=4, f=rate_f)
-    if float(log_s.max()) > math.log(max_probability):
-        raise ValueError(
-            f"the fracture probability per cycle reaches {math.exp(float(log_s.max())):.3g} > "
-            f"max_probability = {max_probability:g} at Upsilon = {u_hi:.4g}: the range is not "
-            "one of rare events; lower its upper end"
-        )
-    y = model._log_tau(a_s, f, method, stacklevel=4)
-    # Imported here: fit sits above the model in the core (its ModelFit.to_model builds one),
-    # so the model reaches granex's one VFT-p fitter only when this method runs.
-    from granex.fit import fit_vft_p
-
-    best = fit_vft_p(u, y).params
-    b, u0, p = float(best["B"]), float(best["upsilon0"]), float(best["p"])
-    ln_a = math.log(best["A"])
-    res = ln_a + b / (u - u0) ** p - y
-    return EffectiveVFT(A=math.exp(ln_a), B=b, upsilon0=u0, p=p,
-                        rms=float(np.sqrt(np.mean(res**2))), max_abs=float(np.abs(res).max()),
-                        upsilon=u, log_tau=y, method=method, f_s=f)

@@ -129,7 +129,8 @@ def criterion_domain(frequencies: Sequence[float] = CRITERION_FREQUENCIES,
     return np.linspace(lo, top, int(n_points))
 
 
-def material_criterion(material: Any, frequencies: Sequence[float] = CRITERION_FREQUENCIES,
+def material_criterion(material: model.ExtremeEventModel,
+                       frequencies: Sequence[float] = CRITERION_FREQUENCIES,
                        n_points: int = 100) -> dict[str, Any]:
     """How well a material follows the paper's one Fig. 1b curve at every frequency, in domain.
 
@@ -157,7 +158,7 @@ def material_criterion(material: Any, frequencies: Sequence[float] = CRITERION_F
             "follows": bool(np.all(rms <= CRITERION_RMS))}
 
 
-def pre64_exponents(materials: Mapping[str, Any] | None = None,
+def pre64_exponents(materials: Mapping[str, model.ExtremeEventModel] | None = None,
                     frequencies: Sequence[float] = CRITERION_FREQUENCIES,
                     n_points: int = 60) -> dict[str, Any]:
     """PRE 64's collapse exponent of each named material, beside the published 0.5-0.6.

@@ -38,23 +38,23 @@ not the answer: tau_x is not used), and the report says which.
 The parts live in their own modules: :mod:`~granex.workflows.paper` (1),
 :mod:`~granex.workflows.synthetic` (2), :mod:`~granex.workflows.fracture` (3),
 :mod:`~granex.workflows.figures` (the figures and their captions) and
-:mod:`~granex.workflows.report` (``report.html``); this module holds the plan, runs the parts
-(:func:`compute`), writes the folder (:func:`reproduce`) and prints the summary
-(:func:`summary_text`).
+:mod:`~granex.workflows.report` (``report.html``), the plan in :mod:`~granex.workflows.plan`;
+this module runs the parts (:func:`compute`), writes the folder (:func:`reproduce`) and prints
+the summary (:func:`summary_text`).
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import xarray as xr
 
-from granex import __version__, io, model, plots, simulate
+from granex import __version__, fit, io, model, plots, simulate
 from granex.workflows import report as rep
 from granex.workflows._support import (
     close_all,
@@ -71,7 +71,9 @@ from granex.workflows.figures import FIGURES as SERIES_FIGURES
 from granex.workflows.fracture import fracture_side
 from granex.workflows.page import REPORT_NAME, SUMMARY_NAME
 from granex.workflows.paper import paper_side
+from granex.workflows.plan import Plan, plan
 from granex.workflows.records import material_record
+from granex.workflows.reproduce_page import tau_check_text
 from granex.workflows.synthetic import synthetic_experiment
 
 __all__ = ["Plan", "plan", "ReproduceResult", "compute", "reproduce", "summary_text",
@@ -85,54 +87,6 @@ DATA_FILES: tuple[str, ...] = ("synthetic_points.csv", "synthetic.nc", "paper_cu
 #: Every figure stem :func:`reproduce` draws.
 FIGURES: tuple[str, ...] = (*SERIES_FIGURES, *FACTS_FIGURES)
 FILES: tuple[str, ...] = (*DATA_FILES, *(f"{s}.{ext}" for s in FIGURES for ext in ("png", "svg")))
-
-
-@dataclass(frozen=True)
-class Plan:
-    """What :func:`compute` simulates and fits.
-
-    Attributes
-    ----------
-    frequencies : tuple of float
-        Forcing frequencies [Hz].
-    law_frequency : float
-        The frequency whose series the laws are fitted to (the paper's 113 Hz).
-    n_amplitudes : mapping f_s -> int
-        Amplitudes per frequency.
-    tau_range : (float, float)
-        Relaxation times spanned at ``law_frequency`` [s]; the same Upsilon values are used at
-        every frequency (so tau_x scales as 1/f_s there).
-    target_fractures : int
-        Expected fractures per series.
-    samples_per_tau : float
-        Samples per relaxation time (at most one per cycle).
-    min_samples : int
-        Shortest series.
-    paper_points : int
-        Points of the paper's curve the laws are fitted to.
-    compaction_taps : (int, int)
-        Taps of the parking-lot compaction runs at Gamma = 3 and 6 (beyond Gamma_f).
-    """
-
-    frequencies: tuple[float, ...] = (30.0, 60.0, 113.0)
-    law_frequency: float = 113.0
-    n_amplitudes: Mapping[float, int] = field(
-        default_factory=lambda: {30.0: 7, 60.0: 7, 113.0: 14})
-    tau_range: tuple[float, float] = (0.05, 1000.0)
-    target_fractures: int = 4000
-    samples_per_tau: float = 100.0
-    min_samples: int = 2**18
-    paper_points: int = 40
-    compaction_taps: tuple[int, int] = (100_000, 10_000)
-
-
-def plan(quick: bool = False) -> Plan:
-    """The default plan (about 20 s of CPU time), or the quick one (about half of it)."""
-    if not quick:
-        return Plan()
-    return Plan(n_amplitudes={30.0: 3, 60.0: 3, 113.0: 7}, tau_range=(0.05, 20.0),
-                target_fractures=1000, samples_per_tau=50.0, min_samples=2**16,
-                paper_points=25, compaction_taps=(20_000, 5_000))
 
 
 @dataclass(frozen=True)
@@ -180,14 +134,17 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
         calibration = instrument_calibration(m, pl.law_frequency,
                                              np.random.SeedSequence([seed, 1]),
                                              quick=pl != Plan())
-        synth = synthetic_experiment(m, pl, seed, bar,
-                                     calibration=calibration["C"] * 1e6,  # -> rad^-2 s
-                                     calibration_rel_err=calibration["C_stderr"]
-                                     / calibration["C"])
+        # (a scan whose peak lies outside it is not used: the series' jump calibration is)
+        used = calibration["used"]
+        synth = synthetic_experiment(
+            m, pl, seed, bar,
+            calibration=calibration["C"] * 1e6 if used else None,  # -> rad^-2 s
+            calibration_rel_err=calibration["C_stderr"] / calibration["C"] if used else 0.0)
         bar.set_description("beyond Gamma_f")
         pts = synth["points"]
         section, warn = quiet(compaction_section, [p["upsilon"] for p in pts],
-                              [p["D"] for p in pts], model=m, f_s=pl.law_frequency,
+                              [p["D"] for p in pts], [p["D_err"] / p["D"] for p in pts],
+                              model=m, f_s=pl.law_frequency,
                               n_taps=pl.compaction_taps, seed=seed)
         compaction = compaction_record(section, warn)
         # the paper's asymptotics are those of its Gaussian reading
@@ -198,14 +155,14 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
         u_fig = upsilon_for_tau(m, 3.0, pl.law_frequency)
         fig1a, _ = quiet(simulate.vibration, m, u_fig**2, pl.law_frequency, 60.0,
                          seed=synth["_seed_fig1a"])
-        eff, _ = quiet(m.effective_vft, rare_event_range(m, pl.law_frequency),
+        eff, _ = quiet(fit.effective_vft, m, rare_event_range(m, pl.law_frequency),
                        pl.law_frequency, "exact")
         A, B, y0 = m.vft_parameters(pl.law_frequency)
         truth = {
             "description": (
                 "Ground truth of the synthetic experiment: the model's closed-form "
                 f"(paper-form) parameters at {pl.law_frequency:g} Hz, and the VFT-p law fitted "
-                "to the model's own exact curve (granex.model.ExtremeEventModel.effective_vft)."),
+                "to the model's own exact curve (granex.fit.effective_vft)."),
             "paper_form_A": float(A), "paper_form_B": float(B),
             "paper_form_upsilon0": float(y0),
             "effective_A": eff.A, "effective_B": eff.B, "effective_upsilon0": eff.upsilon0,
@@ -371,9 +328,8 @@ def summary_text(summary: Mapping[str, Any]) -> str:
                      f"{cal['C_stderr']:.2g} mrad^-2 s at {cal['reference_frequency']:g} Hz "
                      f"(oscillator model {cal['C_predicted']:.4g}, paper {cal['C_paper']:.4g})")
     pts = synth["points"]
-    z = [abs(p["z_tau"]) for p in pts]
-    lines.append(f"synthetic: {len(pts)} series, tau_x from the noise level within "
-                 f"{max(z):.2g} standard errors of the truth (median {float(np.median(z)):.2g})")
+    lines.append(f"synthetic: {len(pts)} series, tau_x from the noise level: "
+                 + tau_check_text(synth["tau_check"]))
     lines.append(f"laws on recovered tau_x: verdict '{synth['verdict']}' (best {synth['best']})")
     col = synth.get("collapse", {}).get("params", {})
     if col:

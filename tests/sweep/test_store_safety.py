@@ -1,0 +1,152 @@
+"""A sweep never reads, writes or deletes what granex did not make, nor deletes results unasked.
+
+Through the ``granex sweep`` command on the session's cluster: a doctored manifest, a
+narrower grid, a spec of another kind.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from granex.sweep import Sweep, open_results, sweep_command
+
+SPEC = """\
+kind = "{kind}"
+root_seed = 1
+output = "store"
+[fixed]
+f_s = 113.0
+[axes]
+a_s = {{ start = 1e-8, stop = 2e-6, num = {num}, log = true }}
+parent = ["gaussian", "laplace"]
+"""
+
+
+def invoke(*args):
+    return CliRunner().invoke(sweep_command, [str(a) for a in args], catch_exceptions=False)
+
+
+def tree(path):
+    """Every file under ``path`` but the lock: relative path -> bytes."""
+    return {str(p.relative_to(path)): p.read_bytes() for p in sorted(path.rglob("*"))
+            if p.is_file() and p.name != ".lock"}
+
+
+@pytest.fixture
+def made(client, tmp_path):
+    """A complete store of 11 amplitudes x 2 parents, and its spec file (written for 6)."""
+    spec = tmp_path / "s.toml"
+    spec.write_text(SPEC.format(kind="model", num=11))
+    result = invoke(spec, "--scheduler", client.scheduler.address, "--no-progress")
+    assert result.exit_code == 0, result.output
+    spec.write_text(SPEC.format(kind="model", num=6))  # 6 of the 11 amplitudes
+    return spec, tmp_path / "store", client.scheduler.address
+
+
+def test_group_names_in_a_doctored_manifest_are_refused_before_anything(made, tmp_path):
+    spec, store, address = made
+    manifest = json.loads((store / "sweep.json").read_text())
+    group = store / manifest["group"]["name"]
+    victim = tmp_path / "victim"  # a user's copy of a results group, outside the store
+    shutil.copytree(group, victim)
+    (victim / "mine.txt").write_text("mine")
+    before = tree(victim)
+    spec.write_text(SPEC.format(kind="model", num=21))  # a grown grid: a new group
+    old = dict(manifest["group"], name=manifest["group"]["name"])
+    entry = {"name": "", "sweep": manifest["sweep"], "granex_version":
+             manifest["granex_version"], "schema": old["schema"], "batch_size": 1}
+    doctored = [
+        ({**manifest, "group": {**old, "name": "../victim"}}, "'group.name'"),
+        ({**manifest, "group": {**old, "name": str(victim)}}, "'group.name'"),
+        ({**manifest, "previous": [{**entry, "name": str(victim)}]}, "'previous[0].name'"),
+        ({**manifest, "previous": [{**entry, "name": "grid-0123456789abcdef.zarr/../.."}]},
+         "'previous[0].name'"),
+        ({**manifest, "previous": [5]}, "'previous[0]'"),
+        ({**manifest, "previous": [{"name": "grid-0123456789abcdef.zarr"}]},
+         "'previous[0].sweep'"),
+        ({**manifest, "previous": [{**entry, "name": manifest["group"]["name"]}]},
+         "'previous'"),
+        ({**manifest, "group": {**old, "schema": [["../../x", "<f8", []]]}}, "'group.schema'"),
+        ({**manifest, "sweep": {**manifest["sweep"], "axes": {"../a_s": [1.0]}}},
+         "'sweep.axes'"),
+    ]
+    for text, key in doctored:
+        (store / "sweep.json").write_text(json.dumps(text))
+        stored = tree(store)
+        result = invoke(spec, "--scheduler", address, "--no-progress")
+        assert result.exit_code == 2, (key, result.output)
+        assert result.stderr.count("\n") == 1 and key in result.stderr, result.stderr
+        assert "Traceback" not in result.output
+        assert tree(victim) == before and tree(store) == stored, key
+        with pytest.raises(ValueError, match=key.replace("[", r"\[").replace("]", r"\]")):
+            open_results(store)
+
+
+def test_a_narrower_grid_is_refused_unless_replace_and_says_how_many_go(made):
+    spec, store, address = made
+    stored = tree(store)
+    result = invoke(spec, "--scheduler", address, "--no-progress")
+    assert result.exit_code == 2, result.output
+    assert result.stderr.count("\n") == 1
+    assert "holds 22 computed points, 10 of which this sweep would delete" in result.stderr
+    assert "--replace" in result.stderr
+    assert tree(store) == stored
+    result = invoke(spec, "--scheduler", address, "--no-progress", "--replace")
+    assert result.exit_code == 0, result.output
+    assert result.stdout.strip().startswith("12 points: 0 done, 0 failed, 12 skipped")
+    ds = open_results(store)
+    assert ds.sizes["a_s"] == 6 and ds.attrs["n_done"] == 12
+
+
+def test_a_spec_of_another_kind_is_refused_unless_replace(made):
+    spec, store, address = made
+    stored = tree(store)
+    spec.write_text(SPEC.format(kind="simulate", num=11).replace(
+        "[fixed]\n", "[fixed]\nduration = 1.0\n"))
+    result = invoke(spec, "--scheduler", address, "--no-progress")
+    assert result.exit_code == 2, result.output
+    assert ("holds 22 computed points, 22 of which this sweep would delete (they are of kind "
+            "'model', this sweep of 'simulate')") in result.stderr
+    assert tree(store) == stored
+
+
+def _other_kind(params, seed):
+    return {"x": 1.0}
+
+
+def _keys(sweep, version, codes=None):
+    return {p.key for p in sweep.points(version) if codes is None or codes[p.index]}
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_lost_points_equal_a_brute_force_count_over_point_keys(seed):
+    from granex.sweep._reuse import lost_points
+
+    rng = np.random.default_rng(seed)
+    values = [0.0, 1.0, 2.0, 3.0, 4.0]
+
+    def pick():
+        return sorted(rng.choice(values, size=rng.integers(1, 4), replace=False).tolist())
+
+    grids = []
+    for _ in range(rng.integers(1, 4)):
+        axes = {"mu": pick()}
+        fixed = {"nu": float(rng.integers(0, 2))}
+        if rng.random() < 0.5:  # nu an axis
+            axes["nu"] = [0.0, 1.0][: rng.integers(1, 3)]
+            del fixed["nu"]
+        sweep = Sweep(kind=_other_kind, axes=axes, fixed=fixed,
+                      replicates=int(rng.integers(1, 3)), root_seed=int(rng.integers(0, 2)))
+        codes = rng.integers(0, 3, size=sweep.shape).astype(np.int8)
+        grids.append((sweep, str(rng.integers(0, 2)), codes))
+    new = Sweep(kind=_other_kind, axes={"mu": pick()}, fixed={"nu": 0.0},
+                replicates=int(rng.integers(1, 3)), root_seed=int(rng.integers(0, 2)))
+    stored = set().union(*(_keys(s, v, c) for s, v, c in grids))
+    expected = len(stored - _keys(new, "1"))
+    assert lost_points(new.spec(), "1", [(s.spec(), v, c) for s, v, c in grids]) == (
+        expected, len(stored))
