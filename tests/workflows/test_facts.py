@@ -132,6 +132,27 @@ def test_pre64_exponents_of_the_named_materials():
     # fluctuations at a rate: far tail, tau ~ 1/(rate sf): no f_s dependence left
     assert rows["rate_material"]["n"] == pytest.approx(0.5, abs=0.005)
     # one attempt per cycle: n = 1/(2 - 1/|G'|) between the ends of the domain (0.530 .. 0.59)
-    assert 0.53 < rows["paper_material"]["n"] < 0.56
-    assert rows["paper_material"]["rms_ln_tau"] > 0.3
+    assert rows["paper_material"]["n"] == pytest.approx(0.548, abs=0.004)
+    assert rows["paper_material"]["rms_ln_tau"] == pytest.approx(0.34, abs=0.01)
     assert all(r["inside_published"] for r in rows.values())
+
+
+def test_what_would_tell_the_mechanisms_apart_at_pre64s_range():
+    # the README's power calculation over 50-200 Hz (10 points per frequency, 10 % errors)
+    d = facts.attempt_discrimination(200.0 / 50.0)
+    assert d["ratio_decisive"] == pytest.approx(math.exp(math.sqrt(20 * 0.01 / 10)))
+    assert round(d["ratio_decisive"], 2) == 1.15
+    assert d["noise_decisive"] == pytest.approx(math.log(4.0) * math.sqrt(10 / 20))
+    assert round(d["noise_decisive"], 2) == 0.98
+
+
+def test_a_fixed_rate_and_a_fixed_attempt_differ_only_near_a_few_cycles():
+    r, dflt = model.rate_material(), model.default_material()
+
+    def spread(m, u):
+        return float(m.log_tau(u**2, 50.0) - m.log_tau(u**2, 200.0))
+
+    assert spread(r, 1e-3) == pytest.approx(0.03, abs=0.005)
+    assert spread(r, 1.5e-3) == pytest.approx(0.26, abs=0.005)
+    assert float(np.exp(r.log_tau(1.5e-3**2, 113.0))) * 113.0 == pytest.approx(3.6, abs=0.05)
+    assert spread(dflt, 1e-3) == 0.0 and spread(dflt, 1.5e-3) == 0.0
