@@ -23,6 +23,13 @@ def test_frequency_facts_default_collapses_paper_material_fans_out():
     tf = [f * np.exp(curves[f"ln_tau_paper_material_{f:g}"]) for f in (30.0, 60.0, 113.0)]
     np.testing.assert_allclose(tf[0], tf[2], rtol=1e-12)
     assert u.size == 120
+    # 30 and 60 Hz are not in the paper: the rows say so
+    assert [r["stated"] for r in d] == [False, False, True]
+    # the criterion and PRE 64's exponents ride along for the report
+    assert summary["criterion"]["default_material"]["follows"]
+    assert not summary["criterion"]["paper_material"]["follows"]
+    assert summary["pre64"]["published"] == [0.5, 0.6]
+    assert set(summary["pre64"]["materials"]) == set(summary["criterion"])
 
 
 def test_attempt_discrimination_formula_matches_a_collapse_fit():

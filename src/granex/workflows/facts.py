@@ -211,8 +211,11 @@ def frequency_facts(frequencies: Sequence[float], n_points: int = 200
     (summary, curves)
         ``summary``: per material, the rms and largest deviation of ``ln tau`` from the paper's
         curve at each frequency over the paper's Upsilon range (points with Gamma <= 1), and
-        the attempt-time discrimination for the extreme frequencies; ``curves``: the grid and
-        ``ln tau`` per material and frequency, for :func:`facts_figures`.
+        the attempt-time discrimination for the extreme frequencies (a power calculation);
+        each row says whether the paper states its frequency (``stated``: only 113 Hz);
+        ``criterion`` (:func:`material_criterion` of each named material) and ``pre64``
+        (:func:`pre64_exponents`); ``curves``: the grid and ``ln tau`` per material and
+        frequency, for :func:`facts_figures`.
     """
     freqs = sorted(float(f) for f in frequencies)
     p = dict(laws.PAPER_FIG1B)
@@ -230,7 +233,7 @@ def frequency_facts(frequencies: Sequence[float], n_points: int = 200
             ok = np.asarray(m.gamma(u**2, f)) <= m.gamma_f
             lt = np.asarray(m.log_tau(u[ok] ** 2, f), dtype=float)
             dev = lt - paper[ok]
-            rows.append({"f_s": f, "n_points": int(ok.sum()),
+            rows.append({"f_s": f, "stated": f in CRITERION_STATED, "n_points": int(ok.sum()),
                          "rms_ln_tau": float(np.sqrt(np.mean(dev**2))),
                          "max_abs_ln_tau": float(np.max(np.abs(dev)))})
             curves[f"ln_tau_{name}_{f:g}"] = np.where(ok, np.asarray(
@@ -243,6 +246,9 @@ def frequency_facts(frequencies: Sequence[float], n_points: int = 200
         }
     if len(freqs) >= 2:
         summary["attempt_discrimination"] = attempt_discrimination(freqs[-1] / freqs[0])
+    summary["criterion"] = {name: material_criterion(m)
+                            for name, m in model.named_materials().items()}
+    summary["pre64"] = pre64_exponents()
     return summary, curves
 
 
