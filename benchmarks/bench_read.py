@@ -1,13 +1,15 @@
 """Reading a long CSV series: granex.io.read_series against numpy.loadtxt and pandas.read_csv.
 
-Writes a ``time,theta`` CSV of ``--rows`` rows (default 1e7, ~350 MB) to a temporary folder and
-reads it in a fresh process per reader, so that each peak resident memory is its own: granex's
-typed, chunked reader (``read_series``), ``numpy.loadtxt(dtype=float64)`` and, when pandas is
-installed, ``pandas.read_csv(dtype=float64)``. Prints each reader's best wall time over
-``--repeats`` runs and its peak memory above the interpreter's (in bytes per row; 16 bytes per
-row is the two float64 columns themselves), and granex's ratios to the others.
+Writes a ``time,theta`` CSV of ``--rows`` rows (default 1e7, ~220 MB) to a temporary folder and
+reads it in a fresh process per reader and run, so that each peak resident memory is its own:
+granex's typed, chunked reader (``read_series``, with its checks and the DataArray), the floor
+``pandas.read_csv(path, engine="c")`` (pandas' default: its parallel C reader on a file this
+size) and, with ``--loadtxt``, ``numpy.loadtxt(dtype=float64)``. The readers take turns
+(``--repeats`` rounds). Prints each reader's best wall and CPU time and its peak resident memory
+above the interpreter's (in bytes per row; 16 bytes per row is the two float64 columns
+themselves; a reader that maps the file counts its pages), and granex's ratios to the others.
 
-Run: ``python benchmarks/bench_read.py [--rows N] [--repeats R]``.
+Run: ``python benchmarks/bench_read.py [--rows N] [--repeats R] [--loadtxt]``.
 """
 
 from __future__ import annotations
@@ -35,16 +37,16 @@ elif which == "loadtxt":
     read = lambda: np.loadtxt(path, delimiter=",", skiprows=1, dtype=np.float64)
 else:
     import pandas as pd
-    read = lambda: pd.read_csv(path, dtype={"time": np.float64, "theta": np.float64})
+    read = lambda: pd.read_csv(path, engine="c")
 def rss():
     with open("/proc/self/statm") as fh:
         return int(fh.read().split()[1]) * resource.getpagesize()
 before = rss()
-t0 = time.perf_counter()
+t0, c0 = time.perf_counter(), time.process_time()
 out = read()
-wall = time.perf_counter() - t0
+wall, cpu = time.perf_counter() - t0, time.process_time() - c0
 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-print(json.dumps({"wall": wall, "peak": peak - before, "held": rss() - before}))
+print(json.dumps({"wall": wall, "cpu": cpu, "peak": peak - before, "held": rss() - before}))
 """
 
 
@@ -62,44 +64,42 @@ def write_series(path: Path, rows: int, chunk: int = 1_000_000) -> None:
             np.savetxt(fh, np.column_stack([t, x]), fmt=("%.3f", "%.6e"), delimiter=",")
 
 
-def measure(path: Path, which: str, repeats: int) -> dict[str, float]:
-    best: dict[str, float] = {}
+def measure(path: Path, which: str) -> dict[str, float]:
     env = dict(os.environ)
     src = str(Path(__file__).resolve().parents[1] / "src")
     env["PYTHONPATH"] = src + os.pathsep + env.get("PYTHONPATH", "")
-    for _ in range(repeats):
-        res = subprocess.run([sys.executable, "-c", _CHILD, str(path), which], check=True,
-                             capture_output=True, text=True, env=env)
-        got = json.loads(res.stdout.strip().splitlines()[-1])
-        best = got if not best or got["wall"] < best["wall"] else best
-        best["peak"] = min(best["peak"], got["peak"])
-    return best
+    res = subprocess.run([sys.executable, "-c", _CHILD, str(path), which], check=True,
+                         capture_output=True, text=True, env=env)
+    return json.loads(res.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rows", type=int, default=10_000_000)
-    ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--loadtxt", action="store_true", help="time numpy.loadtxt too (slow)")
     args = ap.parse_args()
-    try:
-        import pandas  # noqa: F401
-        readers = ["granex", "loadtxt", "pandas"]
-    except ImportError:
-        readers = ["granex", "loadtxt"]
+    readers = ["granex", "pandas"] + (["loadtxt"] if args.loadtxt else [])
+    best: dict[str, dict[str, float]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "series.csv"
         write_series(path, args.rows)
         size = path.stat().st_size
-        print(f"{args.rows:.3g} rows, {size / 1e6:.0f} MB of CSV")
-        res = {w: measure(path, w, args.repeats) for w in readers}
-    print(f"{'reader':>8} {'wall [s]':>9} {'peak [B/row]':>13} {'held [B/row]':>13}")
-    for w, r in res.items():
-        print(f"{w:>8} {r['wall']:>9.3f} {r['peak'] / args.rows:>13.1f} "
+        print(f"{args.rows:.3g} rows, {size / 1e6:.0f} MB of CSV, {args.repeats} rounds")
+        for _ in range(args.repeats):
+            for w in readers:
+                got = measure(path, w)
+                old = best.setdefault(w, dict(got))
+                for k in got:
+                    old[k] = min(old[k], got[k])
+    print(f"{'reader':>8} {'wall [s]':>9} {'cpu [s]':>8} {'peak [B/row]':>13} {'held [B/row]':>13}")
+    for w, r in best.items():
+        print(f"{w:>8} {r['wall']:>9.3f} {r['cpu']:>8.3f} {r['peak'] / args.rows:>13.1f} "
               f"{r['held'] / args.rows:>13.1f}")
-    g = res["granex"]
+    g = best["granex"]
     for w in readers[1:]:
-        print(f"granex / {w}: time {g['wall'] / res[w]['wall']:.2f}x, "
-              f"peak memory {g['peak'] / res[w]['peak']:.2f}x")
+        print(f"granex / {w}: wall {g['wall'] / best[w]['wall']:.2f}x, cpu "
+              f"{g['cpu'] / best[w]['cpu']:.2f}x, peak memory {g['peak'] / best[w]['peak']:.2f}x")
 
 
 if __name__ == "__main__":

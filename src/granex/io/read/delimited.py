@@ -10,11 +10,14 @@ import os
 import re
 import stat
 import warnings
-from collections.abc import Sequence
+from collections import deque
+from collections.abc import Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 from numpy.typing import NDArray
 
 from granex.errors import InputFileError
@@ -24,9 +27,14 @@ __all__ = ["check_input_file", "read_table"]
 
 #: cells read as NaN (compared in lower case, blanks stripped)
 _NAN_TOKENS = frozenset({"", "nan", "na", "n/a", "null", "none"})
-#: text parsed per step of the chunked reader [characters]
+#: the same cells as pandas reads them (exact strings): lower case, upper case, capitalised
+_NAN_CELLS = sorted({v for t in _NAN_TOKENS for v in (t, t.upper(), t.capitalize())} | {"NaN"})
+#: text parsed per step of the chunked reader [bytes; characters for a UTF-16 file]
 _CHUNK_CHARS = 1 << 23
-
+#: most chunks parsed at once (threads: pandas' parser releases the GIL)
+_MAX_WORKERS = 4
+#: a shorter chunk goes straight to numpy's parser (pandas costs ~1 ms a call)
+_PANDAS_MIN_BYTES = 1 << 12
 
 
 # --------------------------------------------------------------------------- files
@@ -231,8 +239,10 @@ def _parse_slow(lines: list[str], lineno: int, lay: _Layout, cols: Sequence[int]
     """Line by line: the exact line and column of a bad cell; empty cells and NaN tokens."""
     rows: list[list[float]] = []
     what = "the header has" if not lay.headerless else "the first line has"
+    # blanks around a line, not the separator itself: "1.5<TAB>" has an empty (NaN) last cell
+    blanks = " \t\r\n\f\v".replace(lay.delimiter or "\0", "")
     for k, line in enumerate(lines):
-        text = line.split("#", 1)[0].strip()
+        text = line.split("#", 1)[0].strip(blanks)
         if not text:
             continue
         cells = _split(text, lay.delimiter)
@@ -280,44 +290,148 @@ def _parse_block(block: str, lineno: int, lay: _Layout, cols: Sequence[int]
     return arr
 
 
+def _parse_fast(block: bytes, lay: _Layout, cols: Sequence[int]
+                ) -> list[NDArray[np.float64]] | None:
+    """One chunk of whole lines -> its columns ``cols`` (float64) by pandas' C reader
+    (thread-safe, the GIL released while it parses); None where that reader cannot vouch for
+    the chunk: a cell it does not read as a number or NaN, a row of another length, comments
+    or quotes that hide delimiters in a chunk with NaN cells, comments that are not ASCII
+    (those go to :func:`_parse_block`), a chunk too short to pay for pandas."""
+    comments = b"#" in block
+    # only a comment can hide bytes that are not UTF-8 from pandas: the old refusal holds
+    if len(block) < _PANDAS_MIN_BYTES or comments and not block.isascii():
+        return None
+    try:
+        frame = pd.read_csv(_stdio.BytesIO(block), sep=lay.delimiter or r"\s+", header=None,
+                            index_col=False, dtype=np.float64, keep_default_na=False,
+                            na_values=_NAN_CELLS, engine="c",
+                            # comment handling costs 1.35x: only for a chunk with a '#'
+                            comment="#" if comments else None)
+    except ValueError:  # a cell that is not a number, a long row, no data
+        return None
+    if frame.shape[1] != lay.ncols:
+        return None
+    values = frame.to_numpy(dtype=np.float64)
+    # a short row reads as NaN in the last column: where that column has NaN cells, the
+    # delimiters must number (ncols - 1) per row (runs of blanks cannot be counted)
+    if np.isnan(values[:, -1]).any() and (
+            lay.delimiter is None or
+            block.count(lay.delimiter.encode()) != values.shape[0] * (lay.ncols - 1)):
+        return None
+    return [np.ascontiguousarray(values[:, j]) for j in cols]
+
+
+def _blocks(lay: _Layout) -> Iterator[tuple[bytes, int | None]]:
+    """The data lines of a CSV file as (UTF-8 bytes of about :data:`_CHUNK_CHARS` in whole
+    lines, their byte offset in the file, or None). Read as bytes; a UTF-16 file, or one whose
+    lines end in a bare carriage return, through the text layer (universal newlines)."""
+    with open(lay.path, "rb") as fh:
+        head = fh.read(2)
+        fh.seek(0)
+        for _ in range(lay.data_line - 1):
+            fh.readline()
+        offset = fh.tell()
+        first = fh.read(_CHUNK_CHARS)
+        fh.seek(0)
+        text = head in (b"\xff\xfe", b"\xfe\xff") or b"\r" in (
+            fh.read(offset) + first).replace(b"\r\n", b"")
+        if not text:
+            if offset == 0 and first.startswith(b"\xef\xbb\xbf"):
+                first, offset = first[3:], 3
+            fh.seek(offset + len(first))
+            block = first
+            while block:
+                if not block.endswith(b"\n"):
+                    block += fh.readline()
+                yield block, offset
+                offset += len(block)
+                block = fh.read(_CHUNK_CHARS)
+            return
+    with _open_text(lay.path) as tf:
+        for _ in range(lay.data_line - 1):
+            tf.readline()
+        while chars := tf.read(_CHUNK_CHARS):
+            if not chars.endswith("\n"):
+                chars += tf.readline()
+            yield chars.encode("utf-8"), None
+
+
+class _Lines:
+    """The file line of a chunk's first line, counted only when a chunk needs it (the exact
+    place of a problem): the newlines before its byte offset, read once and remembered."""
+
+    def __init__(self, lay: _Layout) -> None:
+        self.path, self.offset, self.line = lay.path, None, lay.data_line
+
+    def at(self, block: bytes, offset: int | None) -> int:
+        if offset is None:  # the text layer's chunks come in order: count as they pass
+            line = self.line
+            self.line += block.count(b"\n")
+            return line
+        with open(self.path, "rb") as fh:
+            if self.offset is None:  # the data start after the header's lines
+                for _ in range(self.line - 1):
+                    fh.readline()
+                self.offset = fh.tell()
+            fh.seek(self.offset)
+            while self.offset < offset:
+                piece = fh.read(min(_CHUNK_CHARS, offset - self.offset))
+                self.line += piece.count(b"\n")
+                self.offset += len(piece)
+        return self.line
+
+
 def _read_columns(lay: _Layout, cols: Sequence[int]) -> list[NDArray[np.float64]]:
     """The columns ``cols`` of a CSV file as float64 arrays, read chunk by chunk.
 
-    Each chunk is about :data:`_CHUNK_CHARS` characters of whole lines; the output arrays are
-    sized from the first chunk's characters per row and the file size (2 % spare), grown by
-    25 % when short and trimmed in place at the end.
+    Chunks of about :data:`_CHUNK_CHARS` bytes of whole lines are parsed by pandas' C reader,
+    up to :data:`_MAX_WORKERS` at a time in threads (a chunk it cannot vouch for goes to
+    numpy's parser, then line by line for the exact place of a problem). The output arrays are
+    sized from the first chunk's bytes per row and the file size (2 % spare), grown by 25 % when
+    short and trimmed in place at the end; at most ``workers + 1`` chunks are held at once.
     """
     cols = list(cols)
     size = max(lay.path.stat().st_size, 1)
     outs: list[NDArray[np.float64]] = []
     n = 0
-    lineno = lay.data_line
+    workers = max(1, min(_MAX_WORKERS, len(os.sched_getaffinity(0))
+                         if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1))
+    lines = _Lines(lay)
+    pending: deque = deque()
+    blocks = _blocks(lay)
     try:
-        with _open_text(lay.path) as fh:
-            for _ in range(lay.data_line - 1):
-                fh.readline()
+        with ThreadPoolExecutor(workers) as pool:
             while True:
-                block = fh.read(_CHUNK_CHARS)
-                if not block:
+                item = next(blocks, None)
+                if item is not None:
+                    pending.append((*item, pool.submit(_parse_fast, item[0], lay, cols)))
+                if not pending:
                     break
-                if not block.endswith("\n"):
-                    block += fh.readline()
-                arr = _parse_block(block, lineno, lay, cols)
-                m = arr.shape[0]
-                if not outs:  # capacity from the first chunk's characters per row
+                if item is not None and len(pending) <= workers:
+                    continue
+                block, offset, job = pending.popleft()
+                got = job.result()
+                if got is None:
+                    arr = _parse_block(block.decode("utf-8"), lines.at(block, offset), lay, cols)
+                    got = [arr[:, j] for j in range(len(cols))]
+                elif offset is None:
+                    lines.at(block, offset)
+                m = got[0].shape[0]
+                if not outs:  # capacity from the first chunk's bytes per row
                     est = int(size / max(len(block) / max(m, 1), 1.0) * 1.02) + 16
                     outs = [np.empty(max(est, m), dtype=np.float64) for _ in cols]
                 if n + m > outs[0].size:
                     grow = max(n + m, int(outs[0].size * 1.25))
                     for o in outs:
                         o.resize(grow, refcheck=False)
-                for j, o in enumerate(outs):
-                    o[n:n + m] = arr[:, j]
+                for o, g in zip(outs, got, strict=True):
+                    o[n:n + m] = g
                 n += m
-                lineno += block.count("\n")
-                del block, arr
+                del block, got
     except UnicodeDecodeError as exc:
         raise _not_text(lay.path, exc) from exc
+    finally:
+        blocks.close()
     if not outs:
         return [np.empty(0, dtype=np.float64) for _ in cols]
     for o in outs:

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 import xarray as xr
 from numpy.typing import NDArray
 
@@ -228,8 +229,11 @@ def read_series(
                          input_time_units_source=raw.time_units_from)
     if raw.columns:
         out_attrs["columns"] = ", ".join(f"{k}={v}" for k, v in raw.columns.items())
-    return xr.DataArray(theta, dims=("time",), coords={"time": ("time", coord, {"units": "s"})},
-                        name="theta", attrs=out_attrs)
+    # the coordinate and its index share one array (a plain coords dict would copy it twice)
+    index = xr.indexes.PandasIndex(pd.Index(coord, copy=False, name="time"), "time")
+    coords = xr.Coordinates({"time": xr.Variable("time", coord, {"units": "s"})},
+                            indexes={"time": index})
+    return xr.DataArray(theta, dims=("time",), coords=coords, name="theta", attrs=out_attrs)
 
 
 def _angle_factor(units: str, source: str | None = None) -> float:
