@@ -102,3 +102,11 @@ def test_model_command_prints_its_json_warnings_on_stderr(tmp_path):
     assert warnings and any("outside its validity" in w for w in warnings)
     assert res.stderr.splitlines() == [f"granex: warning: {w}" for w in warnings]
     assert "warning" not in res.stdout.lower()
+
+
+def test_model_command_prints_each_number_with_its_unit(tmp_path):
+    # the paper form tau = A exp[B / (Upsilon - Upsilon0)]: A in s, B and Upsilon0 in m^1/2
+    res = _run("model", "-f", "113Hz", "--points", "5", "--out", str(tmp_path / "m"))
+    assert res.exit_code == 0, res.output
+    line = res.stdout.splitlines()[0]
+    assert " s, B = " in line and " m^1/2, Upsilon0 = " in line, line

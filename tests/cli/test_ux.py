@@ -175,6 +175,7 @@ def test_simulate_csv_states_every_unit_consistently(tmp_path):
             assert float(number) == pytest.approx(float(ds.attrs[key]), rel=1e-15), key
     assert meta["jump"] == f"{float(ds.attrs['jump'])!r} rad"
     assert meta["model_theta_f"].endswith(" rad")
+    assert meta["model_attempt"].endswith(" s")  # the default material's attempt time
     header = next(ln for ln in lines if not ln.startswith("#"))
     assert header == "time,theta_mrad"
     data = np.loadtxt(tmp_path / "s.csv", delimiter=",", skiprows=lines.index(header) + 1)

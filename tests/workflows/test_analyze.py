@@ -124,9 +124,11 @@ def test_analyze_with_a_jump_calibration_recovers_the_shipped_truth(tmp_path):
                str(tmp_path / "a"))
     assert res.exit_code == 0, res.output
     rec = json.loads((tmp_path / "a" / "analysis.json").read_text())
-    assert rec["C_units"] == "rad^-2 s"
-    assert rec["C"] == pytest.approx(2 * math.pi**2 * rec["noise_frequency"] ** 2 / jump**2,
-                                     rel=1e-12)
+    # C in the one unit of every granex analyze run (the paper's, --C's): mrad^-2 s
+    assert rec["C_units"] == "mrad^-2 s"
+    assert rec["C"] == pytest.approx(2 * math.pi**2 * rec["noise_frequency"] ** 2 / jump**2
+                                     * 1e-6, rel=1e-12)
+    assert f"C = {rec['C']:.5g} mrad^-2 s" in res.stdout
     # error of ln tau: the spectral fit's, and the 3/N scatter of N Gaussian jumps
     n = rec["n_samples"] / rec["sample_rate"] / tau_true
     err = math.sqrt((rec["tau_x_stderr"] / rec["tau_x"]) ** 2 + 3.0 / n)

@@ -12,6 +12,7 @@ from typing import Any
 
 from granex import analysis, io, plots
 from granex.errors import AnalysisWarning, GranexWarning
+from granex.units import C_UNITS
 from granex.workflows import report as rep
 from granex.workflows._support import default_output_dir, replaced_note
 from granex.workflows.records import analysis_record
@@ -185,7 +186,7 @@ def analyze_file(file: str | os.PathLike, *, sample_rate: float | None = None,
         warnings.simplefilter("always")
         theta = io.read_series(file, sample_rate=sample_rate, units=units, column=column,
                                time_column=time_column, time_units=time_units)
-    # the reader's granex warnings go into analysis.json and the text, and are re-emitted
+    # the reader's granex warnings go into analysis.json (printed on stderr), and re-emitted
     notes = [w for w in caught if issubclass(w.category, GranexWarning)]
     for w in caught:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
@@ -193,8 +194,8 @@ def analyze_file(file: str | os.PathLike, *, sample_rate: float | None = None,
     # a granex CSV states its own calibration in its header: used unless one is given
     stated = stated_jump(file) if C is None and jump is None else None
     given = jump if jump is not None else stated
-    if given is not None:
-        kwargs = {"C": _calibration_from_jump(given), "C_units": "rad^-2 s"}
+    if given is not None:  # C in one unit for every run of granex analyze: the paper's (and --C's)
+        kwargs = {"C": _calibration_from_jump(given) / C_UNITS["mrad^-2 s"]}
     # the blind pipeline; its warnings are returned (and printed one per line), not raised
     summary = analysis.summarize(theta, warn=False, **kwargs)
     if jump is not None:

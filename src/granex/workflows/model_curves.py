@@ -220,7 +220,7 @@ def model_text(rec: Mapping[str, Any], out: str | os.PathLike) -> str:
         lines = [f"paper form: {vft['note']}; Upsilon0 = {u0:.4g} m^1/2 "
                  f"({u0**2 * 1e9:.3g} nm)"]
     else:
-        lines = [f"paper form at {rec['frequencies'][-1]:g} Hz: A = {A:.4g} s, B = {B:.4g}, "
+        lines = [f"paper form at {rec['frequencies'][-1]:g} Hz: A = {A:.4g} s, B = {B:.4g} m^1/2, "
                  f"Upsilon0 = {u0:.4g} m^1/2 ({u0**2 * 1e9:.3g} nm)"]
     for f, lim in rec["gamma1_upsilon"].items():
         lines.append(f"  {f} Hz: extreme regime for {u0:.4g} < Upsilon <= {lim:.4g} m^1/2")

@@ -124,7 +124,8 @@ CSV_ATTRIBUTE_UNITS: dict[str, str] = {
     "a_s": "m", "f_s": "Hz", "duration": "s", "requested_duration": "s", "sample_rate": "Hz",
     "jump": "rad", "sensor_noise": "rad", "ou_time": "s", "theta0": "rad", "sigma": "rad",
     "tau0": "s", "tau_x": "s", "D": "rad^2/s", "model_a0": "m", "model_theta_el": "rad",
-    "model_theta_f": "rad", "model_g": "m/s^2", "log_tau_x": "ln s",
+    "model_theta_f": "rad", "model_g": "m/s^2", "log_tau_x": "ln s", "model_attempt": "s",
+    "model_rate": "Hz",
 }
 
 
