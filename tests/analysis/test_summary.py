@@ -31,10 +31,6 @@ def summary(walk):
 
 def test_summary_recovers_brownian_truth(summary, walk):
     s = summary
-
-    def summary_input(_):
-        return walk
-
     np.testing.assert_allclose(s.sample_rate, FS, rtol=1e-12, atol=0)
     assert s.units == "mrad" and s.n_samples == 2**18
     np.testing.assert_allclose(s.diffusion.D, D, rtol=0.05, atol=0)
@@ -46,12 +42,11 @@ def test_summary_recovers_brownian_truth(summary, walk):
     np.testing.assert_allclose(
         s.tau_x_stderr / s.tau_x, s.noise.stderr / s.noise.value, rtol=1e-12, atol=0
     )
-    # the older fixed rule, on request (the default band is now the blind one)
-    dec = analysis.summarize(summary_input(s), band="decade", lag_range=(0.01, 0.1))
-    lo, hi = analysis.default_band(dec.spectrum)
-    assert dec.fit.band == (lo, hi)
-    np.testing.assert_allclose(lo, 8 * dec.spectrum.df, rtol=1e-12, atol=0)
+    # the blind band starts at the tapered estimate's lowest reliable bin, the 8th
     np.testing.assert_allclose(s.fit.band[0], 8 * s.spectrum.df, rtol=1e-12, atol=0)
+    # one band rule by name: the older fixed ones are gone (a band may still be given)
+    with pytest.raises(ValueError, match="band must be one of 'blind'"):
+        analysis.summarize(walk, band="decade")
     assert s.structure.shape == (1001,)
     np.testing.assert_allclose(s.lags[1], 1 / FS, rtol=1e-12, atol=0)
     assert "tau_x" in s.report()

@@ -49,7 +49,7 @@ from granex.analysis.relaxation import (
 )
 from granex.analysis.spectrum import Spectrum, ordinate_covariance, power_spectrum
 from granex.analysis.structure import DiffusionResult, diffusion_coefficient, structure_factor
-from granex.analysis.summary import AnalysisSummary, auto_band, default_band, summarize
+from granex.analysis.summary import AnalysisSummary, summarize
 
 __all__ = [
     "PAPER_C",
@@ -75,8 +75,6 @@ __all__ = [
     "NoiseLevel",
     "PowerLawFit",
     "Spectrum",
-    "default_band",
-    "auto_band",
     "diffusion_coefficient",
     "fit_power_law",
     "loss_factor",

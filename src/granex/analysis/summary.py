@@ -1,8 +1,8 @@
 """The blind analysis of a measured theta(t): the input of ``granex analyze``.
 
 :func:`summarize` runs it; what it returns, :class:`AnalysisSummary`, is in
-:mod:`granex.analysis.summary_record`, and its fixed band rules (:func:`default_band`,
-:func:`auto_band`) in :mod:`granex.analysis.band_rules`.
+:mod:`granex.analysis.summary_record`. Its band is the blind rule's
+(:func:`granex.analysis.bands.choose_band`) or one given.
 """
 
 from __future__ import annotations
@@ -22,7 +22,6 @@ from granex.analysis._input import (
     resolve_sample_rate,
     resolve_units,
 )
-from granex.analysis.band_rules import auto_band, default_band
 from granex.analysis.bands import (
     choose_band,
     choose_lag_window,
@@ -55,7 +54,7 @@ from granex.analysis.structure import (
 from granex.analysis.summary_record import AnalysisSummary
 from granex.errors import AnalysisWarning
 
-__all__ = ["AnalysisSummary", "summarize", "default_band", "auto_band"]
+__all__ = ["AnalysisSummary", "summarize"]
 
 
 def _blind_nperseg(x: NDArray[np.float64]) -> int:
@@ -189,7 +188,7 @@ def summarize(
     units: str | None = None,
     method: Method = "welch",
     nperseg: int | None = None,
-    band: tuple[float, float] | Literal["blind", "auto", "decade"] | None = "blind",
+    band: tuple[float, float] | Literal["blind"] | None = "blind",
     at: float | None = None,
     C: float | None = None,
     C_units: CUnits = "mrad^-2 s",
@@ -250,9 +249,8 @@ def summarize(
     units : {"rad", "mrad", "urad", "nrad", "deg"}, optional
     method, nperseg
         Passed to :func:`power_spectrum`; ``nperseg`` fixes the segment (no doubling).
-    band : (fmin, fmax) or {"blind", "auto", "decade"}
-        Band of the fits [Hz]: "blind" (default; None is the same) as above; "auto"
-        (:func:`auto_band`) and "decade" (:func:`default_band`) the older fixed rules.
+    band : (fmin, fmax) or "blind"
+        Band of the fits [Hz]: "blind" (default; None is the same) as above, or a given one.
     at : float, optional
         Reference frequency of the level [Hz], 0 < at <= Nyquist; default 1 Hz (any record).
     C, C_units
@@ -318,7 +316,7 @@ def summarize(
 
     rule: Any = "blind" if band is None else band
     if isinstance(rule, str):
-        check_choice("band", rule, ("blind", "auto", "decade"))
+        check_choice("band", rule, ("blind",))
     else:
         try:
             rule = tuple(check_scalar("band", b) for b in band)  # (refuses bool, complex)
@@ -331,7 +329,7 @@ def summarize(
     if seg is None and rule == "blind" and method == "welch":
         seg = _blind_nperseg(x)
     elif seg is None and method == "welch" and n_missing:
-        seg = _blind_nperseg(x)  # the older rules' default segment, shortened for gaps
+        seg = _blind_nperseg(x)  # a given band's default segment, shortened for gaps
     cap = 2 ** int(np.floor(np.log2(max(x.size // 4, 16))))
     while True:
         spectrum = power_spectrum(x, fs, method, nperseg=seg, gaps="skip", full_output=True)
@@ -339,16 +337,12 @@ def summarize(
         resonance = detect_resonance(spectrum, lines.mask)
         limit = "given"
         slope_band = None
-        if rule == "decade":
-            fband = default_band(spectrum)
-        elif rule == "auto":
-            fband = auto_band(spectrum)
-        elif rule == "blind":
+        if rule == "blind":
             choice = choose_band(spectrum, lines.mask, resonance)
             fband, limit, slope_band = choice.band, choice.limit, choice.slope_band
         else:
             fband = rule
-        if (rule in ("blind", "auto") and nperseg is None and method == "welch"
+        if (rule == "blind" and nperseg is None and method == "welch"
                 and fband[1] < 3 * fband[0] and 2 * spectrum.nperseg <= cap):
             seg = 2 * spectrum.nperseg
             continue
@@ -362,7 +356,7 @@ def summarize(
         choice = choose_band(fitted, lines.mask, resonance)
         fband, limit, slope_band = choice.band, choice.limit, choice.slope_band
     fit = fit_power_law(fitted, band=slope_band or fband, mask=lines.mask)
-    # the blind band carries a floor (fitted with the walk); the older rules a pure 1/f^2
+    # the blind band carries a floor (fitted with the walk); a given band a pure 1/f^2
     walk = fit_walk_floor(fitted, fband, mask=lines.mask, floor=rule == "blind")
     log_k2, var_spec, n_band = walk.log_amplitude, walk.log_amplitude_var, walk.n_points
     tau_r = None if corner is None else corner.relaxation_time
