@@ -347,3 +347,15 @@ def test_beyond_gamma_f_section(results):
     assert {r["best"] for r in comp["runs"]} <= {"kww", "knight_log"}
     assert comp["crossover"]["limit"] in ("rare_events", "gamma_f")
     assert "inset D law" in output
+
+
+def test_warnings_are_one_list_in_the_json_and_on_stderr(results):
+    # the one warning channel: summary.json's list is every part's, each printed on stderr as
+    # 'granex: warning: ...', none on stdout as 'WARNING:'
+    out, summary, output = results
+    parts = sorted({w for key in ("paper", "synthetic", "calibration", "compaction")
+                    for w in (summary.get(key) or {}).get("warnings", [])})
+    assert summary["warnings"] == parts
+    for w in parts:
+        assert f"granex: warning: {' '.join(w.split())}" in output
+    assert "WARNING:" not in output
