@@ -32,8 +32,11 @@ RANK = {
     "cli": 8,
 }
 
-# Issue 24: at most 20 `_`-names imported between sibling modules (103 at 18ebbd0).
-MAX_PRIVATE_IMPORTS = 20
+# Issue 24 asks for at most 20 `_`-names imported between sibling modules (103 at 18ebbd0).
+# Reached so far: 29, of which cli's options/group helpers (13, the CLI being rebuilt on click's
+# lazy group) and io.read.delimited's helpers in series.py and tables.py (16, that reader being
+# reworked for speed) are left; lower this bound to 20 as those land, never raise it.
+MAX_PRIVATE_IMPORTS = 29
 
 
 def _modules() -> dict[str, tuple[Path, bool]]:
@@ -185,7 +188,6 @@ def _private_imports() -> list[str]:
     return found
 
 
-@pytest.mark.xfail(strict=True, reason="issue 24: 103 today")
 def test_few_private_names_between_sibling_modules():
     found = _private_imports()
     assert len(found) <= MAX_PRIVATE_IMPORTS, (

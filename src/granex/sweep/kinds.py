@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from granex import analysis, fit, simulate, units
+from granex.model import ExtremeEventModel
 from granex.sweep.points import register_point
 from granex.workflows import dem as _dem_workflow
 from granex.workflows.materials import MATERIAL_PARAMETERS, PARENT_PARAMETERS, build_model
@@ -43,7 +44,7 @@ __all__ = ["MATERIAL_PARAMETERS", "PARENT_PARAMETERS", "SHAKING_PARAMETERS",
 SHAKING_PARAMETERS = ("a_s", "f_s")
 
 
-def model_values(m: Any, a_s: Any, f_s: Any, method: str = "exact") -> dict[str, Any]:
+def model_values(m: ExtremeEventModel, a_s: Any, f_s: Any, method: str = "exact") -> dict[str, Any]:
     """The results of kind ``"model"`` at ``(a_s, f_s)`` (scalars or arrays that broadcast).
 
     The one evaluator of :func:`model_point` and :func:`model_batch`: ``f_s`` goes to every
