@@ -222,7 +222,7 @@ def test_asymptotic_methods_for_other_parents_use_quantile_constants():
 
 # ------------------------------------------------------------------ effective VFT exponent
 
-# The exponents recorded in granex.fit.effective_vft's docstring (default material with
+# The exponents recorded in the README and granex.fit.effective_vft's docstring (paper material with
 # the parent swapped, 113 Hz, Upsilon 4e-4 .. 1e-3 m^1/2).
 RECORDED = {"gaussian": 1.60, "laplace": 0.95, "stretched_exponential": 0.91}
 

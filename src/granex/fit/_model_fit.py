@@ -161,27 +161,11 @@ def effective_vft(model: ExtremeEventModel, upsilon_range: tuple[float, float], 
     of the range, ``0.05 <= p <= 20``) by :func:`fit_vft_p`, the fitter of
     ``fit_law(..., "vft_p")`` (variable projection from a grid of starts).
 
-    Results for the :func:`granex.model.paper_material` (n = 3, theta_f/theta_el = 15.2,
-    ``a0 = (1.37e-4)^2`` m, so ``sqrt(a0) = 1.37e-4``) with its parent swapped, at 113 Hz,
-    method "exact", over ``Upsilon = 4e-4 .. 1e-3 m^1/2`` (200 points; there ``S <= 0.075``
-    per cycle for all three; tau falls from 2.0e5 s, 15 s and 11 s to about 0.15 s):
-
-    =============================  =====  ==========  =========  =========  ==========
-    parent                         p      Upsilon0    A [s]      B          rms ln tau
-    =============================  =====  ==========  =========  =========  ==========
-    Gaussian                       1.60   9.8e-5      8.9e-3     4.1e-5     7e-4
-    Laplace                        0.95   6.6e-5      6.4e-3     3.9e-3     4e-4
-    stretched exp., beta = 0.95    0.91   6.5e-5      6.2e-3     5.0e-3     4e-4
-    =============================  =====  ==========  =========  =========  ==========
-
-    ``p`` depends on the window: a lower end of 3e-4 or 5e-4 instead gives 1.55 / 1.63
-    (Gaussian), 0.86 / 1.01 (Laplace), 0.83 / 0.98 (stretched exponential); extending the
-    window to 2e-3 (``S`` up to 0.4, ``max_probability=1``) gives 1.69, 1.09 and 1.06. So
-    the exact Gaussian model is *not* a VFT law: its apparent exponent is about 1.6, above
-    the paper's 0.95, and its apparent ``Upsilon0`` is not ``sqrt(a0)``; exponential-like
-    tails give ``p`` close to 1. (The Gaussian paper material still matches the paper's
-    p = 0.95 curve to 0.45 rms in ``ln tau``: four-parameter laws over six decades barely
-    constrain ``p``.)
+    For the :func:`granex.model.paper_material` with its parent swapped (113 Hz, method
+    "exact", ``Upsilon = 4e-4 .. 1e-3 m^1/2``) it gives p = 1.60 (Gaussian), 0.95 (Laplace) and
+    0.91 (stretched exponential, beta = 0.95): the exact Gaussian model is *not* a VFT law. The
+    whole table, and how ``p`` depends on the window: the README's "Which VFT exponent does the
+    exact model predict?" (the three exponents are checked in tests/model/test_vft.py).
 
     Parameters
     ----------
