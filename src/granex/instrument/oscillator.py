@@ -433,8 +433,7 @@ class TorsionOscillator:
         if (ta < 0).any():
             raise ValueError("t must be >= 0 s")
         ss = statespace.state_space(self, thermal=True)
-        lam, V = np.linalg.eig(ss.A)
-        Vi = np.linalg.inv(V)
+        lam, V, Vi = statespace.modes(ss)
         # A^-1 (e^{At} - 1) b in the eigenbasis: (e^{lam t} - 1) / lam per mode
         coef = V[0, :] * (Vi @ ss.b) / lam
         out = np.real(np.expm1(np.multiply.outer(ta, lam)) @ coef)

@@ -115,29 +115,10 @@ def check_asymptotic_validity(x: NDArray, n: NDArray, method: str, parent: evt.P
 def log_fracture(x: NDArray, n: NDArray | float, plastic: NDArray, method: str,
                  parent: evt.Parent, kind: Literal["galambos", "quantile"],
                  stacklevel: int) -> NDArray[np.float64]:
-    """``ln S`` per cycle at reduced thresholds ``x`` (``+inf`` where elastic), by ``method``.
-
-    Parameters
-    ----------
-    x : ndarray
-        Reduced threshold ``x_f``, ``+inf`` at the elastic points.
-    n : ndarray or float
-        Fluctuations per cycle (>= 1), broadcast against ``x``.
-    plastic : ndarray of bool
-        Where the amplitude exceeds ``a0`` (same shape as ``x``).
-    method : {"exact", "gumbel", "paper"}
-        Checked.
-    parent, kind
-        As in :func:`log_s_n`.
-    stacklevel : int
-        Of the :class:`~granex.errors.AsymptoticValidityWarning` (see
-        :func:`check_asymptotic_validity`), counted from this function's caller.
-
-    Returns
-    -------
-    ndarray
-        ``-inf`` in the elastic regime, finite elsewhere.
-    """
+    """``ln S`` per cycle (``-inf`` where elastic) at reduced thresholds ``x`` (``+inf`` where
+    elastic), ``n`` fluctuations and the ``plastic`` mask (same shape as ``x``); other arguments
+    as in :func:`log_s_n` and :func:`check_asymptotic_validity` (``stacklevel`` counted from
+    this function's caller); the method is checked."""
     if method == "exact":
         return log_s_n(x, n, method, parent, kind)
     if not plastic.any():

@@ -8,7 +8,7 @@ import dataclasses
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import pandas as pd
@@ -26,9 +26,10 @@ __all__ = ["Model", "shaking_engine"]
 # are shared by the modules of this package only.
 
 
+@runtime_checkable
 class Model(Protocol):
-    """What the simulator reads of a model; :class:`granex.model.ExtremeEventModel` is one
-    (simulate sits below the model in the core, so it names the methods, not the class)."""
+    """What the simulator reads of a model, :class:`granex.model.ExtremeEventModel` (simulate
+    sits below the model in the core, so it names the members, not the class)."""
 
     theta_f: float
 
@@ -109,8 +110,7 @@ def shaking_parameters(model: Model, a_s: object, f_s: object, *, sample_interva
                        fluctuating: bool = True,
                        stacklevel: int = 3) -> tuple[Engine, dict[str, Any]]:
     """The engine and the physical attributes of shaking ``model`` at (a_s, f_s)."""
-    needed = ("theta_f", "regime", "sigma", "log_fracture_probability", "tau0")
-    if not all(hasattr(model, attr) for attr in needed):
+    if not isinstance(model, Model):
         raise ValueError(f"model must be a granex.model.ExtremeEventModel, got {model!r}")
     a_s = check_scalar("a_s", a_s, minimum=0.0)
     f_s = check_scalar("f_s", f_s, positive=True)

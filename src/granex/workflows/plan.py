@@ -1,8 +1,4 @@
-"""What ``granex reproduce`` simulates and fits: :class:`Plan` and :func:`plan`.
-
-Its own module so that the orchestration (:mod:`granex.workflows.reproduce`) and the synthetic
-experiment (:mod:`granex.workflows.synthetic`) both read it without importing each other.
-"""
+"""What ``granex reproduce`` simulates and fits, read by its orchestration and its parts."""
 
 from __future__ import annotations
 
