@@ -123,6 +123,7 @@ def test_a_users_file_is_never_replaced_even_with_force(tmp_path, command):
     assert _listing(folder) == [own]
 
 
+@pytest.mark.slow
 def test_rerun_into_a_granex_folder_says_what_it_replaced(tmp_path):
     out = tmp_path / "out"
     assert _run(_cmd("analyze", out)).exit_code == 0
@@ -135,6 +136,7 @@ def test_rerun_into_a_granex_folder_says_what_it_replaced(tmp_path):
     assert _listing(tmp_path) == ["out"]
 
 
+@pytest.mark.slow
 def test_a_granex_folder_from_another_command_keeps_its_files(tmp_path):
     out = tmp_path / "out"
     assert _run(_cmd("analyze", out)).exit_code == 0

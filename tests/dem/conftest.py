@@ -1,5 +1,6 @@
 """A shared CI-sized bed, settled once per session (each shake after its first re-settles it
-from its seed). Tests that need LAMMPS skip cleanly without the 'dem' extra."""
+from its seed). Tests that need LAMMPS are marked `dem` (``@needs_lammps``) and skip cleanly
+without the 'dem' extra."""
 
 from __future__ import annotations
 
@@ -10,8 +11,13 @@ import pytest
 from granex import dem
 
 HAVE_LAMMPS = importlib.util.find_spec("lammps") is not None
-needs_lammps = pytest.mark.skipif(not HAVE_LAMMPS,
-                                  reason="granex.dem needs the 'dem' extra (PyPI lammps[mpi])")
+_skip_without_lammps = pytest.mark.skipif(
+    not HAVE_LAMMPS, reason="granex.dem needs the 'dem' extra (PyPI lammps[mpi])")
+
+
+def needs_lammps(test):
+    """A test that runs LAMMPS: in the `dem` tier (``pytest -m dem``), skipped without it."""
+    return pytest.mark.dem(_skip_without_lammps(test))
 
 
 @pytest.fixture(scope="session")

@@ -11,6 +11,8 @@ from granex import dem
 from granex.dem.bed import GRAIN, PROBE
 from granex.dem.contacts import area_fraction, find_contacts, surface_height
 
+from .conftest import needs_lammps
+
 
 def test_find_contacts_against_a_loop():
     rng = np.random.default_rng(1)
@@ -53,6 +55,7 @@ def test_area_fraction_and_surface_of_known_disks():
     np.testing.assert_allclose(surface_height(xy, r, 10.0, 5.0), 3.0)
 
 
+@needs_lammps
 def test_settled_bed_is_a_2d_frictional_packing(bed):
     d = bed.grain_diameter
     assert bed.state.settled
@@ -70,6 +73,7 @@ def test_settled_bed_is_a_2d_frictional_packing(bed):
     assert np.all(np.hypot(s.xy[g, 0] - cx, s.xy[g, 1] - cy) > (bed.probe_radius - 0.5) * d)
 
 
+@needs_lammps
 def test_contact_deflection_matches_the_weight_above(bed):
     # independent estimate: a contact at the probe's depth carries about the weight of the
     # column of grains above it, F ~ m g phi (4/pi) depth; delta ~ F / k_n within a factor 3
@@ -79,6 +83,7 @@ def test_contact_deflection_matches_the_weight_above(bed):
     assert 1e-10 < bed.contact_deflection < 1e-7        # 1 mm glass: nanometres
 
 
+@needs_lammps
 def test_probe_inertia_is_the_ring_of_spheres(bed):
     s = bed.state
     p = s.kind == PROBE

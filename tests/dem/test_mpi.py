@@ -40,9 +40,14 @@ _bin = os.path.dirname(sys.executable)
 MPIEXEC = shutil.which("mpiexec", path=os.pathsep.join([_bin, os.environ.get("PATH", "")]))
 HAVE_MPI4PY = importlib.util.find_spec("mpi4py") is not None
 
-needs_mpi = pytest.mark.skipif(not (HAVE_LAMMPS and HAVE_MPI4PY and MPIEXEC),
-                               reason="an MPI run needs LAMMPS, mpi4py and mpiexec (the 'dem' "
-                                      "extra)")
+_skip_without_mpi = pytest.mark.skipif(
+    not (HAVE_LAMMPS and HAVE_MPI4PY and MPIEXEC),
+    reason="an MPI run needs LAMMPS, mpi4py and mpiexec (the 'dem' extra)")
+
+
+def needs_mpi(test):
+    """A test that runs LAMMPS under mpiexec: in the `dem` tier, skipped without MPI."""
+    return pytest.mark.dem(_skip_without_mpi(test))
 
 
 def _env() -> dict[str, str]:

@@ -9,12 +9,15 @@ import numpy as np
 
 from granex import dem
 
+from .conftest import needs_lammps
+
 
 def _zero_crossings(t, x):
     s = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))     # upward crossings
     return t[s] - x[s] * (t[s + 1] - t[s]) / (x[s + 1] - x[s])
 
 
+@needs_lammps
 def test_free_period_and_damping(bed):
     inertia = bed.probe_inertia
     k = inertia * (2 * math.pi * 50.0) ** 2
@@ -34,6 +37,7 @@ def test_free_period_and_damping(bed):
     np.testing.assert_allclose(x, expect, rtol=0, atol=2e-2 * 1e-2 / wd)
 
 
+@needs_lammps
 def test_torsion_probe_from_frequency(bed):
     p = dem.torsion_probe(bed, 40.0, 0.3)
     np.testing.assert_allclose(p.frequency, 40.0, rtol=1e-12)

@@ -14,6 +14,8 @@ from granex.dem import records
 from granex.dem.shake import _envelope
 from granex.errors import DEMWarning
 
+from .conftest import needs_lammps
+
 SHORT = dict(n_precondition=2, n_ramp=2, n_relax=1)
 
 
@@ -39,6 +41,7 @@ def test_envelope_formula_against_numpy():
 
 
 @pytest.mark.slow
+@needs_lammps
 def test_shake_lab_frame_attrs_no_flight_energy(bed):
     a_s, f_s = _drive(bed)
     run = dem.shake_run(bed, a_s=a_s, f_s=f_s, n_cycles=12, samples_per_cycle=16, seed=1,
@@ -77,6 +80,7 @@ def test_shake_lab_frame_attrs_no_flight_energy(bed):
 
 
 @pytest.mark.slow
+@needs_lammps
 def test_no_drift_without_drive(bed):
     th = dem.shake(bed, a_s=0.0, f_s=500.0, n_cycles=10, samples_per_cycle=8, seed=2,
                    precondition_gamma=None, n_relax=0, n_ramp=1)
@@ -86,6 +90,7 @@ def test_no_drift_without_drive(bed):
 
 
 @pytest.mark.slow
+@needs_lammps
 def test_container_frame_no_flight_and_same_seed_same_theta(bed):
     a_s, f_s = _drive(bed)
     kw = dict(a_s=a_s, f_s=f_s, n_cycles=6, frame="container", samples_per_cycle=8, seed=4,
@@ -102,6 +107,7 @@ def test_container_frame_no_flight_and_same_seed_same_theta(bed):
 
 
 @pytest.mark.slow
+@needs_lammps
 def test_energy_balance_of_elastic_frictionless_grains():
     bed = dem.Bed(n_grains=60, width=8.0, probe_radius=2.0, seed=5, friction=0.0,
                   restitution=1.0, min_depth=2.0)

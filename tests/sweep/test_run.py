@@ -196,6 +196,7 @@ def test_interrupted_run_resumes_to_the_uninterrupted_store(client, tmp_path):
     assert_same_store(stopped, reference_store)
 
 
+@pytest.mark.slow
 def test_one_worker_and_two_workers_store_the_same_bytes(client, tmp_path):
     sweep = make_sweep(mus=(0.0, 1.0, 2.0, 3.0), replicates=2, fail_above=2.5)
     two = run_sweep(sweep, client, out=tmp_path / "two", progress=False, retries=0)
@@ -214,6 +215,7 @@ def environment(params, seed):
             for name in ("MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS")}
 
 
+@pytest.mark.slow
 def test_local_workers_keep_glibc_dynamic_malloc(tmp_path, monkeypatch):
     monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "65536")  # as a Dask nanny leaves it
     sweep = Sweep(kind=environment, axes={"i": [0]})
@@ -414,6 +416,7 @@ def crash(params, seed):
     return {"x": params["mu"]}
 
 
+@pytest.mark.slow
 def test_a_point_that_kills_its_workers_is_lost_not_stored(tmp_path):
     import dask
     import distributed

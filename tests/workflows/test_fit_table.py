@@ -30,6 +30,7 @@ def _only(directory: Path) -> list[str]:
     return sorted(p.name for p in directory.iterdir())
 
 
+@pytest.mark.slow
 def test_fit_the_shipped_tau_table(tmp_path):
     from granex import fit
 
@@ -59,6 +60,7 @@ def test_fit_the_shipped_tau_table(tmp_path):
     assert "best:" in res.output
 
 
+@pytest.mark.slow
 def test_fit_compares_the_laws_at_each_frequency_and_fits_kappa_by_default(tmp_path):
     from granex import fit
 
@@ -246,6 +248,7 @@ def wf_fit_table(*args, **kwargs):
     return fit_table(*args, **kwargs)
 
 
+@pytest.mark.slow
 def test_fit_flags_bounds_and_prints_each_frequency_with_its_parameters(tmp_path):
     table = _copy("example_tau.csv", tmp_path)
     res = _run("fit", str(table), "--out", str(tmp_path / "o"))
