@@ -19,6 +19,7 @@ The checks
 - Fewer than :data:`MIN_JUMPS` jumps (``few_jumps``).
 - S(t) curved over the lag window (``curvature``).
 - A record that looks scaled wrongly for its unit (``scale``).
+- C taken from the paper by default: it is the paper's instrument's (``paper_C``).
 - Runs that look filled by interpolation, analysed as gaps (``filled``,
   :mod:`granex.analysis.fills`).
 """

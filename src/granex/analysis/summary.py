@@ -260,7 +260,9 @@ def summarize(
         attr when ``calibration`` allows it, else the paper's 2 pi 1500 mrad^-2 s.
     calibration : {"auto", "jump", "paper"}
         Where C comes from when ``C`` is None: the ``jump`` attr if present ("auto"), the
-        attr or an error ("jump"), the paper's ("paper"). ``summary.calibration`` says which.
+        attr or an error ("jump"), the paper's ("paper"). ``summary.calibration`` says which;
+        the paper's C taken by default ("auto") is an AnalysisWarning ``paper_C`` (it is
+        the paper's instrument's, not the record's).
     max_lag : int, optional
         Structure factor returned for lags 0 .. max_lag [samples]; default
         min(N - 1, max(1000, 1.5 x the window's largest lag)).
@@ -315,6 +317,16 @@ def summarize(
     elif shaking_frequency is not None:
         shaking_frequency = check_scalar("shaking_frequency", shaking_frequency, positive=True)
     c_val, c_units, c_source = _calibration(theta, C, C_units, calibration, f_ref)
+    if calibration == "auto" and c_source.startswith("paper"):
+        found.append(warning(
+            "paper_C",
+            "tau_x uses the paper's calibration C = 2 pi 1500 mrad^-2 s at 1 Hz (D'Anna et "
+            "al.'s instrument, EPL 61, 60 (2003)): C belongs to an instrument (its spring, "
+            "probe and medium), so on another one tau_x is off by the ratio of the two C's. "
+            "Calibrate your own: fit a loss-peak scan with granex chi (or "
+            "analysis.calibrate_from_susceptibility), which gives C, and pass it (--C, C=); "
+            "or pass the rms jump if it is known (--jump)",
+        ))
 
     rule: Any = "blind" if band is None else band
     if isinstance(rule, str):
