@@ -51,7 +51,7 @@ def test_the_issue_bound_probe(lab_record):
     # the errors are not inflated by a lost jump count: ~300 jumps give ~10 % on the level
     assert s.noise.stderr / s.noise.value < 0.2
     assert "bound probe" in s.report()
-    assert float(s.to_dataset()["corner_frequency"]) == s.corner.frequency
+    assert s.to_dataset().attrs["corner_frequency"] == s.corner.frequency
 
 
 @pytest.mark.parametrize("tau", [2.0, 20.0])
@@ -60,7 +60,7 @@ def test_a_free_walk_has_no_corner(lab_record, tau):
         x, truth = lab_record(600.0, sample_rate=FS, tau=tau, seed=seed)
         s = _run(x, truth)
         assert s.corner is None
-        assert np.isnan(float(s.to_dataset()["corner_frequency"]))
+        assert "corner_frequency" not in s.to_dataset().attrs
 
 
 def test_white_noise_is_no_bound_probe():

@@ -100,9 +100,16 @@ def test_drive_line_is_left_out_with_exclude(thermal_record):
     rec = osc.simulate(1000.0, FS, temperature=T, drive=(2e-4, 0.37), seed=8)
     from granex.errors import SpectralLineWarning
 
+    # the default band leaves out the lines (and the resonance) the spectrum shows
+    found = instrument.effective_temperature(rec, None, osc.susceptibility)
+    assert any("lines at 0.37" in e for e in found.excluded), found.excluded
+    assert found.value == pytest.approx(T, rel=0.05)
+    # a band given is used as given: the drive line is then the user's to leave out
+    band = (found.band[0], found.band[1])
     with pytest.warns(SpectralLineWarning, match=r"stand out of the noise \(at 0.3"):
-        polluted = instrument.effective_temperature(rec, None, osc.susceptibility)
+        polluted = instrument.effective_temperature(rec, None, osc.susceptibility, band=band)
     assert polluted.value > 1.5 * T
-    clean = instrument.effective_temperature(rec, None, osc.susceptibility, exclude=[0.37])
+    clean = instrument.effective_temperature(rec, None, osc.susceptibility, band=band,
+                                             exclude=[0.37])
     assert clean.value == pytest.approx(T, rel=0.05)
     assert clean.frequency.size < polluted.frequency.size

@@ -100,10 +100,51 @@ def test_chi_command_on_an_amplitude_scan(tmp_path):
     assert a_p == pytest.approx(ds.attrs["peak_amplitude"], rel=0.01)
 
 
-def test_a_fit_that_does_not_describe_the_data_warns(files):
-    res = _run("chi", files / "chi.csv")  # runs through the resonance
+def test_an_exact_scan_through_the_resonance_fits_without_a_warning(files, tmp_path, osc):
+    # the instrument's own chi, through the resonance: the inertia (and damping) term
+    # describes it exactly; no "does not describe" warning, tau and Delta are the truth
+    res = _run("chi", files / "chi.csv", "--out", tmp_path / "c")
+    assert "granex: warning" not in res.stderr, res.stderr
+    rec = json.loads((tmp_path / "c" / "chi.json").read_text())
+    assert rec["tau"] == pytest.approx(0.5, rel=1e-6)
+    assert rec["delta"] == pytest.approx(0.5, rel=1e-6)
+    assert rec["params"]["resonance_frequency"] == pytest.approx(
+        np.sqrt(0.05 / 3.2e-6) / (2 * np.pi), rel=1e-6)
+    # no errors in the table: no chi-square is printed, the residuals' size is
+    assert "chi2/dof" not in res.stdout and "rms residual" in res.stdout
+    assert "fitted with the probe's inertia" in res.stdout
+
+
+def test_a_fit_that_does_not_describe_the_data_warns(tmp_path):
+    # a Cole-Cole peak, twice as broad in ln f as any Zener one
+    f = np.geomspace(0.01, 10.0, 60)
+    x = np.log(f / 0.3)
+    io.write_csv(tmp_path / "broad.csv", {"f": f, "tan_phi": 0.2 / np.cosh(0.5 * x)})
+    res = _run("chi", tmp_path / "broad.csv")
     warn = [ln for ln in res.stderr.splitlines() if ln.startswith("granex: warning: ")]
     assert len(warn) == 1 and "Zener form does not describe" in warn[0]
+
+
+def test_chi_per_point_is_summarised_not_listed(tmp_path, osc):
+    f = np.geomspace(0.05, 5.0, 200)
+    c = osc.susceptibility(f)
+    io.write_csv(tmp_path / "exact.csv", {"f": f, "chi_real": c.real, "chi_imag": c.imag})
+    res = _run("chi", tmp_path / "exact.csv", "--stiffness", "0.05", "--inertia", "3.2e-6",
+               "--damping", "2e-5", "--out", tmp_path / "o")
+    assert "+-0" not in res.stdout and len(res.stdout.splitlines()) < 10
+    assert "200 points, median 0.5 s" in res.stdout and "no error bars" in res.stdout
+    rec = json.loads((tmp_path / "o" / "chi.json").read_text())
+    np.testing.assert_allclose(rec["medium_tau"], 0.5, rtol=1e-9)
+
+
+def test_teff_default_band_leaves_out_the_resonance(files, osc):
+    res = _run("teff", files / "rec.nc", "--chi", files / "chi.csv")
+    assert "left out of the band: the resonance at" in res.stdout
+    f0 = np.sqrt((0.05 + 0.025) / 3.2e-6) / (2 * np.pi)  # with the medium's spring
+    with_res = instrument.effective_temperature(io.read_series(files / "rec.nc"), None,
+                                                osc.susceptibility)
+    assert with_res.excluded and not np.any(np.abs(with_res.frequency - f0) < 1.0)
+    assert with_res.value == pytest.approx(T, abs=3 * with_res.stderr)
 
 
 def test_susceptibility_commands_fail_in_one_line(files):

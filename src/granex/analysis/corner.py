@@ -10,6 +10,25 @@ the free walk's 1/f^2 law above the corner and flat below it, and ``S(t) = offse
 tau_r (1 - e^{-t / tau_r})``, which saturates. Above the corner the level K2, hence tau_x
 and ``D = pi^2 K2``, are the free walk's (the same jumps at the same rate).
 
+Which probe the paper's records resemble: D'Anna et al. (EPL 61, 60, 2003) report a noise
+spectrum ``|theta(f)|^2`` that goes as 1/f^2 at low frequency and a structure factor linear
+in the lag (slope 2 D) over what they measured: a free walk over their band and lags. Their
+probe hangs on a torsion spring, which binds it (the Zener oscillator above), so the
+1/f^2 law must stop at ``f_c = 1 / (2 pi tau (1 + Delta))``; that their band lay above f_c
+is an inference (an assumption: the paper states neither f_c nor Delta for the noise
+records). What each implies for the 1/f^2 band: for a free walk, the band may reach the
+record's lowest reliable bin; for a bound probe, only ``f >> f_c`` is 1/f^2 (at
+``f = 3 f_c`` the Lorentzian is 10 % below it), the spectrum is flat at ``K2 / f_c^2``
+below, and S(t) is linear only for ``t << tau_r`` (``1 - e^{-x} = x (1 - x/2 + ...)``: 5 %
+low at ``t = tau_r / 10``). :func:`granex.analysis.summarize` compensates the Lorentzian
+where it finds the corner, so the level holds in either case.
+
+A corner is found when it lies above about 1.5 bins of the N/4-segment spectrum (a
+relaxation time under about T/40 for a record of length T, measured on the records of
+tests/analysis/test_bound_probe.py); a slower one is taken for a free walk, and D from
+S(t) is then low by about ``t_max / (2 tau_r)`` (t_max the lag window's end): the curvature
+check may say so, not always.
+
 :func:`detect_corner` fits ``K2 / (f^2 + f_c^2) + W`` by Whittle likelihood to the lowest
 16 ordinates of a Welch estimate, each modelled by its exact expectation (the spectrum
 seen through the segment's linear detrend and Hann taper, computed once on 512-sample

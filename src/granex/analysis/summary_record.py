@@ -194,8 +194,6 @@ class AnalysisSummary:
             "offset_stderr": (d.offset_stderr, "rad^2", "standard error of the offset"),
             "n_jumps": (nan if j is None else j.n_jumps, "1", "estimated number of jumps"),
             "n_eff": (nan if j is None else j.n_eff, "1", "N E[J^2]^2 / E[J^4]"),
-            "corner_frequency": (nan if self.corner is None else self.corner.frequency, "Hz",
-                                 "Lorentzian corner of a bound probe (NaN: a free walk)"),
         }
         data_vars = {
             name: ((), float(v), {"units": u, "long_name": ln})
@@ -238,5 +236,11 @@ class AnalysisSummary:
                 "diffusion_lag_range": list(d.lag_range),
                 "diffusion_lag_range_units": "s",
                 "warnings": "\n".join(str(w) for w in self.warnings),
+                # a bound probe's Lorentzian corner, only where one was found
+                **({} if self.corner is None else {
+                    "corner_frequency": self.corner.frequency,
+                    "corner_frequency_units": "Hz",
+                    "relaxation_time": self.corner.relaxation_time,
+                    "relaxation_time_units": "s"}),
             },
         )

@@ -17,6 +17,13 @@ height ``Delta / (2 sqrt(1 + Delta))``.
   ``ln(omega_p tau) = ln X_p - s u - q u^2``, ``u = ln(a / a_p)`` (the extreme-event tau_x
   bends on a log-log plot over the two decades a loss peak spans; the peak stays at u = 0).
 
+A frequency scan that reaches the probe's resonance (where the Zener form misfits: the
+warning's test below) is fitted with the inertia term too, ``chi^-1 = K (1 - (omega /
+omega_0)^2) + i omega gamma0 + k_g i X / (1 + i X)``, i.e. ``tan(phi) = (Delta X + g X (1 +
+X^2)) / ((1 - b X^2)(1 + X^2) + Delta X^2)`` with ``b = (omega_0 tau)^-2`` and ``g = gamma0
+/ (K tau)`` (exact), kept where it lowers the residuals fourfold; tau, Delta and the Zener
+peak keep their meaning.
+
 An optional constant ``offset`` absorbs the instrument's own loss (``omega gamma0 / K``, flat
 over a narrow scan). Weighted least squares (scipy.optimize.least_squares, parameters in logs);
 standard errors from the Jacobian, scaled by the reduced chi-square (with ``sigma`` given, only
@@ -84,10 +91,20 @@ class LossPeakFit:
     correction : float
         ``(1 + Delta)^(-1/2)``: ``omega_p tau`` at the peak.
     chisqr, redchi : float
-        Weighted sum of squared residuals and its value per degree of freedom.
+        Weighted sum of squared residuals and its value per degree of freedom: a chi-square
+        only when ``weighted`` (errors given); unweighted, ``redchi`` is the residual
+        variance.
     n_points, dof : int
     covariance : ndarray
         Of the fitted (log-) parameters, in the order of ``params``.
+    drive_frequency : float or None
+    weighted : bool
+        Whether the points carried errors (``sigma``).
+    rms : float
+        Rms residual of tan(phi).
+    inertia : bool
+        A frequency scan that reaches the resonance, fitted with the probe's inertia
+        (``params["resonance_frequency"]``, the bare spring's ``sqrt(K/I) / 2 pi``).
     """
 
     variable: str
@@ -109,6 +126,9 @@ class LossPeakFit:
     dof: int
     covariance: NDArray[np.float64] = field(repr=False)
     drive_frequency: float | None = None
+    weighted: bool = False
+    rms: float = math.nan
+    inertia: bool = False
 
     def __call__(self, x: ArrayLike) -> NDArray[np.float64]:
         """The fitted tan(phi) at scan positions ``x`` (Hz or m)."""
@@ -209,10 +229,17 @@ def fit_loss_peak(x: ArrayLike, tan_phi: ArrayLike, *, sigma: ArrayLike | None =
     h0 = max(float(y[i_max]), 1e-6)
     ld0 = math.log(_delta_from_height(h0))
 
+    inertial = False  # the frequency scan's inertia term b X^2 (set below where needed)
+
     def model(p: NDArray) -> NDArray:
         d = math.exp(p[1])
         if variable == "frequency":
             X = np.exp(np.clip(lx + p[0], -300.0, 300.0)) * (2.0 * math.pi)
+            if inertial:
+                b, g = np.exp(np.clip(p[2:4], -300.0, 300.0))
+                out = (d * X + g * X * (1.0 + X * X)) / (
+                    (1.0 - b * X * X) * (1.0 + X * X) + d * X * X)
+                return out + p[-1] if offset else out
         else:
             u = lx - p[0]
             q = p[3] if quad else 0.0
@@ -246,6 +273,53 @@ def fit_loss_peak(x: ArrayLike, tan_phi: ArrayLike, *, sigma: ArrayLike | None =
             best = res
     if best is None or not np.all(np.isfinite(best.x)):
         raise FitError("fit_loss_peak: the Zener fit did not converge from any start")
+    if variable == "frequency" and _misfit(best, model, y, xa.size - n_par, absolute):
+        # the probe's inertia: chi^-1 = K (1 - (omega/omega_0)^2) + medium, so
+        # tan(phi) = Delta X / ((1 - b X^2)(1 + X^2) + Delta X^2), b = 1/(omega_0 tau)^2:
+        # a scan that reaches the resonance is fitted with it (b from the resonance's rise)
+        inertial = True
+        tries = []
+        # starts: at fixed tau, y ((1 - b X^2)(1 + X^2) + Delta X^2) = Delta X + g X (1 + X^2)
+        # is linear in (Delta, b, g) (the equation error; a fit of tan(phi) itself meets the
+        # pole at the resonance); tau profiled on a grid, the best starts polished
+        def equation_error(lt: float) -> tuple[float, NDArray]:
+            X = 2.0 * math.pi * xa * math.exp(lt)
+            X2 = X * X
+            A = np.column_stack([X - y * X2, y * X2 * (1.0 + X2), X * (1.0 + X2)]) / s[:, None]
+            coef = np.linalg.lstsq(A, y * (1.0 + X2) / s, rcond=None)[0]
+            if not np.all(np.isfinite(coef)) or coef[0] <= 0:
+                return math.inf, np.zeros(0)
+            pk = np.r_[lt, np.log(np.maximum(coef, 1e-12 * coef[0])), best.x[2:]]
+            with np.errstate(all="ignore"):
+                cost = float(np.sum(resid(pk) ** 2))
+            return (cost if np.isfinite(cost) else math.inf), pk
+
+        grid = best.x[0] + np.linspace(-1.5, 1.5, 61)
+        costs = [equation_error(lt)[0] for lt in grid]
+        starts4 = []
+        for i in np.argsort(costs)[:3]:
+            if not np.isfinite(costs[i]):
+                continue
+            # tau refined between the grid's neighbours (the profile is smooth there)
+            lt = scipy.optimize.minimize_scalar(
+                lambda v: equation_error(v)[0], bounds=(grid[i] - 0.05, grid[i] + 0.05),
+                method="bounded", options={"xatol": 1e-10}).x
+            starts4.append(equation_error(float(lt)))
+        for _, p0 in starts4[:3]:
+            try:
+                tries.append(scipy.optimize.least_squares(resid, p0, method="lm",
+                                                          x_scale="jac", ftol=1e-14,
+                                                          xtol=1e-14, gtol=1e-14))
+            except (ValueError, FloatingPointError):
+                continue
+        tries = [t for t in tries if np.all(np.isfinite(t.x))]
+        better = min(tries, key=lambda t: t.cost) if tries else None
+        well_posed = better is not None and np.linalg.matrix_rank(better.jac) == better.x.size
+        if well_posed and better.cost < 0.25 * best.cost:
+            best = better
+            n_par += 2
+        else:
+            inertial = False
     p = best.x
     J = best.jac
     dof = xa.size - n_par
@@ -275,6 +349,16 @@ def fit_loss_peak(x: ArrayLike, tan_phi: ArrayLike, *, sigma: ArrayLike | None =
         f_pk_err = f_pk * math.sqrt(max(float(g @ cov @ g), 0.0))
         params.update(tau=tau, delta=d)
         stderr.update(tau=tau * err[0], delta=d_err)
+        if inertial:
+            # f_0 = 1 / (2 pi tau sqrt(b)): the bare spring's resonance, sqrt(K / I) / 2 pi
+            f0 = 1.0 / (2.0 * math.pi * tau * math.exp(0.5 * p[2]))
+            g0 = np.zeros(n_par)
+            g0[0], g0[2] = -1.0, -0.5
+            params["resonance_frequency"] = f0
+            stderr["resonance_frequency"] = f0 * math.sqrt(max(float(g0 @ cov @ g0), 0.0))
+            # the probe's own loss omega gamma0 / K = g X
+            params["damping_term"] = float(np.exp(p[3]))
+            stderr["damping_term"] = float(np.exp(p[3]) * err[3])
         tau_err = tau * err[0]
         a_pk = a_pk_err = None
         inside = xa[0] <= f_pk <= xa[-1]
@@ -293,8 +377,8 @@ def fit_loss_peak(x: ArrayLike, tan_phi: ArrayLike, *, sigma: ArrayLike | None =
     if offset:
         params["offset"] = float(p[-1])
         stderr["offset"] = float(err[-1])
+    rms = math.sqrt(float(np.mean((model(p) - y) ** 2)))
     if dof > 0:
-        rms = math.sqrt(float(np.mean((model(p) - y) ** 2)))
         height = d / (2.0 * math.sqrt(1.0 + d))
         p_value = float(scipy.stats.chi2.sf(chisqr, dof)) if absolute else 1.0
         if p_value < 1e-6 or rms > _MAX_RMS * height:
@@ -315,4 +399,15 @@ def fit_loss_peak(x: ArrayLike, tan_phi: ArrayLike, *, sigma: ArrayLike | None =
         peak_amplitude=a_pk, peak_amplitude_stderr=a_pk_err,
         height=d / (2.0 * math.sqrt(1.0 + d)) + params.get("offset", 0.0), correction=corr,
         chisqr=chisqr, redchi=redchi, n_points=int(xa.size), dof=int(dof), covariance=cov,
-        drive_frequency=fp)
+        drive_frequency=fp, weighted=absolute, rms=rms, inertia=inertial)
+
+
+def _misfit(res, model, y: NDArray, dof: int, absolute: bool) -> bool:
+    """The warning's test: chi-square p < 1e-6 (errors given) or rms above 10 % of the peak."""
+    if dof <= 0:
+        return False
+    d = math.exp(res.x[1])
+    rms = math.sqrt(float(np.mean((model(res.x) - y) ** 2)))
+    chisqr = float(2.0 * res.cost)
+    p_value = float(scipy.stats.chi2.sf(chisqr, dof)) if absolute else 1.0
+    return p_value < 1e-6 or rms > _MAX_RMS * d / (2.0 * math.sqrt(1.0 + d))

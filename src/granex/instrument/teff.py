@@ -27,7 +27,7 @@ import scipy.stats
 from numpy.typing import ArrayLike, NDArray
 
 from granex._validation import as_float_array, check_int, check_scalar
-from granex.analysis import power_spectrum
+from granex.analysis import detect_lines, detect_resonance, power_spectrum
 from granex.errors import NonFlatTemperatureWarning, SpectralLineWarning
 
 __all__ = ["EffectiveTemperature", "effective_temperature", "susceptibility_function"]
@@ -67,6 +67,8 @@ class EffectiveTemperature:
         FDT-like noise).
     units : str
         "J" (k_B T_eff).
+    excluded : tuple of str
+        What the default band left out (the detected resonance and lines).
     """
 
     frequency: NDArray[np.float64]
@@ -80,6 +82,7 @@ class EffectiveTemperature:
     slope: float = 0.0
     slope_stderr: float = math.inf
     units: str = "J"
+    excluded: tuple[str, ...] = ()
 
     @property
     def kelvin(self) -> float:
@@ -152,7 +155,13 @@ def effective_temperature(theta: ArrayLike, sample_rate: float | None, susceptib
         (1-D arrays, interpolated in ln f, not extrapolated).
     band : (f_lo, f_hi), optional
         [Hz]. Default: from 4 spectral bins up to a quarter of the sample rate (clear of the
-        detrending's low bins and of aliasing), within the table's range.
+        detrending's low bins and of aliasing), within the table's range, without the
+        resonance and the lines the spectrum shows (:func:`granex.analysis.detect_resonance`
+        and :func:`~granex.analysis.detect_lines`, as the blind analysis finds them): a
+        resonance narrower than a few bins is smeared by the taper (its T_eff biased up),
+        so its bins within 3 half-power widths (at least 8 bins) of the peak are left out.
+        ``T_eff.excluded`` lists what was left out. A band given is used as given (with
+        ``exclude``).
     nperseg : int, optional
         Welch segment length (default that of :func:`granex.analysis.power_spectrum`).
     exclude : float or sequence of float, optional
@@ -198,6 +207,18 @@ def effective_temperature(theta: ArrayLike, sample_rate: float | None, susceptib
                          f"outside the susceptibility's range [{t_lo:.4g}, {t_hi:.4g}] Hz")
     lo, hi = max(lo, t_lo), min(hi, t_hi)
     sel = (f >= lo) & (f <= hi)
+    left_out: list[str] = []
+    if band is None:
+        lines = detect_lines(sp)
+        if lines.frequencies:
+            sel &= lines.mask
+            left_out.append("lines at " + ", ".join(f"{v:.4g}" for v in lines.frequencies)
+                            + " Hz")
+        res = detect_resonance(sp, lines.mask)
+        if res is not None:
+            half = max(3.0 * res.width, 8.0 * sp.df)
+            sel &= np.abs(f - res.frequency) > half
+            left_out.append(f"the resonance at {res.frequency:.4g} Hz (+- {half:.3g} Hz)")
     if exclude is not None:
         width = check_int("exclude_bins", exclude_bins, 1) * sp.df
         for f_line in np.atleast_1d(as_float_array("exclude", exclude)).ravel():
@@ -251,4 +272,4 @@ def effective_temperature(theta: ArrayLike, sample_rate: float | None, susceptib
     return EffectiveTemperature(frequency=fb, T_eff=teff, T_eff_stderr=teff * rel,
                                 value=float(np.mean(teff)), stderr=math.sqrt(var),
                                 band=(float(lo), float(hi)), psd=pb, chi=chi, slope=slope,
-                                slope_stderr=slope_err)
+                                slope_stderr=slope_err, excluded=tuple(left_out))

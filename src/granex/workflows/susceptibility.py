@@ -161,6 +161,9 @@ class TeffResult:
         lines = [f"k_B T_eff = {t.value:.4g} +- {t.stderr:.2g} J ({t.kelvin:.4g} K) over "
                  f"[{t.band[0]:.4g}, {t.band[1]:.4g}] Hz, {t.frequency.size} spectral bins; "
                  f"d ln T_eff / d ln f = {t.slope:.3g} +- {t.slope_stderr:.2g}"]
+        if t.excluded:
+            lines.append("left out of the band: " + "; ".join(t.excluded)
+                         + " (give --band to choose it yourself)")
         if self.out is not None:
             lines.append(f"wrote {self.out}/teff.json, teff.csv")
         return "\n".join(lines)
@@ -206,7 +209,8 @@ def effective_temperature_file(series: str | os.PathLike, chi: str | os.PathLike
               "T_eff_stderr": teff.stderr, "T_eff_kelvin": teff.kelvin, "units": "J",
               "band": list(teff.band), "n_bins": int(teff.frequency.size),
               "slope": teff.slope, "slope_stderr": teff.slope_stderr,
-              "excluded_lines": list(exclude) if exclude else [], "warnings": msgs}
+              "excluded_lines": list(exclude) if exclude else [],
+              "left_out": list(teff.excluded), "warnings": msgs}
     out_dir = None
     if out is not None:
         out_dir = Path(out)
@@ -255,11 +259,22 @@ class ChiTableResult:
         lines.append(f"Delta = k_g/K = {f.delta:.4g} +- {f.delta_stderr:.2g}; peak height "
                      f"{f.height:.4g}; omega_p tau = (1 + Delta)^-1/2 = {f.correction:.4g} "
                      f"(the rule omega_p tau = 1 would be off by {100 * naive:.3g} %)")
-        lines.append(f"Zener fit: {f.n_points} points, chi2/dof = {f.redchi:.3g}")
+        # a chi-square only where the points carry errors; else the residuals' size
+        fit_quality = (f"chi2/dof = {f.redchi:.3g}" if f.weighted else
+                       f"rms residual {f.rms:.3g} (no errors given: no chi-square)")
+        lines.append(f"Zener fit: {f.n_points} points, {fit_quality}")
+        if f.inertia:
+            lines.append("the scan reaches the resonance: fitted with the probe's inertia "
+                         f"(bare resonance {f.params['resonance_frequency']:.4g} Hz)")
         if self.medium is not None:
-            lines.append("tau point by point [s]: " + ", ".join(
-                f"{t:.3g}+-{e:.2g}" for t, e in zip(self.medium.tau, self.medium.tau_stderr,
-                                                     strict=True)))
+            tau = self.medium.tau
+            ok = np.isfinite(tau) & (tau > 0)
+            known = bool(np.any(self.medium.tau_stderr > 0))
+            spread = (f"median {np.median(tau[ok]):.4g} s, from {np.min(tau[ok]):.4g} to "
+                      f"{np.max(tau[ok]):.4g} s" if ok.any() else "none positive")
+            lines.append(f"tau point by point: {tau.size} points, {spread}"
+                         + ("" if known else " (no chi errors given: no error bars)")
+                         + " (each in chi.json)")
         if self.out is not None:
             lines.append(f"wrote {self.out}/chi.json")
         return "\n".join(lines)
@@ -313,6 +328,7 @@ def susceptibility_file(table: str | os.PathLike, *, drive_frequency: float | No
         "tau_stderr": fit.tau_stderr, "delta": fit.delta, "delta_stderr": fit.delta_stderr,
         "peak_frequency": fit.peak_frequency, "peak_amplitude": fit.peak_amplitude,
         "correction": fit.correction, "chisqr": fit.chisqr, "redchi": fit.redchi,
+        "weighted": fit.weighted, "rms": fit.rms, "inertia": fit.inertia,
         "n_points": fit.n_points, "warnings": msgs}
     if medium is not None:
         record["medium_tau"] = medium.tau.tolist()
