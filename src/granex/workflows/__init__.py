@@ -17,9 +17,10 @@ the sweep kinds do. One concept per module:
   oscillator's chi table: FDT effective temperature, loss-peak fit).
 - :mod:`~granex.workflows.calibration`: C measured on the simulated material by a loss-peak
   scan of the simulated torsion oscillator (``granex reproduce``).
-- :mod:`~granex.workflows.reproduce` (plan, orchestration, summary) with its parts
-  :mod:`~granex.workflows.paper`, :mod:`~granex.workflows.facts` (the attempt mechanisms
-  against the paper's curve at every frequency), :mod:`~granex.workflows.synthetic`,
+- :mod:`~granex.workflows.reproduce` (orchestration, summary) with its parts
+  :mod:`~granex.workflows.plan`, :mod:`~granex.workflows.paper`,
+  :mod:`~granex.workflows.facts` (the attempt mechanisms against the paper's curve at every
+  frequency), :mod:`~granex.workflows.synthetic`,
   :mod:`~granex.workflows.fracture`, :mod:`~granex.workflows.figures`, and
   :mod:`~granex.workflows.report` (``report.html``: the pages of
   :mod:`~granex.workflows.reproduce_page` and :mod:`~granex.workflows.analyze_fit_pages`, on
@@ -32,21 +33,15 @@ Submodules are imported on first use (``granex.workflows.reproduce`` works after
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from granex import lazy_submodules
 
 _SUBMODULES = ("materials", "records", "analyze", "fit_table", "simulate_file",
                "model_curves", "paper", "facts", "synthetic", "fracture", "figures",
-               "reproduce", "report", "reproduce_page", "analyze_fit_pages", "page", "compaction",
-               "susceptibility", "dem", "calibration")
+               "reproduce", "plan", "report", "reproduce_page", "analyze_fit_pages", "page",
+               "compaction", "susceptibility", "dem", "calibration")
 
 __all__ = list(_SUBMODULES)
-
-
-def __getattr__(name: str) -> Any:
-    if name in _SUBMODULES:
-        return importlib.import_module(f"granex.workflows.{name}")
-    raise AttributeError(f"module 'granex.workflows' has no attribute {name!r}")
+__getattr__ = lazy_submodules(__name__, _SUBMODULES)
 
 
 def __dir__() -> list[str]:

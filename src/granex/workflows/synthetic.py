@@ -18,24 +18,25 @@ attribute gives ``C = 2 pi^2 f_ref^2 / jump^2``, and every point says which it u
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import xarray as xr
+from scipy import stats
 
 from granex import analysis, fit, simulate, units
 from granex.errors import FitError
-from granex.workflows._support import quiet, upsilon_for_tau
+from granex.model import ExtremeEventModel
+from granex.workflows._support import ln_tau_of, quiet, upsilon_for_tau
 from granex.workflows.paper import LAW_NAMES
+from granex.workflows.plan import Plan
 from granex.workflows.records import collapse_truth_record, ranked_fit_records
 
-if TYPE_CHECKING:  # the plan is defined with the orchestration, which imports this module
-    from granex.workflows.reproduce import Plan
-
-__all__ = ["synthetic_grid", "series_plan", "analyse_series", "synthetic_experiment"]
+__all__ = ["synthetic_grid", "series_plan", "analyse_series", "synthetic_experiment", "tau_check",
+           "likelihood_ratio_distance"]
 
 
-def synthetic_grid(m: Any, pl: Plan) -> list[tuple[float, float]]:
+def synthetic_grid(m: ExtremeEventModel, pl: Plan) -> list[tuple[float, float]]:
     """(f_s, a_s) of the series: common Upsilon values, log-spaced in tau at law_frequency."""
     u_hi = upsilon_for_tau(m, pl.tau_range[0], pl.law_frequency)
     u_lo = upsilon_for_tau(m, pl.tau_range[1], pl.law_frequency)
@@ -52,7 +53,8 @@ def synthetic_grid(m: Any, pl: Plan) -> list[tuple[float, float]]:
     return grid
 
 
-def series_plan(m: Any, a_s: float, f_s: float, pl: Plan) -> tuple[float, float, float]:
+def series_plan(m: ExtremeEventModel, a_s: float, f_s: float, pl: Plan
+                ) -> tuple[float, float, float]:
     """(tau_plan, duration, sample_rate) of one series."""
     tau = float(m.tau(a_s, f_s))
     cycles_per_sample = max(1, int(math.floor(tau * f_s / pl.samples_per_tau)))
@@ -101,7 +103,62 @@ def analyse_series(theta: xr.DataArray, calibration: float | None = None) -> dic
     }
 
 
-def synthetic_experiment(m: Any, pl: Plan, seed: int, bar: Any,
+def tau_check(points: list[dict[str, Any]]) -> dict[str, Any]:
+    """tau_x from the noise against the truth: the common calibration offset, and the rest.
+
+    Every point's tau_x = 1/(C level) shares one C, so its error moves every point by the same
+    ``-ln(C / C_true)``: a common offset, not scatter. The record gives that offset with its
+    error (the calibration's), the points' scatter around it in their own errors
+    (``z_tau_scatter``: max and median of |z|, chi-square for N points), and the total
+    ``z_tau`` (each point's error including the calibration's) with the mean of
+    ``ln(tau / tau_true)``.
+    """
+    off = [p["ln_calibration_offset"] for p in points]
+    zs = np.array([p["z_tau_scatter"] for p in points])
+    zt = np.array([p["z_tau"] for p in points])
+    rel = float(points[0]["sigma_ln_tau_calibration"])
+    offset = float(np.mean(off))
+    return {
+        "n": len(points),
+        "calibration_offset": offset,  # ln(C / C_true), the same for every point
+        "calibration_offset_stderr": rel,
+        "calibration_offset_z": offset / rel if rel > 0 else (0.0 if offset == 0 else math.inf),
+        "mean_ln_ratio": float(np.mean([math.log(p["tau_noise"] / p["tau_true"])
+                                        for p in points])),
+        "scatter_max_abs_z": float(np.max(np.abs(zs))),
+        "scatter_median_abs_z": float(np.median(np.abs(zs))),
+        "scatter_chi2": float(np.sum(zs**2)),
+        "total_max_abs_z": float(np.max(np.abs(zt))),
+        "total_median_abs_z": float(np.median(np.abs(zt))),
+    }
+
+
+def likelihood_ratio_distance(law: str, upsilon: np.ndarray, ln_tau: np.ndarray,
+                              sigma: np.ndarray, truth: dict[str, float], chisqr_fit: float,
+                              ln_a_extra_sd: float, dof: int) -> dict[str, Any]:
+    """The distance of the ground-truth parameters from the fit, in the data's own likelihood.
+
+    ``d2 = min_c [chi2(truth, ln A + c) + c^2 / s_C^2] - chi2(fit)``: the chi-square of the
+    data about the law at the true parameters, with the calibration's common offset c of ln
+    tau (standard error ``s_C``) as a Gaussian nuisance, minus the fit's. Under the truth it
+    follows a chi-square law with as many degrees of freedom as free parameters (Wilks), with
+    no covariance matrix to invert: the Mahalanobis form is meaningless where the parameters
+    are nearly degenerate (VFT-p: d2 ~ 1e4 with every parameter within 2 s.e. of its truth).
+    """
+    r = ln_tau - ln_tau_of(law, upsilon, truth)
+    w = 1.0 / np.asarray(sigma, dtype=float) ** 2
+    if not np.all(np.isfinite(r)):
+        return {"d2": None, "p_joint": None, "joint_dof": dof, "joint_method": "likelihood ratio"}
+    prior = 1.0 / ln_a_extra_sd**2 if ln_a_extra_sd > 0 else math.inf
+    c = float(np.sum(w * r) / (np.sum(w) + prior)) if math.isfinite(prior) else 0.0
+    chi2_truth = float(np.sum(w * (r - c) ** 2) + (c * c * prior if math.isfinite(prior)
+                                                    else 0.0))
+    d2 = max(chi2_truth - float(chisqr_fit), 0.0)
+    return {"d2": d2, "p_joint": float(stats.chi2.sf(d2, dof)), "joint_dof": dof,
+            "joint_method": "likelihood ratio"}
+
+
+def synthetic_experiment(m: ExtremeEventModel, pl: Plan, seed: int, bar: Any,
                          calibration: float | None = None,
                          calibration_rel_err: float = 0.0) -> dict[str, Any]:
     """Simulate and analyse every series of the plan; fit the laws and the collapse.
@@ -139,9 +196,18 @@ def synthetic_experiment(m: Any, pl: Plan, seed: int, bar: Any,
             "tau_true": tau_true, "D_true": D_true, "sigma": float(theta.attrs["sigma"]),
             **res,
         }
+        # the calibration's error is common to every point: it is in each point's total
+        # error (z_tau), and apart from it the offset it makes is the same for every point
+        # (ln(C / C_true), C_true the series' own jump calibration, known in a simulation):
+        # z_tau_scatter is the point's distance from the truth once that offset is removed,
+        # in its own (statistical) error
+        c_true = analysis.calibration_from_jump(float(theta.attrs["jump"]))
         pt["sigma_ln_tau_calibration"] = calibration_rel_err
-        pt["z_tau"] = ((math.log(pt["tau_noise"]) - math.log(tau_true))
-                       / math.hypot(pt["sigma_ln_tau"], calibration_rel_err))
+        pt["sigma_ln_tau_total"] = math.hypot(pt["sigma_ln_tau"], calibration_rel_err)
+        pt["ln_calibration_offset"] = math.log(pt["C"] / c_true)
+        ln_ratio = math.log(pt["tau_noise"]) - math.log(tau_true)
+        pt["z_tau"] = ln_ratio / pt["sigma_ln_tau_total"]
+        pt["z_tau_scatter"] = (ln_ratio + pt["ln_calibration_offset"]) / pt["sigma_ln_tau"]
         pt["z_tau_D"] = ((math.log(pt["tau_D"]) - math.log(tau_true))
                          / math.hypot(pt["sigma_ln_tau_D"], calibration_rel_err)
                          if math.isfinite(pt["tau_D"]) else math.inf)
@@ -169,6 +235,11 @@ def synthetic_experiment(m: Any, pl: Plan, seed: int, bar: Any,
     # the calibration's error is common to every tau: it moves A alone
     law_records = ranked_fit_records(comparison, u, np.log(tau), truth_fits, key="truth",
                                      ln_a_extra_var=calibration_rel_err**2)
+    for rec in law_records:
+        if rec["law"] in truth_fits and "chisqr" in rec:
+            rec.update(likelihood_ratio_distance(rec["law"], u, np.log(tau), sig,
+                                                 truth_fits[rec["law"]], rec["chisqr"],
+                                                 calibration_rel_err, len(rec["free"])))
 
     a_all = np.array([p["a_s"] for p in points])
     f_all = np.array([p["f_s"] for p in points])
@@ -191,8 +262,10 @@ def synthetic_experiment(m: Any, pl: Plan, seed: int, bar: Any,
     collapse = collapse_truth_record(coll, coll_true)
     bar.update(1)
     return {
-        "points": points, "law_frequency": pl.law_frequency, "law_fits": law_records,
+        "points": points, "tau_check": tau_check(points), "law_frequency": pl.law_frequency,
+        "law_fits": law_records,
         "verdict": str(comparison.verdict), "best": comparison.best,
+        "verdict_caveats": list(comparison.caveats),
         "truth_fits": truth_fits, "collapse": collapse, "warnings": sorted(set(warn)),
         "analysis": ("blind: granex.analysis.summarize with its defaults (every band and "
                      "window from the data); calibration: "
