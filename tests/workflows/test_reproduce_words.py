@@ -322,3 +322,25 @@ def test_an_indistinguishable_verdict_above_dAICc_2_says_which_rule_gave_it():
     assert "vft_p trails by ΔAICc = 3.1 but fits the data at least as well" in html
     html = build_html({"synthetic": {"law_fits": fits, "verdict": "weak", "best": "vft"}}, {})
     assert "trails by" not in html
+
+
+def test_a_verdict_the_replicas_do_not_share_is_not_decisive():
+    from granex import fit
+    from granex.workflows.compaction import CompactionRun
+
+    t = np.arange(1.0, 2001.0)
+    rng = np.random.default_rng(4)
+    sig = np.full(t.size, 0.004)
+    rho = _kww(t) + rng.normal(0.0, sig)
+    comp = fit.compare_compaction(t, rho, sigma=sig)
+    assert comp.verdict == "decisive" and comp.best == "kww"
+
+    def run(alone):
+        return CompactionRun(gamma=6.0, ratio=0.03, n_taps=t.size, replicas=len(alone),
+                             rho=None, sigma=sig, comparison=comp, replica_best=alone)
+
+    assert run(("kww", "kww")).verdict == "decisive" and not run(("kww", "kww")).caveats
+    split = run(("kww", "knight_log", "kww"))
+    assert split.verdict == "weak"
+    assert split.caveats == ("kww is best on only 2 of the 3 replicas alone (consecutive taps "
+                             "are correlated)",)

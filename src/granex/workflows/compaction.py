@@ -81,9 +81,22 @@ class CompactionRun:
         return self.comparison.best
 
     @property
+    def caveats(self) -> tuple[str, ...]:
+        """Why the verdict is not decisive: the comparison's (a degenerate best fit) and a
+        best law that not every replica alone picks."""
+        out = list(self.comparison.caveats)
+        if self.replica_best and self.agreement < 1.0:
+            k = sum(b == self.best for b in self.replica_best)
+            out.append(f"{self.best} is best on only {k} of the {len(self.replica_best)} "
+                       "replicas alone (consecutive taps are correlated)")
+        return tuple(out)
+
+    @property
     def verdict(self) -> str:
-        """"decisive", "weak" or "indistinguishable" against the runner-up."""
-        return self.comparison.verdict
+        """"decisive", "weak" or "indistinguishable" against the runner-up; never "decisive"
+        with a caveat (:attr:`caveats`)."""
+        v = self.comparison.verdict
+        return "weak" if v == "decisive" and self.caveats else v
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,7 +144,7 @@ class CompactionSection:
                         "rho_inf": best.params["rho_inf"],
                         "rho_inf_stderr": best.stderr["rho_inf"],
                         "tau": best.params["tau"], "tau_stderr": best.stderr["tau"],
-                        "caveats": list(r.comparison.caveats)})
+                        "caveats": list(r.caveats)})
         return out
 
     @property
@@ -276,9 +289,10 @@ def compaction_section(upsilon: ArrayLike, D: ArrayLike, sigma_ln_D: ArrayLike |
         if run.agreement < 1.0:
             warnings.warn(
                 f"compaction at Gamma = {g:g}: {comp.best} is best on the mean of the "
-                f"replicas ({comp.verdict}), but only on {sum(b == comp.best for b in alone)} "
-                f"of the {nrep} replicas alone: consecutive taps are correlated, so the "
-                "verdict overstates the evidence; simulate more taps or replicas",
+                f"replicas (dAICc {comp.table[1].delta_aicc:.3g}), but only on "
+                f"{sum(b == comp.best for b in alone)} of the {nrep} replicas alone: "
+                "consecutive taps are correlated, so the verdict is at most 'weak'; simulate "
+                "more taps or replicas",
                 UnstableVerdictWarning, stacklevel=2)
         runs.append(run)
     return CompactionSection(diffusion=diff, runs=tuple(runs), gamma_f=gf,
