@@ -344,3 +344,18 @@ def test_a_verdict_the_replicas_do_not_share_is_not_decisive():
     assert split.verdict == "weak"
     assert split.caveats == ("kww is best on only 2 of the 3 replicas alone (consecutive taps "
                              "are correlated)",)
+
+
+def test_the_calibration_and_d_law_sentences_follow_their_records():
+    from granex.workflows.reproduce_page import _calibration_html, _compaction_html
+
+    assert "analysed with this C." in _calibration_html({"used": True})
+    unused = _calibration_html({"used": False})
+    assert "this C is an extrapolation and is not used" in unused
+    assert "analysed with this C." not in unused
+    test = {"weighted": True, "rejected": True, "redchi": 4.9, "p_value": 1e-7}
+    assert "not the error bars" in _compaction_html({"diffusion_test": {
+        **test, "rms_z_D_truth": 1.06}})
+    # D errors that do not match the truth: the page does not blame the law alone
+    assert "not the error bars" not in _compaction_html({"diffusion_test": {
+        **test, "rms_z_D_truth": 4.0}})

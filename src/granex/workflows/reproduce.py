@@ -148,6 +148,9 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
                               model=m, f_s=pl.law_frequency,
                               n_taps=pl.compaction_taps, seed=seed)
         compaction = compaction_record(section, warn)
+        # the D's errors checked against the truth: tells a failing law from bad error bars
+        z_d = np.array([p["z_D"] for p in pts], dtype=float)
+        compaction["diffusion_test"]["rms_z_D_truth"] = float(np.sqrt(np.mean(z_d**2)))
         # the paper's asymptotics are those of its Gaussian reading
         fracture, fracture_curve = fracture_side(model.paper_material(), pl.law_frequency)
         bar.update(1)

@@ -259,7 +259,9 @@ def _calibration_html(cal: Mapping[str, Any]) -> str:
         "(1 + Δ)<sup>−1/2</sup> correction of ω_p τ = 1) and the noise level at "
         f"{_esc(fmt(cal.get('reference_frequency')))} Hz there gives C. The amplitude grid is "
         "the plan's, the peak is found in the data; the synthetic series above are analysed "
-        "with this C.</p>")
+        + ("with this C.</p>" if cal.get("used", True) else
+           "with their own jump calibration instead: the peak was fitted outside the scanned "
+           "amplitudes, so this C is an extrapolation and is not used.</p>"))
     rows = [["measured (loss-peak scan)", cal.get("C"), cal.get("C_stderr")],
             ["predicted by the oscillator model", cal.get("C_predicted"), None],
             ["from the observed jump, 2π² f_ref² / J²", cal.get("C_jump"), None],
@@ -333,7 +335,12 @@ def _compaction_html(comp: Mapping[str, Any]) -> str:
         parts.append('<p class="warn">The D law does not describe the synthetic D within '
                      f"their errors (χ²/dof = {_esc(fmt(test.get('redchi')))}, p = "
                      f"{_esc(fmt(test.get('p_value')))}): its D0 and B summarise a law the "
-                     "data reject, and their errors assume it holds.</p>")
+                     "data reject, and their errors assume it holds."
+                     + (" The D themselves agree with the model's exact D within their errors "
+                        f"(rms z = {_esc(fmt(test['rms_z_D_truth'], 3))}), so it is the law that "
+                        "fails, not the error bars." if isinstance(
+                            test.get("rms_z_D_truth"), (int, float))
+                        and test["rms_z_D_truth"] < 1.5 else "") + "</p>")
     runs = comp.get("runs", [])
     for r in runs:
         if r.get("caveats"):
