@@ -64,6 +64,10 @@ def test_reproduce_reports_the_calibration_offset_and_the_scatter(quick_results)
         assert p["z_tau_scatter"] == pytest.approx((ln_r + off) / p["sigma_ln_tau"])
     tc = synth["tau_check"]
     assert tc["calibration_offset"] == pytest.approx(off, abs=1e-9)
+    for rec in synth["law_fits"]:
+        a = rec["params"]["A"]
+        assert a["stderr_with_calibration"] == pytest.approx(
+            math.hypot(a["stderr"], a["value"] * rel))
     line = tau_check_text(tc)
     assert line in output
     html = (out / "report.html").read_text()

@@ -165,6 +165,14 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
             "law, are not meaningful.</p>")
         body.append(_ranking_table(sf, "synthetic-ranking", joint=True))
         body.append(_upsilon0_note(p.get("upsilon0"), model_y0, sf))
+        a_rows = [[f["law"], f["params"]["A"].get("value"), f["params"]["A"].get("stderr"),
+                   f["params"]["A"].get("stderr_with_calibration")]
+                  for f in sf if "stderr_with_calibration" in f.get("params", {}).get("A", {})]
+        if a_rows:
+            body.append("<p>Every τ_x shares the calibration C, so C's error moves every law's "
+                        "A by the same factor; the fits cannot see it. A's error with it:</p>"
+                        + _table(["law", "A [s]", "s.e. (fit)", "s.e. with C's error"],
+                                 a_rows, "synthetic-A-calibration"))
         body.append(_details("Parameters of each law with errors and ground truth",
                              _param_table(sf, "synthetic-law-params", reference="truth",
                                           reference_label="ground truth")))

@@ -236,6 +236,10 @@ def synthetic_experiment(m: ExtremeEventModel, pl: Plan, seed: int, bar: Any,
     law_records = ranked_fit_records(comparison, u, np.log(tau), truth_fits, key="truth",
                                      ln_a_extra_var=calibration_rel_err**2)
     for rec in law_records:
+        a = rec.get("params", {}).get("A")
+        if a is not None:  # A's error with the calibration's common one (tau scales as 1/C)
+            a["stderr_with_calibration"] = math.hypot(a["stderr"],
+                                                      a["value"] * calibration_rel_err)
         if rec["law"] in truth_fits and "chisqr" in rec:
             rec.update(likelihood_ratio_distance(rec["law"], u, np.log(tau), sig,
                                                  truth_fits[rec["law"]], rec["chisqr"],
