@@ -231,7 +231,8 @@ _TRUTH = {  # key -> (label, unit)
     "paper_form_A": ("A of the model's closed (paper) form", "s"),
     "paper_form_B": ("B of the closed form", "m^1/2"),
     "paper_form_upsilon0": ("Υ₀ of the closed form (= √a0)", "m^1/2"),
-    "effective_A": ("A of the VFT-p law fitted to the exact curve", "s"),
+    "effective_A": ("A of the VFT-p law fitted to the exact curve over the whole rare-event "
+                    "range (orientation only, not the comparisons' reference)", "s"),
     "effective_B": ("B of that VFT-p fit", "(m^1/2)^p"),
     "effective_upsilon0": ("Υ₀ of that VFT-p fit", "m^1/2"),
     "effective_p": ("p of that VFT-p fit", ""),

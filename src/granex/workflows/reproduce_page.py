@@ -136,7 +136,8 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
     truth = synth.get("truth", {})
     if truth:
         body.append("<p>" + _esc(truth.get("description", "")) + "</p>")
-        body.append(_details("Ground truth of the model (closed form and effective VFT-p)",
+        body.append(_details("Ground truth of the model (closed form, and VFT-p over the whole "
+                             "rare-event range)",
                              _table(["model quantity", "value", "unit"],
                                     _named_rows(truth, _TRUTH), "model-truth")))
     pts = synth.get("points", [])
