@@ -64,6 +64,10 @@ def test_reproduce_reports_the_calibration_offset_and_the_scatter(quick_results)
         assert p["z_tau_scatter"] == pytest.approx((ln_r + off) / p["sigma_ln_tau"])
     tc = synth["tau_check"]
     assert tc["calibration_offset"] == pytest.approx(off, abs=1e-9)
+    for rec in synth["law_fits"]:
+        a = rec["params"]["A"]
+        assert a["stderr_with_calibration"] == pytest.approx(
+            math.hypot(a["stderr"], a["value"] * rel))
     line = tau_check_text(tc)
     assert line in output
     html = (out / "report.html").read_text()
@@ -322,3 +326,40 @@ def test_an_indistinguishable_verdict_above_dAICc_2_says_which_rule_gave_it():
     assert "vft_p trails by ΔAICc = 3.1 but fits the data at least as well" in html
     html = build_html({"synthetic": {"law_fits": fits, "verdict": "weak", "best": "vft"}}, {})
     assert "trails by" not in html
+
+
+def test_a_verdict_the_replicas_do_not_share_is_not_decisive():
+    from granex import fit
+    from granex.workflows.compaction import CompactionRun
+
+    t = np.arange(1.0, 2001.0)
+    rng = np.random.default_rng(4)
+    sig = np.full(t.size, 0.004)
+    rho = _kww(t) + rng.normal(0.0, sig)
+    comp = fit.compare_compaction(t, rho, sigma=sig)
+    assert comp.verdict == "decisive" and comp.best == "kww"
+
+    def run(alone):
+        return CompactionRun(gamma=6.0, ratio=0.03, n_taps=t.size, replicas=len(alone),
+                             rho=None, sigma=sig, comparison=comp, replica_best=alone)
+
+    assert run(("kww", "kww")).verdict == "decisive" and not run(("kww", "kww")).caveats
+    split = run(("kww", "knight_log", "kww"))
+    assert split.verdict == "weak"
+    assert split.caveats == ("kww is best on only 2 of the 3 replicas alone (consecutive taps "
+                             "are correlated)",)
+
+
+def test_the_calibration_and_d_law_sentences_follow_their_records():
+    from granex.workflows.reproduce_page import _calibration_html, _compaction_html
+
+    assert "analysed with this C." in _calibration_html({"used": True})
+    unused = _calibration_html({"used": False})
+    assert "this C is an extrapolation and is not used" in unused
+    assert "analysed with this C." not in unused
+    test = {"weighted": True, "rejected": True, "redchi": 4.9, "p_value": 1e-7}
+    assert "not the error bars" in _compaction_html({"diffusion_test": {
+        **test, "rms_z_D_truth": 1.06}})
+    # D errors that do not match the truth: the page does not blame the law alone
+    assert "not the error bars" not in _compaction_html({"diffusion_test": {
+        **test, "rms_z_D_truth": 4.0}})
