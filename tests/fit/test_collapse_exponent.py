@@ -95,3 +95,11 @@ def test_no_overlap_is_a_fit_error():
     f = np.r_[np.full(5, 50.0), np.full(5, 200.0)]
     with pytest.raises(FitError, match="overlap"):
         fit.collapse_exponent(a, f, a**-3, n_range=(0.5, 0.6))
+
+
+def test_repeated_amplitudes_enter_with_their_mean():
+    # each point twice, ln tau +-0.1 about the power law: the same exponent as the clean data
+    amps = [np.geomspace(1e-7, 1e-6, 12)] * 3
+    a, f, t = _stack(lambda a, fr: a**-5.0 / fr, amps)
+    r = fit.collapse_exponent(np.r_[a, a], np.r_[f, f], np.r_[t * np.exp(0.1), t * np.exp(-0.1)])
+    assert r.n == pytest.approx(5.0 / 9.0, abs=1e-6)

@@ -164,6 +164,8 @@ def test_paper_side(results):
     g113 = next(g for g in paper["gamma1"] if g["f_s"] == 113.0)
     assert g113["a_s"] == pytest.approx(9.81 / (2 * math.pi * 113.0) ** 2, rel=1e-12)
     assert g113["a_s_um"] == pytest.approx(19.5, abs=0.05)
+    # the paper states 113 Hz only; the plan's other frequencies are assumptions
+    assert g113["stated"] and not any(g["stated"] for g in paper["gamma1"] if g is not g113)
     vft_p = next(f for f in paper["law_fits"] if f["law"] == "vft_p")
     for name, value in laws.PAPER_FIG1B.items():
         assert vft_p["params"][name]["value"] == pytest.approx(value, rel=1e-6)

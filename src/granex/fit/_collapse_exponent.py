@@ -109,7 +109,8 @@ def collapse_exponent(a_s: ArrayLike, f_s: ArrayLike, tau: ArrayLike, *,
     ----------
     a_s, f_s, tau : array_like
         Shaking amplitude [m], frequency [Hz] and relaxation time [s], positive and finite,
-        broadcast together; at least two distinct frequencies with three points each.
+        broadcast together; at least two distinct frequencies with three distinct amplitudes
+        each (repeated amplitudes of a frequency enter with their mean ln tau).
     n_range : (float, float)
         The exponents searched, ``0 < lo < hi``.
     n_grid : int
@@ -146,12 +147,14 @@ def collapse_exponent(a_s: ArrayLike, f_s: ArrayLike, tau: ArrayLike, *,
     curves = []
     for fr in freqs:
         sel = f == fr
-        aa = a[sel]
-        if np.unique(aa).size < 3:
+        # repeated amplitudes: their mean ln tau (the interpolant needs distinct points)
+        aa, inverse = np.unique(a[sel], return_inverse=True)
+        if aa.size < 3:
             raise ValueError(f"each frequency needs at least three distinct a_s; f_s = {fr:g} Hz "
-                             f"has {np.unique(aa).size}")
+                             f"has {aa.size}")
+        yy = np.bincount(inverse, weights=np.log(t[sel])) / np.bincount(inverse)
         curves.append((np.log(np.asarray(units.gamma(aa, fr), dtype=float)),
-                       np.full(aa.size, np.log(2.0 * np.pi * fr)), np.log(t[sel])))
+                       np.full(aa.size, np.log(2.0 * np.pi * fr)), yy))
     curves = tuple(curves)
     grid = np.linspace(lo, hi, int(n_grid))
     q = np.array([_quality(n, curves) for n in grid])

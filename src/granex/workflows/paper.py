@@ -18,6 +18,7 @@ import numpy as np
 
 from granex import fit, laws, units
 from granex.workflows._support import ln_tau_of, quiet
+from granex.workflows.facts import CRITERION_STATED
 from granex.workflows.records import ranked_fit_records
 
 __all__ = ["LAW_NAMES", "DISCRIMINATION_NOISE", "DISCRIMINATION_TAU_MAX", "paper_side",
@@ -28,7 +29,10 @@ LAW_NAMES: tuple[str, ...] = laws.DEFAULT_LAWS["tau"]
 
 
 def paper_side(n_points: int, frequencies: Sequence[float]) -> tuple[dict[str, Any], dict]:
-    """The paper's Fig. 1b law, the competing forms fitted to it, Upsilon0 and Gamma = 1."""
+    """The paper's Fig. 1b law, the competing forms fitted to it, Upsilon0 and Gamma = 1.
+
+    The Gamma = 1 rows say whether the paper states their frequency (``stated``: 113 Hz only).
+    """
     p = dict(laws.PAPER_FIG1B)
     lo, hi = laws.PAPER_FIG1B_UPSILON_RANGE
     u = np.linspace(lo, hi, n_points)
@@ -39,7 +43,8 @@ def paper_side(n_points: int, frequencies: Sequence[float]) -> tuple[dict[str, A
     gamma1 = []
     for f in frequencies:
         a = float(units.amplitude(1.0, f))
-        gamma1.append({"f_s": float(f), "a_s": a, "a_s_um": a * 1e6,
+        gamma1.append({"f_s": float(f), "stated": float(f) in CRITERION_STATED,
+                       "a_s": a, "a_s_um": a * 1e6,
                        "upsilon": float(units.upsilon(a))})
     summary = {
         "parameters": p,
