@@ -135,3 +135,190 @@ def test_reproduce_fits_the_d_law_weighted_and_draws_it(quick_results):
     assert (out / "fig1b_inset.png").stat().st_size > 0
     if test["rejected"]:
         assert "The D law does not describe the synthetic D" in (out / "report.html").read_text()
+
+
+def _kww(t, rho_inf=0.83, rho_0=0.5, tau=40.0, beta=0.8):
+    return rho_inf - (rho_inf - rho_0) * np.exp(-((t / tau) ** beta))
+
+
+def test_a_degenerate_best_fit_is_never_decisive():
+    # issue 22: knight_log won "decisively" with tau = 8.7e7 taps (1e4 simulated) and an
+    # infinite standard error. Data that saturate (a stretched exponential, seeded here)
+    # and a knight_log held at such a tau: its lead over kww cannot be decisive.
+    from granex import fit
+    from granex.errors import DegenerateFitWarning
+
+    t = np.arange(1.0, 10001.0)
+    rng = np.random.default_rng(3)
+    sig = np.full(t.size, 0.004)
+    rho = _kww(t) + rng.normal(0.0, sig)
+    # the regular case first: kww best, knight_log (degenerate) far behind: decisive
+    c = fit.compare_compaction(t, rho, sigma=sig)
+    assert c.best == "kww" and c.verdict == "decisive" and not c.caveats
+    # kww held far from the data's shape: knight_log is best, with its tau far beyond the data
+    with pytest.warns(DegenerateFitWarning, match="not decisive"):
+        c = fit.compare_compaction(t, rho, sigma=sig,
+                                   fixed={"kww": {"beta": 0.2, "tau": 5.0}})
+    assert c.best == "knight_log" and c.table[1].delta_aicc > 10
+    assert c.verdict == "weak"
+    assert any("far outside the data" in x or "standard error" in x for x in c.caveats)
+    assert "caveat: knight_log" in c.report()
+
+
+def test_compaction_checks_against_the_data():
+    from types import SimpleNamespace
+
+    from granex.fit._compaction import compaction_checks
+
+    t = np.arange(1.0, 10001.0)
+    rho = _kww(t)
+    sig = np.full(t.size, 0.004)
+    far = SimpleNamespace(params={"rho_inf": 0.9, "rho_0": 0.5, "B": 1.0, "tau": 8.7e7},
+                          stderr={"rho_inf": 0.01, "rho_0": 0.01, "B": 1.0, "tau": 1e7})
+    out = compaction_checks(far, t, rho, sig)
+    assert len(out) == 1 and "8.7e+07 lies far outside the data" in out[0]
+    # rho_inf 0.80 with s.e. 0.001, the last 5 % of the data at 0.83 +- 0.004/sqrt(500):
+    # 0.03 / hypot(0.001, 1.8e-4) = 30 standard errors short of what was reached
+    passed = SimpleNamespace(params={"rho_inf": 0.80, "rho_0": 0.5, "tau": 40.0},
+                             stderr={"rho_inf": 0.001, "rho_0": 0.01, "tau": 1.0})
+    out = compaction_checks(passed, t, rho, sig)
+    z = 0.03 / math.hypot(0.001, 0.004 / math.sqrt(500))
+    assert len(out) == 1 and "below the density already reached" in out[0]
+    assert f"{z:.3g} standard errors" in out[0]
+    fine = SimpleNamespace(params={"rho_inf": 0.83, "rho_0": 0.5, "tau": 40.0},
+                           stderr={"rho_inf": 0.001, "rho_0": 0.01, "tau": 1.0})
+    assert compaction_checks(fine, t, rho, sig) == []
+
+
+def test_one_verdict_table_for_every_legend():
+    # issue 22: "indistinguishable" was printed for dAICc 2.5-3.9 beside a legend calling
+    # 2..10 "weak": the rule that gave it (the runner-up fits as well, losing on its parameter
+    # count) was not in the legend. Every legend is now written from fit.VERDICT_RULES.
+    from granex import fit
+    from granex.workflows.reproduce_page import build_html
+
+    assert fit.verdict(3.0, -0.5) == "indistinguishable"
+    legend = fit.verdict_legend()
+    for v, rule in fit.VERDICT_RULES:
+        assert f"{v}: {rule}" in legend
+    assert "runner-up fits at least as well" in legend
+    html = build_html({"synthetic": {"law_fits": [{"law": "vft", "params": {}}],
+                                     "verdict": "indistinguishable", "best": "vft"}}, {})
+    from html import escape
+    assert escape(legend, quote=False) in html or escape(legend) in html
+
+
+def test_the_joint_distance_is_the_likelihood_ratio():
+    # issue 22: vft_p's d2 = 4.1e4 (p = 0) with every parameter 0.8-2.1 s.e. from its truth:
+    # the Mahalanobis form inverted a near-singular covariance. The likelihood ratio needs no
+    # inversion: checked here against its definition (a scalar minimisation over the common
+    # offset) and, over seeds of data drawn from the law, against its chi-square law.
+    from scipy import optimize, stats
+
+    from granex import fit, laws
+    from granex.workflows.synthetic import likelihood_ratio_distance
+
+    truth = dict(A=5e-4, B=0.0185, upsilon0=1.8e-4, p=0.82)
+    u = np.linspace(6.5e-4, 1.3e-3, 14)
+    s = np.full(u.size, 0.05)
+    d2s = []
+    for seed in range(12):
+        rng = np.random.default_rng(100 + seed)
+        y = np.asarray(laws.vft_p(u, **truth)) + rng.normal(0.0, s)
+        res = fit.fit_law(u, np.exp(y), "vft_p", sigma=s, profile=False)
+        rec = likelihood_ratio_distance("vft_p", u, y, s, truth, res.chisqr, 0.03, 4)
+        r = y - np.asarray(laws.vft_p(u, **truth))
+        brute = optimize.minimize_scalar(
+            lambda c, r=r: float(np.sum(((r - c) / s) ** 2) + (c / 0.03) ** 2)).fun - res.chisqr
+        assert rec["d2"] == pytest.approx(max(brute, 0.0), rel=1e-6, abs=1e-9)
+        assert rec["p_joint"] == pytest.approx(stats.chi2.sf(rec["d2"], 4))
+        d2s.append(rec["d2"])
+    # chi-square with 4 degrees of freedom: mean 4, and no draw beyond its 0.1 % tail
+    assert np.mean(d2s) < 8 and max(d2s) < stats.chi2.isf(1e-3, 4), d2s
+
+
+def _checks(**kw):
+    base = {"psd_top_slope": -2.0, "s_first_slope": 0.9, "s_offset": 1e-9,
+            "s_offset_stderr": 1e-9, "scatter_ln_tau": 0.1,
+            "competitors": [{"law": "vft", "rms": 0.0042, "within_scatter": True,
+                             "delta_aic_paper_range": -0.96},
+                            {"law": "arrhenius", "rms": 0.17, "within_scatter": False,
+                             "delta_aic_paper_range": 95.0}],
+            "fracture_gap_decades": {"gumbel": 36.6, "paper": 36.6},
+            "collapse_spread_upsilon": 0.047, "collapse_spread_gamma": 0.38,
+            "collapse_delta_aicc_gamma": 120.0, "kappa": 0.1, "kappa_stderr": 0.06}
+    return {**base, **kw}
+
+
+def test_figure_checks_measure_the_figure_data():
+    # seeded-free closed forms: a pure 1/f^2 spectrum, a 1/f^2 walk over a white floor, and
+    # S(lag) = offset + 2 D lag with and without a visible offset
+    from types import SimpleNamespace
+
+    from granex.workflows.figures import figure_checks
+
+    f = np.linspace(0.01, 50.0, 5000)
+    lags = np.geomspace(0.01, 20.0, 300)
+    dif = SimpleNamespace(offset=0.0, offset_stderr=0.0)
+    walk = figure_checks({}, f, f**-2.0, (0.1, 1.0), lags, 2 * lags, dif)
+    assert walk["psd_top_slope"] == pytest.approx(-2.0, abs=1e-9)
+    assert walk["s_first_slope"] == pytest.approx(1.0, abs=1e-9)
+    floor = figure_checks({}, f, 1e-3 * f**-2.0 + 1.0, (0.1, 1.0), lags, 1.0 + 1e-3 * lags,
+                          dif)
+    assert abs(floor["psd_top_slope"]) < 0.01 and floor["s_first_slope"] < 0.01
+
+
+def test_each_caption_claims_only_what_its_check_found():
+    from granex.workflows.figures import figure_captions
+
+    # issue 22: "flat floor", "plateau" and "differ by less than typical experimental scatter"
+    # were printed whatever the data; Arrhenius was ruled out (dAIC 95) beside that sentence
+    cap = {k: v[1] for k, v in figure_captions(_checks(psd_top_slope=-0.7,
+                                                       s_first_slope=0.48)).items()}
+    assert "flat floor" in cap["spectrum_example"] and "without reaching" in cap[
+        "spectrum_example"]
+    assert "no plateau" in cap["structure_factor_example"]
+    assert "less than typical experimental scatter" not in cap["fig1b_paper"]
+    assert "vft (rms 0.0042) stays within" in cap["fig1b_paper"]
+    assert "arrhenius departs from it by an rms of 0.17, ruled out" in cap["fig1b_paper"]
+    assert "Γ is not the control parameter" in cap["collapse_gamma"]
+    cap = {k: v[1] for k, v in figure_captions(_checks(psd_top_slope=-0.1, s_first_slope=0.05,
+                                                       collapse_spread_gamma=0.05)).items()}
+    assert "give a flat floor" in cap["spectrum_example"]
+    assert "levels off on a plateau" in cap["structure_factor_example"]
+    assert "not the control parameter" not in cap["collapse_gamma"]
+    cap = figure_captions(_checks())["spectrum_example"][1]
+    assert "continues up to the Nyquist" in cap and "floor" not in cap
+
+
+@pytest.mark.slow
+def test_reproduce_captions_follow_their_figure_checks(quick_results):
+    from granex.workflows.figures import FLOOR_SLOPE, PLATEAU_SLOPE
+
+    _, summary, _ = quick_results
+    checks = summary["figure_checks"]
+    cap = {f["stem"]: f["caption"] for f in summary["figures"]}
+    floor = abs(checks["psd_top_slope"]) < FLOOR_SLOPE
+    assert ("give a flat floor" in cap["spectrum_example"]) == floor
+    plateau = checks["s_first_slope"] < PLATEAU_SLOPE
+    assert ("levels off on a plateau" in cap["structure_factor_example"]) == plateau
+    for c in checks["competitors"]:
+        rms = next(r["rms"] for r in summary["paper"]["law_fits"] if r["law"] == c["law"])
+        assert c["within_scatter"] == (rms < 0.1)
+        word = "stay" if c["within_scatter"] else "departs"
+        assert c["law"] in cap["fig1b_paper"] and word in cap["fig1b_paper"]
+
+
+def test_an_indistinguishable_verdict_above_dAICc_2_says_which_rule_gave_it():
+    from granex import fit
+    from granex.workflows.reproduce_page import build_html
+
+    # the nested case of fit.verdict: dAICc 3.1 but the runner-up's chi-square no worse
+    assert fit.verdict(3.1, -0.2) == "indistinguishable"
+    fits = [{"law": "vft", "params": {}, "delta_aicc": 0.0, "chisqr": 11.0},
+            {"law": "vft_p", "params": {}, "delta_aicc": 3.1, "chisqr": 10.8}]
+    html = build_html({"synthetic": {"law_fits": fits, "verdict": "indistinguishable",
+                                     "best": "vft"}}, {})
+    assert "vft_p trails by ΔAICc = 3.1 but fits the data at least as well" in html
+    html = build_html({"synthetic": {"law_fits": fits, "verdict": "weak", "best": "vft"}}, {})
+    assert "trails by" not in html
