@@ -177,11 +177,12 @@ def _domain_fit_rms(**kw):
 
 @pytest.mark.parametrize(("kw", "lo", "hi"), [
     (dict(n=3.0, fixed={"upsilon0": math.sqrt(1e-9)}), 0.0, 0.007),     # a0 = 1 nm
-    (dict(n=3.0, fixed={"upsilon0": math.sqrt(80e-9)}), 0.0, 0.011),    # a0 = 80 nm
+    pytest.param(dict(n=3.0, fixed={"upsilon0": math.sqrt(80e-9)}), 0.0, 0.011,
+                 marks=pytest.mark.slow),                              # a0 = 80 nm
     (dict(n=3.0, fixed={"upsilon0": math.sqrt(120e-9)}), 0.0, 0.025),   # a0 = 120 nm
     (dict(n=3.0, fixed={"upsilon0": math.sqrt(200e-9)}), 0.1, 1.0),     # a0 = 200 nm: misses
-    (dict(n=3.0), 0.0, 0.0005),                                         # the optimum
-    (dict(n=1.5), 0.0, 0.0005),
+    pytest.param(dict(n=3.0), 0.0, 0.0005, marks=pytest.mark.slow),     # the optimum
+    pytest.param(dict(n=1.5), 0.0, 0.0005, marks=pytest.mark.slow),
     (dict(n=100.0), 0.0, 0.002),
     (dict(n=3.0, fixed={"beta": 0.8}), 0.0, 0.011),
     (dict(n=3.0, fixed={"beta": 1.6}), 0.0, 0.025),

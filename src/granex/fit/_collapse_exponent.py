@@ -94,7 +94,7 @@ def _quality(n: float, curves: tuple) -> float:
 
 def collapse_exponent(a_s: ArrayLike, f_s: ArrayLike, tau: ArrayLike, *,
                       n_range: tuple[float, float] = (0.2, 1.2),
-                      n_grid: int = 101) -> CollapseExponent:
+                      n_grid: int = 51) -> CollapseExponent:
     """The exponent ``n`` for which ``tau`` is one function of ``tau_v = Gamma^n / (2 pi f_s)``.
 
     The collapse test of D'Anna & Gremaud, PRE 64, 011306 (2001) (published: ``n = 0.5-0.6``
