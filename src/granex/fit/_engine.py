@@ -29,6 +29,7 @@ _LOG_RANGE = 700.0
 
 __all__ = [
     "Problem",
+    "at_optimum",
     "covariance",
     "information_criteria",
     "profile_interval",
@@ -113,6 +114,37 @@ def solve(problem: Problem, start: Mapping[str, float], free: Sequence[str], *,
     res.fun = problem.residuals(params)
     res.cost = 0.5 * float(res.fun @ res.fun)
     return params, res
+
+
+def at_optimum(problem: Problem, params: Mapping[str, float], free: Sequence[str],
+               message: str) -> optimize.OptimizeResult:
+    """What :func:`solve` returns at an optimum found otherwise (the variable projection of
+    :func:`granex.fit.fit_law`), without iterating: the residuals and the Jacobian in internal
+    coordinates by the central differences ``least_squares`` uses (relative step 1e-6, the
+    step rounded to a representable one, one-sided second order next to a bound)."""
+    free = list(free)
+    p = dict(params)
+    z0 = np.array([problem.to_internal(k, p[k]) for k in free])
+    bounds = [problem.internal_bounds(k) for k in free]
+    f0 = problem.residuals(p)
+    jac = np.empty((f0.size, len(free)))
+
+    def f(i: int, z: float) -> NDArray:
+        q = dict(p)
+        q[free[i]] = problem.to_natural(free[i], z)
+        return problem.residuals(q)
+
+    for i, z in enumerate(z0):
+        h = 1e-6 * (1.0 if z >= 0 else -1.0) * max(1.0, abs(z))
+        h = (z + h) - z
+        lo, hi = bounds[i]
+        if lo <= z - abs(h) and z + abs(h) <= hi:
+            jac[:, i] = (f(i, z + h) - f(i, z - h)) / (2.0 * h)
+        else:  # one-sided, into the box
+            h = abs(h) if z + 2.0 * abs(h) <= hi else -abs(h)
+            jac[:, i] = (-3.0 * f0 + 4.0 * f(i, z + h) - f(i, z + 2.0 * h)) / (2.0 * h)
+    return optimize.OptimizeResult(x=z0, fun=f0, cost=0.5 * float(f0 @ f0), jac=jac, status=1,
+                                   nfev=1 + 2 * len(free), message=message)
 
 
 # -------------------------------------------------------------------------------- statistics

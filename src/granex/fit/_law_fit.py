@@ -9,6 +9,7 @@ from types import MappingProxyType
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy import optimize
 
 from granex import laws as _laws
 from granex._validation import as_float_array, check_positive, check_scalar
@@ -23,10 +24,10 @@ from granex.fit._checks import (
     profile_names,
     tau_law,
 )
-from granex.fit._engine import Problem, solve
+from granex.fit._engine import _LOG_RANGE, Problem, at_optimum, solve
 from granex.fit._linear_grid import linear_grid
 from granex.fit._result import FitResult, finish
-from granex.fit._starts import _basis_candidates, _model_candidates
+from granex.fit._starts import _basis_candidates, _model_candidates, nonlinear_grid
 
 __all__ = ["fit_law", "fit_law_logs", "fit_vft_p"]
 
@@ -40,6 +41,19 @@ def _linear_part(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray, fixed: dict
     """(ln A, B, basis) solved exactly for the nonlinear parameters ``nl``."""
     with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
         g = law.basis(u, **{k: nl[k] for k in law.nonlinear})
+        if "A" not in fixed and "B" not in fixed:
+            # linear_grid's closed form (weighted, centred), written out for one basis
+            sw = float(w.sum())
+            ym = float(w @ y) / sw
+            gm = float(g @ w) / sw
+            dg = g - gm
+            sgg = float((dg * dg) @ w)
+            bb = max(float(dg @ (w * (y - ym))) / sgg if sgg > 0 else 0.0,
+                     max(bounds["B"][0], 0.0))
+            la = ym - bb * gm
+            if not (math.isfinite(gm) and math.isfinite(bb) and abs(la) < _LOG_RANGE):
+                return None
+            return la, min(bb, bounds["B"][1]), g
     ln_a = math.log(fixed["A"]) if "A" in fixed else None
     chi2, la, bb, _ = linear_grid(y, w, g[None, :], ln_a=ln_a, b=fixed.get("B"),
                                   b_min=max(bounds["B"][0], 0.0))
@@ -50,8 +64,9 @@ def _linear_part(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray, fixed: dict
 
 def _varpro_solve(law: _laws.Law, u: NDArray, y: NDArray, s: NDArray, w: NDArray,
                   fixed: dict[str, float], bounds: dict[str, tuple[float, float]],
-                  start: Mapping[str, float]) -> tuple[dict[str, float], float] | None:
-    """Minimise chi^2 over the free nonlinear parameters with (ln A, B) profiled out exactly."""
+                  start: Mapping[str, float]) -> tuple[dict[str, float], float, str] | None:
+    """Minimise chi^2 over the free nonlinear parameters with (ln A, B) profiled out exactly:
+    (parameters, chi^2, the solver's message)."""
     free_nl = [k for k in law.nonlinear if k not in fixed]
 
     def predict(params: Mapping[str, float]) -> NDArray:
@@ -63,23 +78,81 @@ def _varpro_solve(law: _laws.Law, u: NDArray, y: NDArray, s: NDArray, w: NDArray
             return la + bb * g
 
     nl_start = {k: start[k] for k in law.nonlinear}
-    if free_nl:
+    one = _varpro_1d(law, u, y, w, fixed, bounds, nl_start, free_nl)
+    if one is not None:
+        nl, message = one
+    elif free_nl:
         problem = Problem(names=tuple(law.nonlinear), bounds=bounds, log_params=frozenset(),
                           scales=_scales(law, u, start), predict=predict, y=y, sigma=s,
                           sigma_given=True)
         nl, res = solve(problem, nl_start, free_nl, max_nfev=400 * (len(free_nl) + 1))
-        if not np.isfinite(res.cost):
+        if res.status <= 0 or not np.isfinite(res.cost):
             return None
+        message = str(res.message)
     else:
-        nl = nl_start
+        nl, message = nl_start, "linear parameters solved exactly"
     lin = _linear_part(law, u, y, w, fixed, bounds, nl)
     if lin is None:
         return None
     la, bb, g = lin
     r = (y - la - bb * g) / s
     out = {**nl, "A": math.exp(la), "B": bb, **fixed}
-    return out, float(r @ r)
+    return out, float(r @ r), message
 
+
+
+def _varpro_1d(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray, fixed: dict[str, float],
+               bounds: dict[str, tuple[float, float]], nl_start: Mapping[str, float],
+               free_nl: Sequence[str]) -> tuple[dict[str, float], str] | None:
+    """One free nonlinear parameter: Brent's bounded minimum of the exact profile chi^2
+    between the start's neighbours on the starting grid; None (search with least squares)
+    for more parameters, or where the minimum lies at an end of that bracket."""
+    if len(free_nl) != 1:
+        return None
+    key = free_nl[0]
+    v0 = float(nl_start[key])
+    lo_b, hi_b = bounds[key]
+    grid = np.sort(nonlinear_grid(key, u, bounds))
+    below, above = grid[grid < v0], grid[grid > v0]
+    a = float(below[-1]) if below.size else lo_b
+    b = float(above[0]) if above.size else hi_b
+    if not (math.isfinite(a) and math.isfinite(b) and a < v0 < b):
+        return None
+    nl = dict(nl_start)
+
+    def chi2(v: float) -> float:
+        nl[key] = v
+        lin = _linear_part(law, u, y, w, fixed, bounds, nl)
+        if lin is None:
+            return math.inf
+        la, bb, g = lin
+        r = y - la - bb * g
+        c2 = float(w @ (r * r))
+        return c2 if math.isfinite(c2) else math.inf
+
+    scale = max(abs(v0), float(np.max(np.abs(u))) or 1.0)
+    res = optimize.minimize_scalar(chi2, bounds=(a, b), method="bounded",
+                                   options={"xatol": 1e-12 * scale, "maxiter": 200})
+    v = float(res.x)
+    edge = 1e-6 * (b - a)
+    if not res.success or not math.isfinite(res.fun) or v - a <= edge or b - v <= edge:
+        return None
+    nl[key] = v
+    return nl, f"Brent's bounded minimum of the profile chi-square ({res.nfev} evaluations)"
+
+
+def _inside(params: Mapping[str, float], bounds: dict[str, tuple[float, float]],
+            free: Sequence[str], law: _laws.Law, u: NDArray) -> bool:
+    """Whether every free parameter lies clear of its bounds (by more than the 1e-6 of
+    :func:`~granex.fit._result.finish`'s at-bound test, in the fit's own scales)."""
+    sc = _scales(law, u, params)
+    for k in free:
+        lo, hi = bounds[k]
+        v = params[k]
+        tol = 1e-5 * (abs(v) if k == "A" else max(abs(v), sc[k]))
+        if not (math.isfinite(v) and v - lo > tol and hi - v > tol):
+            return False
+    return True
 
 
 def _scales(law: _laws.Law, u: NDArray, start: Mapping[str, float]) -> dict[str, float]:
@@ -143,7 +216,18 @@ def fit_law_logs(u: NDArray, y: NDArray, sigma: NDArray | None, law: _laws.Law,
             if vp is not None and (best is None or vp[1] < best[1]):
                 best = vp
         cands = [] if best is None else [best[0]]
-        best = None
+        if best is not None and _inside(best[0], bounds, free, law, u):
+            # an interior optimum of the projection is the optimum of the full problem: its
+            # covariance needs only the Jacobian there (no second search over all parameters)
+            params = best[0]
+            problem = Problem(
+                names=law.param_names, bounds=bounds, log_params=frozenset({"A"}),
+                scales=_scales(law, u, params), predict=predict_data, y=y, sigma=s,
+                sigma_given=sigma is not None,
+            )
+            cands, best = [], (problem, params, at_optimum(problem, params, free, best[2]))
+        else:
+            best = None
     for c in cands:
         problem = Problem(
             names=law.param_names, bounds=bounds, log_params=frozenset({"A"}),
@@ -156,9 +240,10 @@ def fit_law_logs(u: NDArray, y: NDArray, sigma: NDArray | None, law: _laws.Law,
     if best is None:
         raise FitError(f"fit of {law.name} did not converge from any starting point")
     problem, params, res = best
-    # re-centre the scales on the optimum and polish (better-conditioned covariance)
-    problem.scales = _scales(law, u, params)
-    params, res = solve(problem, params, free)
+    if cands:
+        # re-centre the scales on the optimum and polish (better-conditioned covariance)
+        problem.scales = _scales(law, u, params)
+        params, res = solve(problem, params, free)
     prof = profile_names(profile, law.nonlinear, free)
 
     def refit(x: NDArray, ln_tau: NDArray, sig: NDArray | None, start_: Mapping | None = None

@@ -3,7 +3,6 @@ linear ones solved exactly (:func:`granex.fit._linear_grid.linear_grid`)."""
 
 from __future__ import annotations
 
-import itertools
 import math
 
 import numpy as np
@@ -47,11 +46,14 @@ def _basis_candidates(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
     axes = []
     for k in law.nonlinear:
         axes.append([fixed[k]] if k in fixed else nonlinear_grid(k, u, bounds).tolist())
-    combos = [dict(zip(law.nonlinear, c, strict=True)) for c in itertools.product(*axes)]
-    if not combos:
-        combos = [{}]
+    # the nodes: one array of values per nonlinear parameter (their product, in order)
+    nodes = {k: a.ravel() for k, a in zip(law.nonlinear, np.meshgrid(*axes, indexing="ij"),
+                                          strict=True)}
+    m = next(iter(nodes.values())).size if nodes else 1
     with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
-        g = np.array([law.basis(u, **c) for c in combos])
+        # every node in one call: the nonlinear values as columns against the points
+        g = np.broadcast_to(law.basis(u[None, :], **{k: a[:, None] for k, a in nodes.items()}),
+                            (m, u.size))
     ln_a = math.log(fixed["A"]) if "A" in fixed else None
     b = fixed.get("B")
     chi2, la, bb, _ = linear_grid(y, w, g, ln_a=ln_a, b=b, b_min=max(bounds["B"][0], 0.0))
@@ -64,7 +66,7 @@ def _basis_candidates(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
     free_nl = [k for k in law.nonlinear if k not in fixed]
     if free_nl:
         key = free_nl[0]
-        vals = np.array([c[key] for c in combos])
+        vals = nodes[key]
         mid = np.median(np.unique(vals))
         for half in (vals < mid, vals >= mid):
             idx = np.flatnonzero(half & finite)
@@ -74,7 +76,8 @@ def _basis_candidates(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
                     picks.append(j)
     out = []
     for j in picks:
-        c = {**combos[j], "A": math.exp(la[j]), "B": float(bb[j])}
+        c = {**{k: float(a[j]) for k, a in nodes.items()}, "A": math.exp(la[j]),
+             "B": float(bb[j])}
         out.append({**c, **fixed})
     return out
 

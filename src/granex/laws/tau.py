@@ -51,14 +51,13 @@ MODEL_N: float = 3.0
 # --------------------------------------------------------------------------------------------
 
 
-def _power_gap_basis(u: NDArray, upsilon0: float, p: float) -> NDArray:
-    """(u - upsilon0)^-p, +inf where u <= upsilon0."""
+def _power_gap_basis(u: NDArray, upsilon0: float | NDArray, p: float | NDArray) -> NDArray:
+    """(u - upsilon0)^-p, +inf where u <= upsilon0 (the arguments broadcast: a grid of
+    upsilon0 and p against the points in one call)."""
     d = u - upsilon0
-    out = np.full(d.shape, np.inf)
     ok = d > 0
     with np.errstate(over="ignore", divide="ignore"):
-        out[ok] = np.exp(-p * np.log(d[ok]))
-    return out
+        return np.where(ok, np.exp(-p * np.log(np.where(ok, d, 1.0))), np.inf)
 
 
 def _vft_basis(u: NDArray, upsilon0: float) -> NDArray:
@@ -69,14 +68,14 @@ def _arrhenius_basis(u: NDArray) -> NDArray:
     return _power_gap_basis(u, 0.0, 1.0)
 
 
-def _sqrt_vft_basis(u: NDArray, upsilon0: float) -> NDArray:
-    """1/sqrt(u^2 - upsilon0^2), +inf where u <= upsilon0; computed as (u-u0)(u+u0)."""
+def _sqrt_vft_basis(u: NDArray, upsilon0: float | NDArray) -> NDArray:
+    """1/sqrt(u^2 - upsilon0^2), +inf where u <= upsilon0; computed as (u-u0)(u+u0) (the
+    arguments broadcast)."""
     d = u - upsilon0
-    out = np.full(d.shape, np.inf)
     ok = d > 0
-    with np.errstate(over="ignore", divide="ignore"):
-        out[ok] = np.exp(-0.5 * (np.log(d[ok]) + np.log(u[ok] + upsilon0)))
-    return out
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        g = np.exp(-0.5 * (np.log(np.where(ok, d, 1.0)) + np.log(np.where(ok, u + upsilon0, 1.0))))
+    return np.where(ok, g, np.inf)
 
 
 def _linear_in_basis(ln_a: float, b: float, g: NDArray, u: NDArray, upsilon0: float) -> NDArray:
