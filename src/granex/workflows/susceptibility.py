@@ -20,6 +20,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from granex import instrument, io
 from granex.errors import GranexWarning, InputFileError
 from granex.io import ChiTable, read_chi_table  # noqa: F401  (importable from here too)
