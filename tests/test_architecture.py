@@ -32,11 +32,9 @@ RANK = {
     "cli": 8,
 }
 
-# Issue 24 asks for at most 20 `_`-names imported between sibling modules (103 at 18ebbd0).
-# Reached so far: 29, of which cli's options/group helpers (13, the CLI being rebuilt on click's
-# lazy group) and io.read.delimited's helpers in series.py and tables.py (16, that reader being
-# reworked for speed) are left; lower this bound to 20 as those land, never raise it.
-MAX_PRIVATE_IMPORTS = 29
+# Issue 24's bound: at most 20 `_`-names imported between sibling modules (103 at 18ebbd0; 5 once
+# its structure work landed, all the cli's option helpers).
+MAX_PRIVATE_IMPORTS = 20
 
 
 def _modules() -> dict[str, tuple[Path, bool]]:

@@ -145,7 +145,7 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def _split_name(cell: str) -> tuple[str, str | None]:
+def split_name(cell: str) -> tuple[str, str | None]:
     """``"theta [mrad]"`` -> ``("theta", "mrad")``; ``"t (s)"`` -> ``("t", "s")``; the name
     with its blanks joined by ``_``, case kept."""
     text = cell.strip().strip('"').strip()
@@ -171,10 +171,10 @@ def _comment_units(line: str, into: dict[str, str]) -> None:
     for item in body[len("units:"):].split(","):
         if "=" in item:
             key, value = item.split("=", 1)
-            into[_split_name(key)[0].lower()] = value.strip()
+            into[split_name(key)[0].lower()] = value.strip()
 
 
-def _inspect(p: Path) -> _Layout:
+def inspect_layout(p: Path) -> _Layout:
     """Read the comments and the first line of a CSV file."""
     src = str(p)
     comment_units: dict[str, str] = {}
@@ -212,7 +212,7 @@ def _inspect(p: Path) -> _Layout:
                 merged.append(c)
         cells = merged
     raw = tuple(c.strip().strip('"').strip() for c in cells)
-    split = [_split_name(c) for c in raw]
+    split = [split_name(c) for c in raw]
     cased = tuple(s[0] for s in split)
     names = tuple(c.lower() for c in cased)
     units = []
@@ -381,7 +381,7 @@ class _Lines:
         return self.line
 
 
-def _read_columns(lay: _Layout, cols: Sequence[int]) -> list[NDArray[np.float64]]:
+def read_columns(lay: _Layout, cols: Sequence[int]) -> list[NDArray[np.float64]]:
     """The columns ``cols`` of a CSV file as float64 arrays, read chunk by chunk.
 
     Chunks of about :data:`_CHUNK_CHARS` bytes of whole lines are parsed by pandas' C reader,
@@ -461,7 +461,7 @@ def read_table(path: str | os.PathLike, *, columns: Sequence[str] | None = None
         is not a number (the message gives the line and column), a missing column.
     """
     p = check_input_file(path)
-    lay = _inspect(p)
+    lay = inspect_layout(p)
     src = str(p)
     names = list(lay.names)
     if lay.headerless:
@@ -479,12 +479,12 @@ def read_table(path: str | os.PathLike, *, columns: Sequence[str] | None = None
     else:
         idx = []
         for c in columns:
-            key = _split_name(c)[0].lower()
+            key = split_name(c)[0].lower()
             if key not in names:
                 raise InputFileError(f"{src!r} has no column {c!r} (columns: "
                                      f"{', '.join(names)})", "choose among those")
             idx.append(names.index(key))
-    data = _read_columns(lay, idx)
+    data = read_columns(lay, idx)
     if data[0].size == 0:
         raise InputFileError(f"{src!r} has a header but no data rows", "add data rows")
     return {names[j]: arr for j, arr in zip(idx, data, strict=True)}
@@ -500,12 +500,12 @@ _SQRT = re.compile(r"^(?:sqrt\((?P<a>[^()]+)\)|(?P<b>[^^*()]+?)\s*(?:\^|\*\*)\s*
                    r"(?:1/2|0?\.5)\s*\)?)$")
 _PER_TIME = re.compile(r"^(?P<a>[^/^\s]+)\s*\^\s*2\s*/\s*(?P<t>\S+)$")
 _DIMENSIONLESS = ("", "1", "-", "dimensionless")
-_WHAT = {"rad": "an angle", "s": "a time", "m": "a length", "Hz": "a frequency",
+DIMENSION_WORDS = {"rad": "an angle", "s": "a time", "m": "a length", "Hz": "a frequency",
          "m^1/2": "Upsilon (a square root of a length)", "1": "a dimensionless number",
          "rad^2/s": "a diffusion coefficient (an angle squared per time)"}
 
 
-def _symbols(dim: str) -> tuple[str, ...]:
+def unit_symbols(dim: str) -> tuple[str, ...]:
     if dim == "rad^2/s":
         return tuple(f"{u}^2/s" for u in UNITS["rad"] if u.isascii())
     if dim == "m^1/2":
@@ -515,7 +515,7 @@ def _symbols(dim: str) -> tuple[str, ...]:
     return UNITS[dim]
 
 
-def _unit_factor(text: str, dim: str) -> float | None:
+def unit_factor_of(text: str, dim: str) -> float | None:
     """The factor of ``text`` to SI of dimension ``dim``; None when it is not such a unit.
 
     Exact symbols first, then a case-insensitive match when it is unique (``MRAD``, ``hz``).
@@ -527,13 +527,13 @@ def _unit_factor(text: str, dim: str) -> float | None:
         m = _PER_TIME.match(t)
         if m is None:
             return None
-        fa, ft = _unit_factor(m.group("a"), "rad"), _unit_factor(m.group("t"), "s")
+        fa, ft = unit_factor_of(m.group("a"), "rad"), unit_factor_of(m.group("t"), "s")
         return None if fa is None or ft is None else fa * fa / ft
     if dim == "m^1/2":
         m = _SQRT.match(t)
         if m is None:
             return None
-        f = _unit_factor(m.group("a") or m.group("b"), "m")
+        f = unit_factor_of(m.group("a") or m.group("b"), "m")
         return None if f is None else math.sqrt(f)
     table = UNITS[dim]
     if t not in table:
@@ -545,14 +545,14 @@ def _unit_factor(text: str, dim: str) -> float | None:
 
 
 @dataclass(frozen=True)
-class _Column:
+class Column:
     index: int
     unit: str | None     # the unit as stated, None when the file states none
     stated: str          # "header", "column name", "file comment" or ""
     factor: float | None  # to SI; None when no unit is stated
 
 
-def _resolve(lay: _Layout, j: int, dim: str, alias: str | None) -> _Column | None:
+def resolve_column(lay: _Layout, j: int, dim: str, alias: str | None) -> Column | None:
     """Column ``j`` as the quantity ``alias`` of dimension ``dim`` (None: it is not);
     ``alias=None`` takes the column whatever its name (an explicit choice)."""
     name, cased = lay.names[j], lay.cased[j]
@@ -562,17 +562,17 @@ def _resolve(lay: _Layout, j: int, dim: str, alias: str | None) -> _Column | Non
             return None
         suffix = cased[len(alias) + 1:]
         # a suffix names a unit only as written, case kept ("tau_D" is not tau in days)
-        if dim in ("1",) or suffix not in _symbols(dim):
+        if dim in ("1",) or suffix not in unit_symbols(dim):
             return None
     elif alias is None:
         for sep in ("_", "/"):
             head, _, tail = cased.rpartition(sep)
-            if head and dim not in ("1",) and tail in _symbols(dim):
+            if head and dim not in ("1",) and tail in unit_symbols(dim):
                 suffix = tail
                 break
     stated_unit, stated = lay.units[j], lay.unit_from[j]
     if suffix is not None:
-        if stated_unit is not None and _unit_factor(stated_unit, dim) != _unit_factor(suffix,
+        if stated_unit is not None and unit_factor_of(stated_unit, dim) != unit_factor_of(suffix,
                                                                                       dim):
             raise InputFileError(
                 f"{lay.source!r}: column {lay.raw[j]!r} names two units ({suffix!r} and "
@@ -580,37 +580,37 @@ def _resolve(lay: _Layout, j: int, dim: str, alias: str | None) -> _Column | Non
         if stated_unit is None:
             stated_unit, stated = suffix, "column name"
     if stated_unit is None:
-        return _Column(j, None, "", None)
-    factor = _unit_factor(stated_unit, dim)
+        return Column(j, None, "", None)
+    factor = unit_factor_of(stated_unit, dim)
     if factor is None:
         raise InputFileError(
             f"{lay.source!r}: column {lay.raw[j]!r} has the unit {stated_unit!r}, which granex "
-            f"does not know for {_WHAT[dim]}",
-            f"write one of {', '.join(_symbols(dim))}, e.g. '{name} [{_symbols(dim)[0]}]'")
-    return _Column(j, stated_unit.strip(), stated, factor)
+            f"does not know for {DIMENSION_WORDS[dim]}",
+            f"write one of {', '.join(unit_symbols(dim))}, e.g. '{name} [{unit_symbols(dim)[0]}]'")
+    return Column(j, stated_unit.strip(), stated, factor)
 
 
-def _find(lay: _Layout, aliases: Sequence[str], dim: str,
-          exclude: Sequence[int] = ()) -> list[_Column]:
+def find_column(lay: _Layout, aliases: Sequence[str], dim: str,
+          exclude: Sequence[int] = ()) -> list[Column]:
     """Every column that is one of ``aliases`` (in their order of preference)."""
     found = []
     for alias in aliases:
         for j in range(lay.ncols):
             if j in exclude or any(c.index == j for c in found):
                 continue
-            col = _resolve(lay, j, dim, alias)
+            col = resolve_column(lay, j, dim, alias)
             if col is not None:
                 found.append(col)
     return found
 
 
-def _named(lay: _Layout, wanted: str, dim: str, what: str) -> _Column:
+def named_column(lay: _Layout, wanted: str, dim: str, what: str) -> Column:
     """The column the user named (``theta``, ``theta [mrad]`` or ``theta_mrad``)."""
-    key = _split_name(wanted)[0].lower()
+    key = split_name(wanted)[0].lower()
     raw = wanted.strip().lower()
     for j in range(lay.ncols):
         if lay.names[j] == key or lay.raw[j].lower() == raw:
-            col = _resolve(lay, j, dim, None)
+            col = resolve_column(lay, j, dim, None)
             assert col is not None
             return col
     raise InputFileError(f"{lay.source!r} has no column {wanted!r} (columns: "

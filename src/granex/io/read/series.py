@@ -16,14 +16,14 @@ from numpy.typing import NDArray
 
 from granex.errors import InputFileError, UnitPlausibilityWarning
 from granex.io.read.delimited import (
-    _Column,
-    _find,
-    _inspect,
-    _named,
-    _read_columns,
-    _resolve,
-    _unit_factor,
+    Column,
     check_input_file,
+    find_column,
+    inspect_layout,
+    named_column,
+    read_columns,
+    resolve_column,
+    unit_factor_of,
 )
 from granex.units import UNITS
 
@@ -237,7 +237,7 @@ def read_series(
 
 
 def _angle_factor(units: str, source: str | None = None) -> float:
-    f = _unit_factor(units, "rad") if isinstance(units, str) else None
+    f = unit_factor_of(units, "rad") if isinstance(units, str) else None
     if f is None:
         msg = (f"units must be one of {', '.join(map(repr, UNITS['rad']))}; got {units!r}")
         if source is None:
@@ -248,7 +248,7 @@ def _angle_factor(units: str, source: str | None = None) -> float:
 
 
 def _time_factor(units: str) -> float:
-    f = _unit_factor(units, "s") if isinstance(units, str) else None
+    f = unit_factor_of(units, "s") if isinstance(units, str) else None
     if f is None:
         raise ValueError(f"time_units must be one of {', '.join(map(repr, UNITS['s']))}; "
                          f"got {units!r}")
@@ -301,7 +301,7 @@ def _read_npy(p: Path) -> NDArray[np.float64]:
 
 def _read_csv_series(p: Path, column: str | None, time_column: str | None,
                      time_units: str | None) -> _Raw:
-    lay = _inspect(p)
+    lay = inspect_layout(p)
     src = str(p)
     if lay.headerless:
         if lay.ncols != 1:
@@ -312,15 +312,15 @@ def _read_csv_series(p: Path, column: str | None, time_column: str | None,
         if column is not None or time_column is not None:
             raise InputFileError(f"{src!r} has no header row, so it has no column names",
                                  "drop --column, or add a header line")
-        (theta,) = _read_columns(lay, [0])
+        (theta,) = read_columns(lay, [0])
         if theta.size == 0:
             raise InputFileError(f"{src!r} holds no data", "add data rows")
         return _Raw(theta, columns={"theta": "column 1"})
-    tcol: _Column | None
+    tcol: Column | None
     if time_column is not None:
-        tcol = _named(lay, time_column, "s", "time")
+        tcol = named_column(lay, time_column, "s", "time")
     else:
-        found = _find(lay, _TIME_COLUMNS, "s")
+        found = find_column(lay, _TIME_COLUMNS, "s")
         if len(found) > 1:
             raise InputFileError(f"{src!r} has several time columns ("
                                  f"{', '.join(lay.raw[c.index] for c in found)})",
@@ -328,12 +328,12 @@ def _read_csv_series(p: Path, column: str | None, time_column: str | None,
         tcol = found[0] if found else None
     exclude = [] if tcol is None else [tcol.index]
     if column is not None:
-        vcol = _named(lay, column, "rad", "angle")
+        vcol = named_column(lay, column, "rad", "angle")
         if tcol is not None and vcol.index == tcol.index:
             raise InputFileError(f"{src!r}: column {column!r} is the time column",
                                  "choose the angle column")
     else:
-        found = _find(lay, _THETA_COLUMNS, "rad", exclude)
+        found = find_column(lay, _THETA_COLUMNS, "rad", exclude)
         if len(found) > 1:
             raise InputFileError(f"{src!r} has several angle columns ("
                                  f"{', '.join(lay.raw[c.index] for c in found)})",
@@ -346,10 +346,10 @@ def _read_csv_series(p: Path, column: str | None, time_column: str | None,
                 raise InputFileError(
                     f"{src!r}: cannot tell which column holds the angle (columns: "
                     f"{', '.join(lay.raw)})", "name it 'theta' or pass --column NAME")
-            vcol = _resolve(lay, rest[0], "rad", None)
+            vcol = resolve_column(lay, rest[0], "rad", None)
             assert vcol is not None
     cols = [vcol.index] + ([] if tcol is None else [tcol.index])
-    data = _read_columns(lay, cols)
+    data = read_columns(lay, cols)
     if data[0].size == 0:
         raise InputFileError(f"{src!r} has a header but no data rows", "add data rows")
     raw = _Raw(data[0], units=vcol.unit, units_from=vcol.stated,
@@ -497,7 +497,7 @@ def _read_netcdf_series(p: Path, column: str | None) -> _Raw:
             if tu is None:
                 raw.time_units, raw.time_units_from = "s", "assumed"
             else:
-                f = _unit_factor(str(tu), "s")
+                f = unit_factor_of(str(tu), "s")
                 if f is None:
                     raise InputFileError(f"{str(p)!r}: the {dim!r} coordinate has units {tu!r}",
                                          f"time must be in one of {', '.join(UNITS['s'])}")
@@ -508,7 +508,7 @@ def _read_netcdf_series(p: Path, column: str | None) -> _Raw:
     raw.attrs = attrs
     file_units = da.attrs.get("units")
     if file_units is not None:
-        if not isinstance(file_units, str) or _unit_factor(file_units, "rad") is None:
+        if not isinstance(file_units, str) or unit_factor_of(file_units, "rad") is None:
             raise InputFileError(f"{str(p)!r}: variable {var!r} has units {file_units!r}",
                                  f"angles must be in one of {', '.join(UNITS['rad'])}")
         raw.units, raw.units_from = file_units.strip(), "netCDF attribute"

@@ -12,17 +12,17 @@ from numpy.typing import NDArray
 
 from granex.errors import InputFileError
 from granex.io.read.delimited import (
-    _WHAT,
-    _Column,
-    _find,
-    _inspect,
-    _named,
-    _read_columns,
-    _split_name,
-    _symbols,
-    _unit_factor,
+    DIMENSION_WORDS,
+    Column,
     check_input_file,
+    find_column,
+    inspect_layout,
+    named_column,
+    read_columns,
     read_table,
+    split_name,
+    unit_factor_of,
+    unit_symbols,
 )
 
 __all__ = ["CompactionTable", "DiffusionTable", "TauTable", "read_compaction_table",
@@ -113,16 +113,16 @@ def read_tau_table(path: str | os.PathLike, *, tau_column: str | None = None,
         values, fewer than 2 rows, disagreeing amplitude columns, several error columns.
     """
     p = check_input_file(path)
-    lay = _inspect(p)
+    lay = inspect_layout(p)
     src = str(p)
     if lay.headerless:
         raise InputFileError(f"{src!r} has no header row (line {lay.data_line} is numbers)",
                              "add a first line naming the columns, e.g. 'a_s,f_s,tau'")
     shown = ", ".join(lay.raw)
     if tau_column is not None:
-        tau = _named(lay, tau_column, "s", "relaxation-time")
+        tau = named_column(lay, tau_column, "s", "relaxation-time")
     else:
-        found = _find(lay, _TAU_COLUMNS, "s")
+        found = find_column(lay, _TAU_COLUMNS, "s")
         if not found:
             raise InputFileError(f"{src!r} has no 'tau' column (columns: {shown})",
                                  "name the relaxation-time column 'tau' (seconds), or choose "
@@ -134,28 +134,28 @@ def read_tau_table(path: str | os.PathLike, *, tau_column: str | None = None,
                                  f"{', '.join(lay.raw[c.index] for c in [tau, *same])})",
                                  "keep one, or choose it with --tau-column")
     used = {tau.index}
-    amps = [("a_s", c) for c in _find(lay, ("a_s",), "m")] + \
-        [("upsilon", c) for c in _find(lay, ("upsilon",), "m^1/2")]
+    amps = [("a_s", c) for c in find_column(lay, ("a_s",), "m")] + \
+        [("upsilon", c) for c in find_column(lay, ("upsilon",), "m^1/2")]
     amps = [(k, c) for k, c in amps if c.index not in used]
     if not amps:
         raise InputFileError(f"{src!r} has neither an 'a_s' nor an 'upsilon' column "
                              f"(columns: {shown})",
                              "add the shaking amplitude a_s [m] or Upsilon = sqrt(a_s) [m^1/2]")
-    freq = [c for c in _find(lay, ("f_s",), "Hz") if c.index not in used]
+    freq = [c for c in find_column(lay, ("f_s",), "Hz") if c.index not in used]
     if len(freq) > 1:
         raise InputFileError(f"{src!r} has several 'f_s' columns", "keep one")
-    err: tuple[str, _Column] | None = None
+    err: tuple[str, Column] | None = None
     if error_column is not None:
         if error_column.strip().lower() != "none":
-            key = _split_name(error_column)[0].lower()
+            key = split_name(error_column)[0].lower()
             ln = key.startswith("sigma") or "ln" in key
             err = ("ln" if ln else "abs",
-                   _named(lay, error_column, "1" if ln else "s", "error"))
+                   named_column(lay, error_column, "1" if ln else "s", "error"))
     else:
-        cands = [("abs", c) for c in _find(lay, _TAU_ERR_COLUMNS, "s")] + \
-            [("ln", c) for c in _find(lay, _LN_ERR_COLUMNS, "1")]
+        cands = [("abs", c) for c in find_column(lay, _TAU_ERR_COLUMNS, "s")] + \
+            [("ln", c) for c in find_column(lay, _LN_ERR_COLUMNS, "1")]
         if not cands:
-            cands = [("ln", c) for c in _find(lay, _AMBIGUOUS_ERR, "1")]
+            cands = [("ln", c) for c in find_column(lay, _AMBIGUOUS_ERR, "1")]
         if len(cands) > 1:
             raise InputFileError(f"{src!r} has several error columns ("
                                  f"{', '.join(lay.raw[c.index] for _, c in cands)})",
@@ -165,7 +165,7 @@ def read_tau_table(path: str | os.PathLike, *, tau_column: str | None = None,
     cols = [tau.index, *(c.index for _, c in amps), *(c.index for c in freq)]
     if err is not None:
         cols.append(err[1].index)
-    data = dict(zip(cols, _read_columns(lay, cols), strict=True))
+    data = dict(zip(cols, read_columns(lay, cols), strict=True))
     if data[tau.index].size < 2:
         raise InputFileError(f"{src!r} has {'a single row' if data[tau.index].size else 'no rows'}",
                              "a fit needs several points")
@@ -185,7 +185,7 @@ def read_tau_table(path: str | os.PathLike, *, tau_column: str | None = None,
     columns: dict[str, str] = {}
     units: dict[str, str] = {}
 
-    def si(col: _Column, role: str, default: str) -> NDArray[np.float64]:
+    def si(col: Column, role: str, default: str) -> NDArray[np.float64]:
         columns[role] = lay.raw[col.index]
         units[role] = col.unit if col.unit is not None else default
         return data[col.index] * (1.0 if col.factor is None else col.factor)
@@ -305,11 +305,11 @@ def table_kind(path: str | os.PathLike, *, tau_column: str | None = None) -> str
     p = check_input_file(path)
     if tau_column is not None:
         return "tau"
-    lay = _inspect(p)
+    lay = inspect_layout(p)
     if lay.headerless:
         return "tau"
     names = list(lay.names)
-    taus = _find(lay, _TAU_COLUMNS, "s")
+    taus = find_column(lay, _TAU_COLUMNS, "s")
     granex_points = bool(taus) and lay.names[taus[0].index] == "tau_noise"
     kinds = [k for k, present in (("tau", bool(taus)), ("compaction", "rho" in names),
                                   ("diffusion", "d" in names and not granex_points))
@@ -407,16 +407,16 @@ def _convert_units(p: Path, table: dict[str, NDArray[np.float64]], dims: dict[st
                    ) -> None:
     """Convert in place the columns of ``table`` whose header states a unit (``a_s [um]``,
     ``D [mrad^2/s]``) to SI; a unit granex does not know for that column is an error."""
-    lay = _inspect(p)
+    lay = inspect_layout(p)
     for j, name in enumerate(lay.names):
         if name in table and name in dims and lay.units[j] is not None:
-            f = _unit_factor(lay.units[j], dims[name])
+            f = unit_factor_of(lay.units[j], dims[name])
             if f is None:
                 dim = dims[name]
                 raise InputFileError(
                     f"{str(p)!r}: column {lay.raw[j]!r} has the unit {lay.units[j]!r}, which "
-                    f"granex does not know for {_WHAT[dim]}",
-                    f"write one of {', '.join(_symbols(dim))}")
+                    f"granex does not know for {DIMENSION_WORDS[dim]}",
+                    f"write one of {', '.join(unit_symbols(dim))}")
             if f != 1.0:
                 table[name] = table[name] * f
 
