@@ -8,10 +8,19 @@ over both ranks (the 16 d box is cut in x through the ring's centre) - the rigid
 spring, damper and angle across ranks. What agrees only statistically: the settled bed. The
 pouring is bit-identical on 1 and 2 ranks until the grains touch (10,000 steps here); then
 forces summed in another order differ at round-off, which the pouring amplifies to a grain
-diameter within 60,000 steps: two rank counts settle two realisations of the same packing.
-The serial beds of seeds 3-6 (these inputs) scatter by phi 0.759-0.793, Z 3.19-3.33, delta
-2.27-3.06 nm (standard deviations 0.015, 0.063, 12 %): the tolerances below are 3 standard
-deviations of the difference of two independent beds (0.06, 0.27, a ratio of 1.7).
+diameter within 60,000 steps: two rank counts settle two realisations of the same packing,
+and another machine (another libm, compiler or LAMMPS build) settles yet another one from the
+same seed, so the bounds below are the measured seed-to-seed scatter, not one machine's bed.
+Measured: the serial beds of seeds 1-40 (these inputs, :data:`mpi_script.BED` with only the
+seed changed; the PyPI LAMMPS wheel 2025.7.22, one rank) have phi 0.743-0.805 (mean 0.773,
+standard deviation 0.0144) and Z 3.08-3.38 (3.251, 0.068): the tolerances on the difference of
+two independent beds are 4 standard deviations of that difference (4 sqrt(2) sd: 0.08 and
+0.38; 3 quantities at 4 sd, a false alarm about once in 5000 runs if Gaussian); the largest
+differences of any two of the 40 beds are 0.062 and 0.29. The contact deflection delta is
+heavy-tailed: 2.08-3.41 nm for 39 beds and 6.05 nm for one (seed 3 itself, on that machine:
+an arch of four contacts at 27 nm in the probe's band, 2.2 times the median bed), so 5 % of
+the 780 pairs of beds differ by a ratio above 1.7 and the largest ratio is 2.90: the bound is
+a ratio of 3.
 """
 
 from __future__ import annotations
@@ -121,12 +130,13 @@ def test_settled_bed_on_two_ranks_is_a_realisation_of_the_serial_one(parallel, s
     for got in (parallel[0], serial):
         phi, z, delta, overlap, _ = got["diagnostics"]
         assert bool(got["settled"])
-        assert 0.74 < phi < 0.86 and 3.0 < z < 4.0      # 2-D frictional disks (test_bed)
+        # 2-D frictional disks (test_bed); phi's lower bound the 40 beds' mean - 4 sd
+        assert 0.72 < phi < 0.86 and 3.0 < z < 4.0
         assert overlap < 1e-3 * 1e-3
     (phi1, z1, d1, _, _), (phi2, z2, d2, _, _) = serial["diagnostics"], parallel[0]["diagnostics"]
-    assert abs(phi2 - phi1) < 0.06
-    assert abs(z2 - z1) < 0.27
-    assert 1 / 1.7 < d2 / d1 < 1.7
+    assert abs(phi2 - phi1) < 0.08      # the bounds: the module's docstring (measured scatter)
+    assert abs(z2 - z1) < 0.38
+    assert 1 / 3 < d2 / d1 < 3
 
 
 @pytest.mark.slow
@@ -135,9 +145,10 @@ def test_shaking_on_two_ranks(parallel):
     p = parallel[0]
     n = mpi_script.SHAKE["n_cycles"] * mpi_script.SHAKE["samples_per_cycle"]
     assert p["theta"].shape == (n,) and np.all(np.isfinite(p["theta"]))
-    # Gamma = 0.5: the bed stays on the floor; the held ring carries part of the weight
-    assert p["floor_force"].min() > 0
-    assert 0.3 < p["floor_force"].mean() / p["weight"] < 1.05
+    # contacts only push and the bed presses on the floor on average; in the lab frame the
+    # held ring carries a bed-dependent share of the weight (0.41-1.63 of it on the floor over
+    # 15 beds, test_shake's docstring), so no bound on the share
+    assert p["floor_force"].min() >= 0 and p["floor_force"].mean() > 0
 
 
 @needs_mpi

@@ -1,5 +1,18 @@
 """Shaking: no flight below Gamma = 1, no drift without drive, the energy balance, the same
-seed the same theta, attrs that granex.analysis reads, bad input."""
+seed the same theta, attrs that granex.analysis reads, bad input.
+
+The floor force depends on the settled bed, which is not bit-identical across machines (see
+test_mpi), so its checks hold for every bed of the measured seed-to-seed scatter. Measured
+over the conftest's bed with seeds 1-15 (PyPI LAMMPS wheel 2025.7.22), each shaken as below:
+in the lab frame the probe, held in the lab, carries a bed-dependent share of the weight and
+squeezes the grains against the moving floor: mean force / weight 0.41-1.63, min / mean
+0-0.23 (one bed with a sample at zero force), the component at f_s of either sign. In the
+container frame (the probe moves with the floor) the force is positive in every sample of
+every bed (min / mean 0.18-0.70) and its component at f_s is the antiphase of the floor's
+position that N = M (g + y_f'') predicts: sin coefficient / mean -0.12 to -0.63 in all 15
+beds (4 to 186 standard errors of the sample noise from zero), amplitude / mean 0.22-0.63
+(mean 0.43, standard deviation 0.10: below 0.9, about mean + 4 sd).
+"""
 
 from __future__ import annotations
 
@@ -24,6 +37,15 @@ def _drive(bed, gamma=0.5, a_over_delta=100.0):
     return a_s, float(units.frequency(gamma, a_s, g=bed.g))
 
 
+def _at_drive(force, f_s):
+    """Least-squares (sin, cos) coefficients of force / its mean at f_s (least squares)."""
+    t = force["time"].values
+    x = np.column_stack([np.ones_like(t), np.sin(2 * np.pi * f_s * t),
+                         np.cos(2 * np.pi * f_s * t)])
+    c, *_ = np.linalg.lstsq(x, force.values / float(force.mean()), rcond=None)
+    return float(c[1]), float(c[2])
+
+
 def test_envelope_formula_against_numpy():
     knots = [(0.0, 0.0), (1.0, 0.0), (2.0, 3.0), (4.0, 3.0), (6.0, 1.0), (7.0, 1.0)]
     a, da = _envelope(knots)
@@ -42,7 +64,7 @@ def test_envelope_formula_against_numpy():
 
 @pytest.mark.slow
 @needs_lammps
-def test_shake_lab_frame_attrs_no_flight_energy(bed):
+def test_shake_lab_frame_attrs_floor_force_energy(bed):
     a_s, f_s = _drive(bed)
     run = dem.shake_run(bed, a_s=a_s, f_s=f_s, n_cycles=12, samples_per_cycle=16, seed=1,
                         record_energy=True, **SHORT)
@@ -57,16 +79,12 @@ def test_shake_lab_frame_attrs_no_flight_energy(bed):
                 "probe_frequency", "timestep", "frame", "seed"):
         assert key in th.attrs
     assert th.attrs["timestep"] <= bed.timestep
-    # no flight at Gamma = 0.5: the floor's normal force stays positive; on average it is
-    # the grains' weight less what rests on the probe (whose centre is held; about half in
-    # this small bed)
-    weight = bed.state.mass[bed.state.kind == 1].sum() * bed.g
-    assert run.floor_force.min() > 0
-    assert 0.3 * weight < float(run.floor_force.mean()) < 1.05 * weight
-    # and it swings with the floor's acceleration, N = M (g + y_f''), between (1 -/+ Gamma)
-    # times its mean, plus the contact-scale noise of instantaneous samples
-    ratio = float(run.floor_force.min() / run.floor_force.mean())
-    assert 0.1 < ratio < 0.7
+    # the floor force: contacts only push, and the bed presses on the floor on average; how
+    # much depends on the bed (the module's docstring): no flight is tested in the container
+    # frame
+    assert run.floor_force.attrs["units"] == "N"
+    assert np.all(np.isfinite(run.floor_force)) and run.floor_force.min() >= 0
+    assert run.floor_force.mean() > 0
     # energy: work = changes + dissipation, dissipation >= 0 with friction and damping
     e = run.energy
     assert e.work > 0 and e.dissipated > 0
@@ -100,9 +118,11 @@ def test_container_frame_no_flight_and_same_seed_same_theta(bed):
         a = dem.shake_run(bed, **kw)
         b = dem.shake(bed, **kw)
     np.testing.assert_array_equal(a.theta.values, b.values)
-    # in the container's frame the floor carries M (g + y_f''): (1 - Gamma) at the least
-    ratio = float(a.floor_force.min() / a.floor_force.mean())
-    assert 0.1 < ratio < 0.7
+    # no flight at Gamma = 0.5: the floor's normal force stays positive; it carries
+    # M (g + y_f''), the antiphase of y_f = a sin(w t) (bounds: the module's docstring)
+    assert a.floor_force.min() > 0
+    sin, cos = _at_drive(a.floor_force, f_s)
+    assert sin < 0 and math.hypot(sin, cos) < 0.9
     assert a.theta.attrs["frame"] == "container"
 
 
