@@ -46,8 +46,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 import pandas as pd
@@ -59,20 +58,20 @@ from granex import __version__
 from granex._validation import check_choice, check_int, check_scalar
 from granex.instrument._jumps import draw_jumps
 from granex.instrument.statespace import (
+    DRIVE_STARTS,
+    Drive,
+    Oscillator,
     StateSpace,
-    _arma,
-    _homogeneous,
-    _modes,
-    _poles,
-    _stationary_zi,
-    _steady_state,
+    arma,
     arma_coefficients,
     discretize,
+    homogeneous,
+    modes,
+    poles,
     state_space,
+    stationary_zi,
+    steady_state,
 )
-
-if TYPE_CHECKING:  # pragma: no cover
-    from granex.instrument.oscillator import TorsionOscillator
 
 __all__ = [
     "DRIVE_STARTS",
@@ -85,8 +84,6 @@ __all__ = [
     "state_space",
 ]
 
-DriveStart = Literal["steady", "switch-on"]
-DRIVE_STARTS: tuple[str, ...] = ("steady", "switch-on")
 Method = Literal["arma", "state"]
 METHODS: tuple[str, ...] = ("arma", "state")
 DEFAULT_CHUNK_SIZE = 2**20
@@ -94,35 +91,6 @@ DEFAULT_CHUNK_SIZE = 2**20
 # unless that is more than _MAX_PREHISTORY_JUMPS jumps.
 _PREHISTORY = 30.0
 _MAX_PREHISTORY_JUMPS = 1e6
-
-
-@dataclass(frozen=True)
-class Drive:
-    """A sinusoidal torque ``M(t) = amplitude cos(2 pi frequency t + phase)``.
-
-    Parameters
-    ----------
-    amplitude : float
-        ``M0`` [N m], >= 0.
-    frequency : float
-        ``f_p`` [Hz], > 0.
-    phase : float
-        [rad].
-    start : {"steady", "switch-on"}
-        "steady": on since ever (steady response from t = 0); "switch-on": switched on at t = 0
-        with the oscillator at rest relative to it (the ring-up transient is included).
-    """
-
-    amplitude: float
-    frequency: float
-    phase: float = 0.0
-    start: DriveStart = "steady"
-
-    def __post_init__(self) -> None:
-        check_scalar("drive.amplitude", self.amplitude, minimum=0.0)
-        check_scalar("drive.frequency", self.frequency, positive=True)
-        check_scalar("drive.phase", self.phase)
-        check_choice("drive.start", self.start, DRIVE_STARTS)
 
 
 def _as_drive(drive: Any) -> Drive | None:
@@ -161,7 +129,7 @@ def _lines(lines: Any) -> list[tuple[float, float]]:
     return out
 
 
-def simulate(osc: TorsionOscillator, duration: float, sample_rate: float, *,
+def simulate(osc: Oscillator, duration: float, sample_rate: float, *,
              temperature: float = 0.0, drive: Any = None, seed: Any = None,
              release_angle: float = 0.0, lines: Any = None, sensor_noise: float = 0.0,
              adc_step: float = 0.0, method: Method = "arma",
@@ -250,14 +218,14 @@ def simulate(osc: TorsionOscillator, duration: float, sample_rate: float, *,
     # --- thermal part -----------------------------------------------------------------------
     if T > 0 and method == "arma":
         Phi, Sigma = discretize(ss_th, dt, T)
-        b, a = _arma(Phi, Sigma, np.real(np.poly(_poles(ss_th, dt))))
+        b, a = arma(Phi, Sigma, np.real(np.poly(poles(ss_th, dt))))
         P = ss_th.stationary_covariance(T)
         acov = np.empty(ss_th.n)
         Pm = P
         for lag in range(ss_th.n):
             acov[lag] = Pm[0, 0]
             Pm = Phi @ Pm
-        zi = _stationary_zi(b, a, acov, np.random.default_rng(s_zi))
+        zi = stationary_zi(b, a, acov, np.random.default_rng(s_zi))
         rng = np.random.default_rng(s_th)
         buf = np.empty(min(chunk, n))
         for start in range(0, n, chunk):
@@ -300,7 +268,7 @@ def simulate(osc: TorsionOscillator, duration: float, sample_rate: float, *,
         if ss_full.n == 3:
             x0[2] = theta_r  # the medium relaxed at the held angle
     if drv is not None and drv.start == "switch-on":
-        x0 = x0 - np.real(_steady_state(ss_full, drv))
+        x0 = x0 - np.real(steady_state(ss_full, drv))
     jt = jj = np.zeros(0)
     pre_t = pre_j = np.zeros(0)
     if osc.jumps_on:
@@ -316,7 +284,7 @@ def simulate(osc: TorsionOscillator, duration: float, sample_rate: float, *,
             before = all_t <= 0
             pre_t, pre_j = all_t[before], all_j[before]
             jt, jj = all_t[~before], all_j[~before]
-            lam, V, Vi = _modes(ss_full)
+            lam, V, Vi = modes(ss_full)
             x0 = x0 + np.real(V @ ((Vi @ ss_full.jump)[:, None]
                                    * np.exp(np.multiply.outer(lam, -pre_t))) @ pre_j)
         else:
@@ -329,7 +297,7 @@ def simulate(osc: TorsionOscillator, duration: float, sample_rate: float, *,
             w_, U = np.linalg.eigh(0.5 * (P_j + P_j.T))
             x0 = x0 + U @ (np.sqrt(np.clip(w_, 0.0, None)) * rng_t.standard_normal(ss_full.n))
     if np.any(x0) or jt.size:
-        lam, V, Vi = _modes(ss_full)
+        lam, V, Vi = modes(ss_full)
         a_full = np.real(np.poly(np.exp(lam * dt)))
         nf = ss_full.n
         u = np.zeros(n)
@@ -350,7 +318,7 @@ def simulate(osc: TorsionOscillator, duration: float, sample_rate: float, *,
                 np.add.at(u, idx[ok], jj[ok] * B[ok, m])
         zi = None
         if np.any(x0):
-            past = _homogeneous(ss_full, x0, -dt * np.arange(1, nf + 1))
+            past = homogeneous(ss_full, x0, -dt * np.arange(1, nf + 1))
             zi = scipy.signal.lfiltic([1.0], a_full, past)
         if zi is None:
             nonzero = np.flatnonzero(u)

@@ -33,20 +33,74 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Any, Literal, Protocol
 
 import numpy as np
 import scipy.linalg
 import scipy.signal
 from numpy.typing import NDArray
 
-from granex._validation import check_scalar
+from granex._validation import check_choice, check_scalar
 
-if TYPE_CHECKING:  # pragma: no cover
-    from granex.instrument.langevin import Drive
-    from granex.instrument.oscillator import TorsionOscillator
+__all__ = ["DRIVE_STARTS", "Drive", "Oscillator", "StateSpace", "arma_coefficients",
+           "discretize", "state_space"]
 
-__all__ = ["StateSpace", "arma_coefficients", "discretize", "state_space"]
+DriveStart = Literal["steady", "switch-on"]
+DRIVE_STARTS: tuple[str, ...] = ("steady", "switch-on")
+
+
+class Oscillator(Protocol):
+    """What the time-domain code reads of a :class:`~granex.instrument.TorsionOscillator`, whose
+    ``simulate`` delegates to :mod:`granex.instrument.langevin`: the instrument's shared types
+    (this protocol, :class:`Drive`, :class:`StateSpace`) live here, below both."""
+
+    inertia: float
+    stiffness: float
+    damping: float
+    medium: str
+    medium_stiffness: float
+    medium_tau: float
+    medium_viscosity: float
+    jump: float
+    jump_time: float
+    jump_attempt: float
+    delta: float
+    natural_frequency: float
+    jump_temperature: float
+    jumps_on: bool
+
+    def susceptibility(self, f: float) -> complex: ...
+    def stationary_variance(self, temperature: float) -> float: ...
+    def loss_peak(self) -> Any: ...
+
+
+@dataclass(frozen=True)
+class Drive:
+    """A sinusoidal torque ``M(t) = amplitude cos(2 pi frequency t + phase)``.
+
+    Parameters
+    ----------
+    amplitude : float
+        ``M0`` [N m], >= 0.
+    frequency : float
+        ``f_p`` [Hz], > 0.
+    phase : float
+        [rad].
+    start : {"steady", "switch-on"}
+        "steady": on since ever (steady response from t = 0); "switch-on": switched on at t = 0
+        with the oscillator at rest relative to it (the ring-up transient is included).
+    """
+
+    amplitude: float
+    frequency: float
+    phase: float = 0.0
+    start: DriveStart = "steady"
+
+    def __post_init__(self) -> None:
+        check_scalar("drive.amplitude", self.amplitude, minimum=0.0)
+        check_scalar("drive.frequency", self.frequency, positive=True)
+        check_scalar("drive.phase", self.phase)
+        check_choice("drive.start", self.start, DRIVE_STARTS)
 
 # Beyond this |lambda| dt the Van Loan exponential would overflow; P - Phi P Phi^T is exact then.
 _VAN_LOAN_LIMIT = 20.0
@@ -89,7 +143,7 @@ class StateSpace:
         return 0.5 * (P + P.T)
 
 
-def state_space(osc: TorsionOscillator, *, thermal: bool = True) -> StateSpace:
+def state_space(osc: Oscillator, *, thermal: bool = True) -> StateSpace:
     """The state-space form of ``osc``.
 
     ``thermal=True``: the system whose noise is thermal (a frozen medium, ``tau = inf``, is the
@@ -151,7 +205,7 @@ def discretize(ss: StateSpace, dt: float, temperature: float = 1.0
     return Phi, 0.5 * (Sigma + Sigma.T)
 
 
-def _poles(ss: StateSpace, dt: float) -> NDArray[np.complex128]:
+def poles(ss: StateSpace, dt: float) -> NDArray[np.complex128]:
     return np.exp(np.linalg.eigvals(ss.A) * dt)
 
 
@@ -164,10 +218,10 @@ def arma_coefficients(ss: StateSpace, dt: float, temperature: float
     (:mod:`granex.instrument.langevin`'s docstring).
     """
     Phi, Sigma = discretize(ss, dt, temperature)
-    return _arma(Phi, Sigma, np.real(np.poly(_poles(ss, dt))))
+    return arma(Phi, Sigma, np.real(np.poly(poles(ss, dt))))
 
 
-def _arma(Phi: NDArray, Sigma: NDArray, a: NDArray) -> tuple[NDArray, NDArray]:
+def arma(Phi: NDArray, Sigma: NDArray, a: NDArray) -> tuple[NDArray, NDArray]:
     n = Phi.shape[0]
     c = np.zeros(n)
     c[0] = 1.0
@@ -188,7 +242,7 @@ def _arma(Phi: NDArray, Sigma: NDArray, a: NDArray) -> tuple[NDArray, NDArray]:
     return scale * beta, a
 
 
-def _stationary_zi(b: NDArray, a: NDArray, acov: NDArray, rng: np.random.Generator
+def stationary_zi(b: NDArray, a: NDArray, acov: NDArray, rng: np.random.Generator
                    ) -> NDArray[np.float64]:
     """A draw of lfilter's (transposed direct form II) state from its stationary law.
 
@@ -221,20 +275,20 @@ def _stationary_zi(b: NDArray, a: NDArray, acov: NDArray, rng: np.random.Generat
     return V @ (np.sqrt(np.clip(w, 0.0, None)) * rng.standard_normal(n))
 
 
-def _modes(ss: StateSpace) -> tuple[NDArray[np.complex128], NDArray[np.complex128],
+def modes(ss: StateSpace) -> tuple[NDArray[np.complex128], NDArray[np.complex128],
                                     NDArray[np.complex128]]:
     lam, V = np.linalg.eig(ss.A)
     return lam, V, np.linalg.inv(V)
 
 
-def _homogeneous(ss: StateSpace, x0: NDArray, t: NDArray) -> NDArray[np.float64]:
+def homogeneous(ss: StateSpace, x0: NDArray, t: NDArray) -> NDArray[np.float64]:
     """theta of ``e^{A t} x0`` at times ``t`` [s]."""
-    lam, V, Vi = _modes(ss)
+    lam, V, Vi = modes(ss)
     w = V[0, :] * (Vi @ x0)
     return np.real(np.exp(np.multiply.outer(t, lam)) @ w)
 
 
-def _steady_state(ss: StateSpace, drive: Drive) -> NDArray[np.complex128]:
+def steady_state(ss: StateSpace, drive: Drive) -> NDArray[np.complex128]:
     """Complex amplitude X of the steady response x(t) = Re(X e^{i omega t})."""
     w = 2.0 * math.pi * drive.frequency
     rhs = ss.b * drive.amplitude * np.exp(1j * drive.phase)
