@@ -16,10 +16,16 @@ import signal
 from collections.abc import Iterator
 from pathlib import Path
 
-from granex.io.write._registry import _TMP_NAME, _pid_alive
+from granex.io.write._registry import (
+    _TMP_NAME,
+    _identity,
+    _pid_alive,
+    _try_lock,
+    _writer_dead,
+)
 
-__all__ = ["_JOURNAL", "_finish_commit_of", "_move_in", "_recover", "_safe_relative",
-           "_signals_deferred"]
+__all__ = ["_JOURNAL", "_finish_commit_of", "_journal_record", "_lock_folder", "_move_in",
+           "_recover", "_safe_relative", "_signals_deferred"]
 
 
 #: the commit journal: present only while (or if interrupted while) files are moved in
@@ -55,8 +61,37 @@ def _move_in(staged: Path, dest: Path, files: list[str]) -> None:
         os.replace(src, target)
 
 
+def _lock_folder(dest: Path) -> int:
+    """Take the commit lock of a results folder (an ``flock`` on the folder itself); its fd.
+
+    Where the file system has no locks the fd is returned unlocked (the journal's host, boot
+    and pid then decide, :func:`granex.io.write._registry._writer_dead`).
+
+    Raises
+    ------
+    OSError
+        Another granex process is committing into ``dest``.
+    """
+    fd = os.open(dest, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    if _try_lock(fd) is False:
+        os.close(fd)
+        raise OSError(f"{str(dest)!r} is being written by another granex process: wait for it "
+                      "to finish, or choose another output folder")
+    return fd
+
+
+def _journal_record(staged: Path, files: list[str]) -> dict:
+    """The journal of a commit: the staged folder, the files, and where its writer runs."""
+    return {"staged": staged.name, "files": files, **_identity(), "pid": os.getpid()}
+
+
 def _recover(dest: Path) -> bool:
-    """Finish a commit into ``dest`` that was interrupted (its journal is still there)."""
+    """Finish a commit into ``dest`` that was interrupted (its journal is still there).
+
+    Its writer must be known dead: the folder's commit lock is free (or, without locks, its
+    pid is gone on this host and boot), or the machine rebooted since. A journal of another
+    host is not finished here (its writer may still run there).
+    """
     journal = dest / _JOURNAL
     try:
         rec = json.loads(journal.read_text(encoding="utf-8"))
@@ -65,17 +100,29 @@ def _recover(dest: Path) -> bool:
         return False
     except (OSError, ValueError, KeyError, TypeError):
         return False  # not a journal granex wrote: leave it alone
-    if pid != os.getpid() and _pid_alive(pid):
-        raise OSError(f"{str(dest)!r} is being written by another granex process (pid {pid})")
     m = _TMP_NAME.match(staged_name) if isinstance(staged_name, str) else None
     if m is None or "/" in staged_name or int(m.group(1)) != pid or \
             not all(isinstance(f, str) and _safe_relative(f) for f in files):
         return False
-    staged = dest.parent / staged_name
-    with _signals_deferred():
-        if staged.is_dir():
-            _move_in(staged, dest, files)
-        journal.unlink()
+    fd = os.open(dest, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    try:
+        free = _try_lock(fd)
+        dead = _writer_dead(rec, free) if "host" in rec else (
+            free if free is not None else pid == os.getpid() or not _pid_alive(pid))
+        if dead is False:
+            raise OSError(f"{str(dest)!r} is being written by another granex process "
+                          f"(pid {pid}): wait for it to finish, or choose another output folder")
+        if dead is None:
+            raise OSError(f"{str(dest)!r} holds a commit granex left unfinished on host "
+                          f"{rec.get('host')!r}: run any granex output there to finish it "
+                          "(its writer may still be running there)")
+        staged = dest.parent / staged_name
+        with _signals_deferred():
+            if staged.is_dir():
+                _move_in(staged, dest, files)
+            journal.unlink()
+    finally:
+        os.close(fd)
     shutil.rmtree(staged, ignore_errors=True)
     return True
 

@@ -19,6 +19,8 @@ from granex import __version__
 from granex.errors import InputFileError
 from granex.io.write._commit import (
     _JOURNAL,
+    _journal_record,
+    _lock_folder,
     _move_in,
     _recover,
     _safe_relative,
@@ -220,15 +222,23 @@ def output_directory(path: str | os.PathLike, *, force: bool = False,
         stage.replaced = sorted(n for n in new if n in owned and os.path.lexists(dest / n))
         _write_marker(tmp, owned | new, command)
         files = sorted(new) + [OUTPUT_MARKER]
-        write_bytes(dest / _JOURNAL, json.dumps(
-            {"staged": tmp.name, "pid": os.getpid(), "files": files}).encode(), fsync=True)
+        lock = _lock_folder(dest)  # one commit into a folder at a time: another one waits
+        try:
+            write_bytes(dest / _JOURNAL, json.dumps(_journal_record(tmp, files)).encode(),
+                        fsync=True)
+        except BaseException:
+            os.close(lock)
+            raise
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     # from here on the commit goes forward: a failure leaves the journal and the staged folder
     # for the next output into ``dest`` to finish (:func:`_recover`), never a mixed folder
-    # with nothing to say so
-    with _signals_deferred():
-        _move_in(tmp, dest, files)
-        (dest / _JOURNAL).unlink()
+    # with nothing to say so; the folder's lock, held to the end, says the writer is alive
+    try:
+        with _signals_deferred():
+            _move_in(tmp, dest, files)
+            (dest / _JOURNAL).unlink()
+    finally:
+        os.close(lock)
     shutil.rmtree(tmp, ignore_errors=True)

@@ -7,9 +7,11 @@ and :func:`clean_stale_temporaries` (the temporaries of writers that were killed
 from __future__ import annotations
 
 import contextlib
+import hmac
 import json
 import os
 import shutil
+import stat
 import tempfile
 import time
 from collections.abc import Iterator
@@ -17,11 +19,16 @@ from pathlib import Path
 
 from granex.io.write._commit import _finish_commit_of
 from granex.io.write._registry import (
+    _LIST_FORMAT,
+    _LIST_NAME,
     _TMP_NAME,
-    _pid_alive,
+    _key,
+    _mac,
     _register,
     _registry_state,
     _state_dir,
+    _try_lock,
+    _writer_dead,
 )
 
 __all__ = ["atomic_path", "clean_stale_temporaries", "staged_outputs"]
@@ -41,12 +48,16 @@ def _unwritable(dest: Path, parent: Path, exc: OSError) -> OSError:
 
 
 def clean_stale_temporaries() -> list[Path]:
-    """Remove the temporaries of granex writers that are no longer running.
+    """Remove the temporaries of granex writers that are known to be dead.
 
-    Only files (and staged folders) recorded by a dead granex process, still at the recorded
-    path with the recorded inode and named ``.<name>.<pid>.<random>.tmp``, are removed; the
-    staged folder of an interrupted commit is moved in instead (the commit is finished).
-    Called by every output granex writes (at most once a second); callable at any time.
+    Only granex's own records of this host are followed (see :mod:`granex.io.write._registry`):
+    a list of this user whose header names this host, whose writer's boot is over or whose
+    lock is free; each record's HMAC checked; a file (or staged folder) removed only when it
+    is still at the recorded path with the recorded inode, is this user's, and is named
+    ``.<name>.<pid>.<random>.tmp`` with the writer's pid. The staged folder of an interrupted
+    commit is moved in instead (the commit is finished). Anything else stays, lists of
+    another host included. Called by every output granex writes (at most once a second);
+    callable at any time.
 
     Returns
     -------
@@ -54,51 +65,72 @@ def clean_stale_temporaries() -> list[Path]:
         The temporaries removed.
     """
     removed: list[Path] = []
-    d = _state_dir()
+    key = _key(create=False)
     try:
-        lists = sorted(d.glob("*.tmplist"))
+        names = sorted(os.listdir(_state_dir()))
     except OSError:
         return removed
-    for lst in lists:
-        try:
-            pid = int(lst.name.split(".", 1)[0])
-        except ValueError:
+    if key is None:
+        return removed
+    for name in names:
+        m = _LIST_NAME.match(name)
+        if m is None or int(m.group(1)) == os.getpid():
             continue
-        if pid == os.getpid() or _pid_alive(pid):
-            continue
+        lst = _state_dir() / name
         try:
-            lines = lst.read_text(encoding="utf-8").splitlines()
+            fd = os.open(lst, os.O_RDWR | getattr(os, "O_NOFOLLOW", 0))
         except OSError:
             continue
-        for line in lines:
+        with os.fdopen(fd, "r", encoding="utf-8") as fh:
+            st = os.fstat(fd)
+            if not stat.S_ISREG(st.st_mode) or st.st_uid != os.getuid():
+                continue
+            free = _try_lock(fd)
             try:
-                rec = json.loads(line)
-                path = Path(rec["path"])
-                dev, ino = int(rec["dev"]), int(rec["ino"])
-            except (ValueError, KeyError, TypeError):
+                lines = fh.read().splitlines()
+                header = json.loads(lines[0]) if lines else None
+            except (OSError, ValueError):
                 continue
-            m = _TMP_NAME.match(path.name)
-            if m is None or int(m.group(1)) != pid:
+            if not isinstance(header, dict) or header.get("format") != _LIST_FORMAT or \
+                    header.get("pid") != int(m.group(1)) or not _writer_dead(header, free):
                 continue
-            try:
-                st = os.lstat(path)
-            except OSError:
-                continue
-            if (st.st_dev, st.st_ino) != (dev, ino):
-                continue
-            try:
-                if path.is_dir() and not path.is_symlink() and _finish_commit_of(path):
+            for line in lines[1:]:
+                path = _stale_temporary(line, key, header["pid"])
+                if path is None:
+                    continue
+                try:
+                    if path.is_dir() and not path.is_symlink() and _finish_commit_of(path):
+                        removed.append(path)
+                    elif path.is_dir() and not path.is_symlink():
+                        shutil.rmtree(path)
+                    else:
+                        path.unlink()
                     removed.append(path)
-                elif path.is_dir() and not path.is_symlink():
-                    shutil.rmtree(path)
-                else:
-                    path.unlink()
-                removed.append(path)
-            except OSError:
-                continue
-        with contextlib.suppress(OSError):
-            lst.unlink()
+                except OSError:
+                    continue
+            with contextlib.suppress(OSError):
+                lst.unlink()
     return removed
+
+
+def _stale_temporary(line: str, key: bytes, pid: int) -> Path | None:
+    """The temporary a list's record names, if granex recorded it and it is still there."""
+    try:
+        rec = json.loads(line)
+        path, dev, ino, mac = Path(rec["path"]), int(rec["dev"]), int(rec["ino"]), rec["mac"]
+    except (ValueError, KeyError, TypeError):
+        return None
+    m = _TMP_NAME.match(path.name)
+    if m is None or int(m.group(1)) != pid or not isinstance(mac, str) or \
+            not hmac.compare_digest(mac, _mac(key, str(path), dev, ino)):
+        return None
+    try:
+        st = os.lstat(path)
+    except OSError:
+        return None
+    if (st.st_dev, st.st_ino) != (dev, ino) or st.st_uid != os.getuid():
+        return None
+    return path
 
 
 def _clean_once() -> None:
