@@ -169,3 +169,14 @@ def test_the_spectrum_marks_where_the_level_is_read_and_the_line_names_its_offse
     fig, ax2 = plots.plot_structure_factor(np.arange(50) / 10, 1e-7 + 2e-7 * np.arange(50) / 10,
                                            D=1e-7, offset=1e-7)
     assert ax2.lines[1].get_label().startswith(r"offset + $2D\tau$")
+
+
+def test_the_same_figure_gives_the_same_svg_bytes(tmp_path):
+    """Same seed, same bytes: matplotlib salts SVG ids at random unless svg.hashsalt is set."""
+    svgs = []
+    for run in ("a", "b"):
+        fig, _ = plots.plot_fracture_probability([0.0, 1.0], {"exact": [-1.0, -2.0]})
+        (tmp_path / run).mkdir()
+        plots.save_figure(fig, tmp_path / run / "f")
+        svgs.append((tmp_path / run / "f.svg").read_bytes())
+    assert b"clip-path" in svgs[0] and svgs[0] == svgs[1]

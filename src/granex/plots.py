@@ -82,10 +82,15 @@ def _axes(ax: Any, figsize: tuple[float, float] = (5.0, 3.6)):
 def figure_bytes(fig: Any, fmt: Literal["png", "svg", "pdf"] = "png", dpi: int = 120) -> bytes:
     """Render ``fig`` to bytes in ``fmt``."""
     buf = _io.BytesIO()
+    import matplotlib
+
     meta = {"Software": "granex"} if fmt == "png" else {"Creator": "granex"}
     if fmt == "svg":
         meta = {"Creator": "granex", "Date": None}
-    fig.savefig(buf, format=fmt, dpi=dpi, metadata=meta)
+    # SVG ids (clip paths, glyphs) hash a salt that is random unless set: the same figure
+    # gives the same bytes
+    with matplotlib.rc_context({"svg.hashsalt": "granex"}):
+        fig.savefig(buf, format=fmt, dpi=dpi, metadata=meta)
     return buf.getvalue()
 
 
