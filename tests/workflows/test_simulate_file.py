@@ -77,3 +77,22 @@ def test_simulate_from_the_shipped_toml_material(tmp_path):
     ref = simulate.vibration(model.ExtremeEventModel(a0=18.769e-9, theta_el=5e-5, theta_f=1e-3,
                                                      n=3), 0.64e-6, 113.0, 10.0, seed=1)
     np.testing.assert_allclose(theta2.values, ref.values, rtol=0, atol=0)
+
+
+def test_simulate_refuses_gamma_above_one_unless_allow_fluid(tmp_path):
+    """A bare -a 0.6 is 0.6 m: Gamma = a (2 pi f)^2 / g ~ 3e4 at 113 Hz, where the bed takes
+    off (the weakly vibrated regime of the paper is Gamma < 1); refused like granex dem."""
+    out = tmp_path / "s.nc"
+    res = _run("simulate", "-a", "0.6", "-f", "113Hz", "-d", "2s", "-o", str(out))
+    gamma = 0.6 * (2 * np.pi * 113.0) ** 2 / 9.81
+    lines = res.stderr.strip().splitlines()
+    assert res.exit_code == 2 and len(lines) == 1, res.output
+    assert f"Gamma = {gamma:.3g} >= 1" in lines[0] and "--allow-fluid" in lines[0]
+    assert _only(tmp_path) == []
+    a_s = 1.2 * 9.81 / (2 * np.pi * 113.0) ** 2  # Gamma = 1.2
+    args = ("simulate", "-a", f"{a_s}m", "-f", "113Hz", "-d", "2s", "--seed", "1", "-o",
+            str(out))
+    assert _run(*args).exit_code == 2
+    res = _run(*args, "--allow-fluid")
+    assert res.exit_code == 0, res.output
+    assert _only(tmp_path) == ["s.nc"]

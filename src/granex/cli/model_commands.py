@@ -39,6 +39,7 @@ __all__ = ["dem_cmd", "model_cmd", "simulate"]
 @click.option("--method", type=click.Choice(["event", "cycle"]), default="event",
               show_default=True, help="Event-driven fast path or per-cycle reference.")
 @_material_options
+@click.option("--allow-fluid", is_flag=True, help="Allow Gamma >= 1 (the bed takes off).")
 @click.option("--output", "-o", required=True, type=click.Path(dir_okay=False),
               help="Output file: .nc (netCDF, all metadata) or .csv.")
 def simulate(output: str, **kw: Any) -> None:
@@ -53,7 +54,7 @@ def simulate(output: str, **kw: Any) -> None:
       granex simulate --material my_material.toml -o series.csv
     """
     material, file = _material_flags(kw)
-    method = kw.pop("method")
+    method, allow_fluid = kw.pop("method"), kw.pop("allow_fluid")
     # refused before the simulator is imported (seconds); the workflow checks the same with
     # a material file, whose [shaking] table may give them
     if file is None:
@@ -66,7 +67,8 @@ def simulate(output: str, **kw: Any) -> None:
     if Path(output).suffix.lower() not in (".nc", ".csv"):
         raise click.BadParameter(f"{output!r} must end in .nc or .csv", param_hint="--output")
     click.echo(_workflow("simulate_file").simulate_file(output, material, file=file,
-                                                        shaking=kw, method=method))
+                                                        shaking=kw, method=method,
+                                                        allow_fluid=allow_fluid))
 
 
 # --------------------------------------------------------------------------- model

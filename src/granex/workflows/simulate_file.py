@@ -8,6 +8,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
+
 from granex import __version__, io, simulate
 from granex.errors import InputFileError
 from granex.workflows._support import available_memory
@@ -127,7 +129,7 @@ CSV_ATTRIBUTE_UNITS: dict[str, str] = {
 def simulate_file(output: str | os.PathLike, material: Mapping[str, Any] | None = None, *,
                   file: str | os.PathLike | None = None,
                   shaking: Mapping[str, Any] | None = None,
-                  method: Literal["event", "cycle"] = "event") -> str:
+                  method: Literal["event", "cycle"] = "event", allow_fluid: bool = False) -> str:
     """Simulate theta(t) for one shaking condition and write it to ``output``.
 
     Parameters
@@ -146,6 +148,10 @@ def simulate_file(output: str | os.PathLike, material: Mapping[str, Any] | None 
         amplitude, frequency and duration are required (here or in the file).
     method : {"event", "cycle"}
         The simulator's event-driven fast path or its per-cycle reference.
+    allow_fluid : bool
+        Simulate at Gamma >= 1 too (refused by default, as ``granex dem`` does: the bed
+        leaves the floor there, outside the model's weakly vibrated regime; a bare
+        ``-a 0.6`` is 0.6 m, Gamma ~ 3e4).
 
     Returns
     -------
@@ -155,8 +161,9 @@ def simulate_file(output: str | os.PathLike, material: Mapping[str, Any] | None 
     Raises
     ------
     ValueError
-        A missing amplitude, frequency or duration, an output that is not .nc or .csv, or a
-        series too large for the memory or the disk (:func:`check_footprint`).
+        A missing amplitude, frequency or duration, an output that is not .nc or .csv, a
+        shaking at Gamma >= 1 without ``allow_fluid``, or a series too large for the memory
+        or the disk (:func:`check_footprint`).
     granex.errors.InputFileError
         An output granex must not write (:func:`check_output`): a file it did not write
         is never replaced.
@@ -177,6 +184,17 @@ def simulate_file(output: str | os.PathLike, material: Mapping[str, Any] | None 
     if suffix not in (".nc", ".csv"):
         raise ValueError(f"output {str(output)!r} must end in .nc or .csv")
     check_output(output)
+    a_s, f_s = params["amplitude"], params["frequency"]
+    if not allow_fluid and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                               and v > 0 for v in (a_s, f_s)):
+        with np.errstate(over="ignore"):  # f_s = 1e300: Gamma = inf, refused below
+            gamma = float(m.gamma(a_s, f_s))
+        if gamma >= 1.0:
+            raise ValueError(
+                f"amplitude {a_s:.4g} m at frequency {f_s:.4g} Hz gives Gamma = {gamma:.3g} "
+                ">= 1: the bed leaves the floor (fluidised), outside the weakly vibrated "
+                "regime of the model; check the amplitude's unit (-a 0.6 is 0.6 m, 0.6um is "
+                "0.6 micrometres), or pass --allow-fluid to simulate it anyway")
     rate = params["sample_rate"] if params["sample_rate"] is not None else params["frequency"]
     if all(isinstance(v, (int, float)) and v > 0 for v in (rate, params["duration"])):
         check_footprint(output, params["duration"], rate)  # the core checks the values
