@@ -539,7 +539,7 @@ def read_chi_table(path: str | os.PathLike) -> ChiTable:
     table = read_table(p)
     _convert_units(p, table, {**dict.fromkeys(_FREQ, "Hz"), **dict.fromkeys(_AMP, "m"),
                               **dict.fromkeys((*_TAN, *_TAN_ERR), "1")})
-    lay = _inspect(p)
+    lay = inspect_layout(p)
     for name, raw, unit in zip(lay.names, lay.raw, lay.units, strict=True):
         if name in (*_RE, *_IM, *_CHI_ERR) and unit is not None and \
                 unit.replace(" ", "").replace("*", "") not in ("rad/(Nm)", "rad/Nm"):
