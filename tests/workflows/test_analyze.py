@@ -49,7 +49,7 @@ def test_analyze_the_shipped_series(tmp_path):
     res = _run("analyze", str(series), "--out", str(out))
     assert res.exit_code == 0, res.output
     assert _only(out) == [".granex-output", "analysis.json", "analysis.nc", "report.html",
-                          "spectrum.png",
+                          "series.png", "series.svg", "spectrum.png",
                           "spectrum.svg", "structure_factor.png", "structure_factor.svg"]
     rec = json.loads((out / "analysis.json").read_text())
     # an independent reading of the file: numpy, mrad -> rad by hand; the calibration is the

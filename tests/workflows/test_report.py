@@ -221,7 +221,9 @@ def test_analysis_and_fit_pages_use_the_template():
     assert p.toc == ["#results", "#figures"] and all(t[1:] in p.ids for t in p.toc)
     rows = {r[0]: r[1:] for r in p.tables["analysis-results"][1:]}
     assert rows["τ_x = 1/(C |θ(f)|²)"] == ["0.72 ± 0.04", "s"]
-    assert rows["fitted band"] == ["0.01 .. 0.3", "Hz"]
+    assert rows["band of the level fit K₂/f² + W"] == ["0.01 .. 0.3 (?)", "Hz"]
+    # the slope's band is the level's where the record states no other
+    assert rows["band of the slope fit (α, K)"] == ["0.01 .. 0.3", "Hz"]
     assert "the band is short" in text and "Figure <code>spectrum</code> is missing" in text
     fit_rec = {"source": "t.csv", "n_points": 3, "comparison": {
         "best": "vft", "verdict": "weak",

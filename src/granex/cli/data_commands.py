@@ -52,7 +52,7 @@ def analyze(file: str, sample_rate: float | None, units: str | None, column: str
     mark is fine), units in the header ('time [ms],theta [mrad]', 'theta (urad)',
     'theta_mrad'), absolute time stamps (epoch seconds) and NaN or empty cells for dropouts;
     a headerless single column of angles with --sample-rate. Writes analysis.json,
-    analysis.nc, report.html, spectrum.png/svg and structure_factor.png/svg.
+    analysis.nc, report.html, series.png/svg, spectrum.png/svg and structure_factor.png/svg.
 
     \b
     Example:

@@ -46,8 +46,8 @@ class AnalyzeResult:
         """The lines ``granex analyze`` prints on stdout: the report, how the file was read,
         and what was written (the warnings, ``record["warnings"]``, go to stderr)."""
         lines = [self.summary.report(warnings=False), _input_line(self.record)]
-        lines.append(f"wrote {self.out}/analysis.json, analysis.nc, spectrum.png/svg, "
-                     f"structure_factor.png/svg (open {self.out}/report.html)")
+        lines.append(f"wrote {self.out}/analysis.json, analysis.nc, series.png/svg, "
+                     f"spectrum.png/svg, structure_factor.png/svg (open {self.out}/report.html)")
         note = replaced_note(self.out, self.replaced)
         if note:
             lines.append(note)
@@ -219,18 +219,21 @@ def analyze_file(file: str | os.PathLike, *, sample_rate: float | None = None,
     with io.output_directory(out_dir, force=force, command="analyze") as tmp:
         io.write_json(tmp / "analysis.json", record)
         io.write_netcdf(tmp / "analysis.nc", summary.to_dataset())
-        # the 1/f^2 law whose value at the reference frequency gives tau_x, over its band
+        # the free fit K f^-alpha over the band alpha was fitted on; the circle: the level
+        # that gives tau_x (the 1/f^2 law's value at the reference frequency)
         fig, _ = plots.plot_spectrum(summary.spectrum.f, summary.spectrum.psd,
-                                     fit={"level": summary.amplitude, "slope": 2.0},
-                                     band=summary.band,
+                                     fit={"level": summary.fit.K, "slope": summary.fit.alpha},
+                                     band=summary.fit.band,
                                      read_at=(summary.noise.frequency, summary.noise.value))
         plots.save_figure(fig, tmp / "spectrum")
+        fig, _ = plots.plot_series(theta)
+        plots.save_figure(fig, tmp / "series")
         dif = summary.diffusion
         fig, _ = plots.plot_structure_factor(summary.lags, summary.structure, D=dif.D,
                                              offset=dif.offset, window=dif.lag_range)
         plots.save_figure(fig, tmp / "structure_factor")
         rep.write_page(tmp, rep.analysis_html(record, rep.read_images(
-            tmp, ("spectrum", "structure_factor"))))
+            tmp, ("series", "spectrum", "structure_factor"))))
     return AnalyzeResult(summary=summary, record=record, out=out_dir,
                          read_warnings=tuple(str(w.message) for w in notes),
                          replaced=tuple(tmp.replaced))

@@ -39,21 +39,29 @@ def analysis_html(record: Mapping[str, Any], images: Mapping[str, bytes]) -> str
     """The report page of ``granex analyze`` (from ``analysis.json`` and its figures)."""
     r = record
     band = r.get("band") or [None, None]
+    slope_band = r.get("slope_band") or band
     lags = r.get("diffusion_lag_range") or [None, None]
+    lines = r.get("line_frequencies") or []
     rows = [
         ["sample rate", r.get("sample_rate"), "Hz"],
         ["samples", r.get("n_samples"), ""],
         ["angles in the input", r.get("input_units"), ""],
         ["PSD slope α of K f^-α", Cell(f"{fmt(r.get('alpha'))} ± {fmt(r.get('alpha_stderr'))}"),
          ""],
+        ["band of the slope fit (α, K)", Cell(f"{fmt(slope_band[0])} .. {fmt(slope_band[1])}"),
+         "Hz"],
         ["K (level at 1 Hz)", Cell(f"{fmt(r.get('K'))} ± {fmt(r.get('K_stderr'))}"),
          "rad²/Hz"],
-        ["fitted band", Cell(f"{fmt(band[0])} .. {fmt(band[1])}"), "Hz"],
+        ["band of the level fit K₂/f² + W", Cell(f"{fmt(band[0])} .. {fmt(band[1])}"
+                                                 f" ({esc(r.get('band_limit', '?'))})"), "Hz"],
+        ["1/f² amplitude K₂", Cell(f"{fmt(r.get('amplitude'))} ± "
+                                   f"{fmt(r.get('amplitude_stderr'))}"), "rad²/s"],
         ["f where |θ(f)|² is read", r.get("noise_frequency"), "Hz"],
         ["noise level |θ(f)|²", Cell(f"{fmt(r.get('noise_level'))} ± "
                                       f"{fmt(r.get('noise_level_stderr'))}"),
          _unit(r.get("noise_level_units"))],
-        ["calibration C", r.get("C"), _unit(r.get("C_units"))],
+        ["calibration C", Cell(f"{fmt(r.get('C'))} ({esc(r.get('calibration', '?'))})"),
+         _unit(r.get("C_units"))],
         ["τ_x = 1/(C |θ(f)|²)", Cell(f"{fmt(r.get('tau_x'))} ± {fmt(r.get('tau_x_stderr'))}"),
          "s"],
         ["diffusion coefficient D", Cell(f"{fmt(r.get('D'))} ± {fmt(r.get('D_stderr'))}"),
@@ -61,16 +69,31 @@ def analysis_html(record: Mapping[str, Any], images: Mapping[str, bytes]) -> str
         ["offset of S(τ)", Cell(f"{fmt(r.get('offset'))} ± {fmt(r.get('offset_stderr'))}"),
          "rad²"],
         ["lag window of the D fit", Cell(f"{fmt(lags[0])} .. {fmt(lags[1])}"), "s"],
+        ["D from the spectrum, π² K₂", Cell(f"{fmt(r.get('D_spectrum'))} ± "
+                                           f"{fmt(r.get('D_spectrum_stderr'))}"), "rad²/s"],
+        ["jumps in the record", Cell(f"about {fmt(r.get('n_jumps'))} (N_eff = "
+                                     f"{fmt(r.get('n_eff'))}, "
+                                     f"{esc(r.get('jump_kurtosis_source') or '?')})"), ""],
+        ["resonance", Cell("none seen" if r.get("resonance_frequency") is None else
+                           f"{fmt(r.get('resonance_frequency'))} Hz, ring-down "
+                           f"{fmt(r.get('ring_down'))} s"), ""],
+        ["lines masked", Cell(", ".join(fmt(v) for v in lines) if lines else "none"),
+         "Hz" if lines else ""],
     ]
     intro = (f"<p class=\"note\">granex analyze of <code>{esc(r.get('source', '?'))}</code>. "
              "All numbers are those of <code>analysis.json</code>.</p>")
     sections = [
         Section("results", "Noise level, τ_x and D",
                 html_table(["quantity", "value", "unit"], rows, "analysis-results")
-                + warnings_html(r.get("warnings", []))),
-        Section("figures", "Noise spectrum and structure factor", figures_html(
-            figure_html("spectrum", "Noise spectrum", "Welch PSD with the fitted power law over "
-                    "the shaded band; the circle marks where |θ(f)|² is read.", images),
+                # analysis.json holds each warning as {"code", "message"}: the message shown
+                + warnings_html([w.get("message", str(w)) if isinstance(w, Mapping) else w
+                                 for w in r.get("warnings", [])])),
+        Section("figures", "The record, its noise spectrum and structure factor", figures_html(
+            figure_html("series", "The record θ(t)", "The angle as read (gaps left blank).",
+                        images),
+            figure_html("spectrum", "Noise spectrum", "Welch PSD with the free power law K "
+                    "f^-α over the band α was fitted on (shaded); the circle marks where "
+                    "|θ(f)|² is read from the 1/f² law.", images),
             figure_html("structure_factor", "Structure factor S(τ)", "S(τ) = <(θ(t+τ) − θ(t))²> "
                     "with the fitted line offset + 2Dτ over its lag window.", images))),
     ]

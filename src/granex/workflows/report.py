@@ -102,7 +102,8 @@ def write_report(directory: str | os.PathLike) -> Path:
 def _page(d: Path) -> str:
     """The HTML of the results folder ``d`` (see :func:`write_report`)."""
     for name, build, stems in ((SUMMARY_NAME, None, None),
-                               ("analysis.json", analysis_html, ("spectrum", "structure_factor")),
+                               ("analysis.json", analysis_html,
+                                ("series", "spectrum", "structure_factor")),
                                ("fit.json", fit_html,
                                 ("tau_upsilon", "collapse_upsilon", "collapse_gamma",
                                  "compaction", "diffusion"))):
