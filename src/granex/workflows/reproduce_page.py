@@ -322,7 +322,7 @@ def _caveats_html(caveats: Sequence[str]) -> str:
     """The reasons a verdict is not decisive, beside it."""
     if not caveats:
         return ""
-    return ('<p class="warn">Not decisive: the fit it rests on is degenerate: '
+    return ('<p class="warn">Why this verdict is not decisive: '
             + _esc("; ".join(caveats)) + ".</p>")
 
 
