@@ -8,14 +8,7 @@ Two lab tasks on files, with :mod:`granex.instrument` doing the physics:
   shaking amplitude -> the Zener loss-peak fit, tau and Delta with errors, and tau point by
   point when the bare oscillator is given (``granex chi``).
 
-Tables are CSV files with a header (:func:`granex.io.read_table`: names lower-cased, a unit in
-brackets dropped). Columns, first match wins:
-
-- scan variable: ``f`` / ``frequency`` / ``f_p`` [Hz], or ``a_s`` / ``amplitude`` [m];
-- chi [rad/(N m)]: ``chi_real`` / ``chi_re`` / ``re_chi`` / ``re`` with ``chi_imag`` /
-  ``chi_im`` / ``im_chi`` / ``im``, and optionally ``chi_err`` / ``chi_stderr`` (per quadrature);
-- or the loss factor: ``tan_phi`` / ``tan_delta`` / ``loss_factor``, optionally
-  ``tan_phi_err`` / ``tan_phi_stderr`` / ``sigma``.
+The tables are read by :func:`granex.io.read_chi_table` (the columns and their units there).
 """
 
 from __future__ import annotations
@@ -31,6 +24,7 @@ import numpy as np
 
 from granex import instrument, io
 from granex.errors import GranexWarning, InputFileError
+from granex.io import ChiTable, read_chi_table  # noqa: F401  (importable from here too)
 
 __all__ = [
     "ChiTable",
@@ -40,89 +34,6 @@ __all__ = [
     "read_chi_table",
     "susceptibility_file",
 ]
-
-_FREQ = ("f", "frequency", "f_p", "freq")
-_AMP = ("a_s", "amplitude", "a")
-_RE = ("chi_real", "chi_re", "re_chi", "re")
-_IM = ("chi_imag", "chi_im", "im_chi", "im")
-_CHI_ERR = ("chi_err", "chi_stderr", "chi_sigma")
-_TAN = ("tan_phi", "tan_delta", "loss_factor", "tanphi")
-_TAN_ERR = ("tan_phi_err", "tan_phi_stderr", "sigma", "tan_phi_sigma")
-
-
-def _first(table: dict[str, np.ndarray], names: tuple[str, ...]) -> str | None:
-    return next((n for n in names if n in table), None)
-
-
-@dataclass(frozen=True)
-class ChiTable:
-    """A measured susceptibility table.
-
-    Attributes
-    ----------
-    variable : {"frequency", "amplitude"}
-    x : ndarray
-        Drive frequencies [Hz] or shaking amplitudes [m].
-    chi, chi_stderr : ndarray or None
-        Complex chi [rad/(N m)] and its per-quadrature error, when the table has chi.
-    tan_phi, tan_phi_stderr : ndarray or None
-    columns : dict
-        Which column gave what.
-    """
-
-    variable: str
-    x: np.ndarray
-    chi: np.ndarray | None
-    chi_stderr: np.ndarray | None
-    tan_phi: np.ndarray
-    tan_phi_stderr: np.ndarray | None
-    columns: dict[str, str]
-
-
-def read_chi_table(path: str | os.PathLike) -> ChiTable:
-    """Read a chi or tan(phi) table (module docstring for the columns)."""
-    table = io.read_table(path)
-    names = ", ".join(table)
-    fx, ax = _first(table, _FREQ), _first(table, _AMP)
-    if fx is None and ax is None:
-        raise InputFileError(f"{str(path)!r} has no frequency or amplitude column (columns: "
-                             f"{names})", "name one 'f' [Hz] or 'a_s' [m]")
-    if fx is not None and ax is not None:
-        raise InputFileError(f"{str(path)!r} has both a frequency ({fx!r}) and an amplitude "
-                             f"({ax!r}) column", "give one scan variable per table")
-    variable = "frequency" if fx is not None else "amplitude"
-    xcol = fx or ax
-    cols = {"x": xcol}
-    re_c, im_c = _first(table, _RE), _first(table, _IM)
-    chi = chi_err = tan_err = None
-    if re_c is not None and im_c is not None:
-        chi = table[re_c] + 1j * table[im_c]
-        cols.update(chi_real=re_c, chi_imag=im_c)
-        e = _first(table, _CHI_ERR)
-        if e is not None:
-            chi_err = table[e]
-            cols["chi_err"] = e
-        if np.any(chi.real == 0):
-            raise InputFileError(f"{str(path)!r}: Re chi = 0 in some rows",
-                                 "the loss factor -Im chi / Re chi is undefined there")
-        tan = -chi.imag / chi.real
-        if chi_err is not None:
-            tan_err = chi_err * np.hypot(1 / chi.real, chi.imag / chi.real**2)
-    else:
-        t = _first(table, _TAN)
-        if t is None:
-            raise InputFileError(f"{str(path)!r} has neither chi (chi_real, chi_imag) nor "
-                                 f"tan_phi columns (columns: {names})",
-                                 "add chi_real and chi_imag [rad/(N m)], or tan_phi")
-        tan = table[t]
-        cols["tan_phi"] = t
-        e = _first(table, _TAN_ERR)
-        if e is not None:
-            tan_err = table[e]
-            cols["tan_phi_err"] = e
-    return ChiTable(variable=variable, x=table[xcol], chi=chi, chi_stderr=chi_err,
-                    tan_phi=tan, tan_phi_stderr=tan_err, columns=cols)
-
 
 def _caught(fn, *args, **kwargs) -> tuple[Any, list[str]]:
     with warnings.catch_warnings(record=True) as caught:
@@ -161,6 +72,9 @@ class TeffResult:
         lines = [f"k_B T_eff = {t.value:.4g} +- {t.stderr:.2g} J ({t.kelvin:.4g} K) over "
                  f"[{t.band[0]:.4g}, {t.band[1]:.4g}] Hz, {t.frequency.size} spectral bins; "
                  f"d ln T_eff / d ln f = {t.slope:.3g} +- {t.slope_stderr:.2g}"]
+        if t.excluded:
+            lines.append("left out of the band: " + "; ".join(t.excluded)
+                         + " (give --band to choose it yourself)")
         if self.out is not None:
             lines.append(f"wrote {self.out}/teff.json, teff.csv")
         return "\n".join(lines)
@@ -206,7 +120,8 @@ def effective_temperature_file(series: str | os.PathLike, chi: str | os.PathLike
               "T_eff_stderr": teff.stderr, "T_eff_kelvin": teff.kelvin, "units": "J",
               "band": list(teff.band), "n_bins": int(teff.frequency.size),
               "slope": teff.slope, "slope_stderr": teff.slope_stderr,
-              "excluded_lines": list(exclude) if exclude else [], "warnings": msgs}
+              "excluded_lines": list(exclude) if exclude else [],
+              "left_out": list(teff.excluded), "warnings": msgs}
     out_dir = None
     if out is not None:
         out_dir = Path(out)
@@ -255,11 +170,22 @@ class ChiTableResult:
         lines.append(f"Delta = k_g/K = {f.delta:.4g} +- {f.delta_stderr:.2g}; peak height "
                      f"{f.height:.4g}; omega_p tau = (1 + Delta)^-1/2 = {f.correction:.4g} "
                      f"(the rule omega_p tau = 1 would be off by {100 * naive:.3g} %)")
-        lines.append(f"Zener fit: {f.n_points} points, chi2/dof = {f.redchi:.3g}")
+        # a chi-square only where the points carry errors; else the residuals' size
+        fit_quality = (f"chi2/dof = {f.redchi:.3g}" if f.weighted else
+                       f"rms residual {f.rms:.3g} (no errors given: no chi-square)")
+        lines.append(f"Zener fit: {f.n_points} points, {fit_quality}")
+        if f.inertia:
+            lines.append("the scan reaches the resonance: fitted with the probe's inertia "
+                         f"(bare resonance {f.params['resonance_frequency']:.4g} Hz)")
         if self.medium is not None:
-            lines.append("tau point by point [s]: " + ", ".join(
-                f"{t:.3g}+-{e:.2g}" for t, e in zip(self.medium.tau, self.medium.tau_stderr,
-                                                     strict=True)))
+            tau = self.medium.tau
+            ok = np.isfinite(tau) & (tau > 0)
+            known = bool(np.any(self.medium.tau_stderr > 0))
+            spread = (f"median {np.median(tau[ok]):.4g} s, from {np.min(tau[ok]):.4g} to "
+                      f"{np.max(tau[ok]):.4g} s" if ok.any() else "none positive")
+            lines.append(f"tau point by point: {tau.size} points, {spread}"
+                         + ("" if known else " (no chi errors given: no error bars)")
+                         + " (each in chi.json)")
         if self.out is not None:
             lines.append(f"wrote {self.out}/chi.json")
         return "\n".join(lines)
@@ -313,6 +239,7 @@ def susceptibility_file(table: str | os.PathLike, *, drive_frequency: float | No
         "tau_stderr": fit.tau_stderr, "delta": fit.delta, "delta_stderr": fit.delta_stderr,
         "peak_frequency": fit.peak_frequency, "peak_amplitude": fit.peak_amplitude,
         "correction": fit.correction, "chisqr": fit.chisqr, "redchi": fit.redchi,
+        "weighted": fit.weighted, "rms": fit.rms, "inertia": fit.inertia,
         "n_points": fit.n_points, "warnings": msgs}
     if medium is not None:
         record["medium_tau"] = medium.tau.tolist()
