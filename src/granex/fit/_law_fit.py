@@ -24,7 +24,7 @@ from granex.fit._checks import (
     tau_law,
     threshold_checks,
 )
-from granex.fit._engine import _LOG_RANGE, Problem, at_optimum, solve
+from granex.fit._engine import LOG_RANGE, Problem, at_optimum, solve
 from granex.fit._linear_grid import linear_grid
 from granex.fit._result import FitResult, finish
 from granex.fit._starts import basis_candidates, model_candidates, nonlinear_grid
@@ -51,7 +51,7 @@ def _linear_part(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray, fixed: dict
             bb = max(float(dg @ (w * (y - ym))) / sgg if sgg > 0 else 0.0,
                      max(bounds["B"][0], 0.0))
             la = ym - bb * gm
-            if not (math.isfinite(gm) and math.isfinite(bb) and abs(la) < _LOG_RANGE):
+            if not (math.isfinite(gm) and math.isfinite(bb) and abs(la) < LOG_RANGE):
                 return None
             return la, min(bb, bounds["B"][1]), g
     ln_a = math.log(fixed["A"]) if "A" in fixed else None
