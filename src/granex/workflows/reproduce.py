@@ -46,7 +46,6 @@ the summary (:func:`summary_text`).
 from __future__ import annotations
 
 import time
-import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,7 +54,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from granex import __version__, errors, fit, io, model, plots, simulate
+from granex import __version__, fit, io, model, plots, simulate
 from granex.workflows import report as rep
 from granex.workflows._support import (
     close_all,
@@ -243,8 +242,8 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
     return {"summary": summary, "tables": tables, "datasets": datasets, "figures": figs}
 
 
-#: The warnings that qualify a headline result (a verdict, a law, the calibration): they go
-#: on the terminal and at the top of the report, not only in the list of all warnings.
+#: The warnings that qualify a headline result (a verdict, a law, the calibration): at the
+#: top of the report, not only in the list of all warnings (the terminal prints them all).
 ALERT_CATEGORIES: tuple[str, ...] = ("DegenerateFitWarning", "PoorFitWarning",
                                      "CalibrationRegimeWarning", "UnstableVerdictWarning")
 
@@ -321,11 +320,6 @@ def reproduce(out: str | Path = "granex-results", *, quick: bool = False, seed: 
     finally:
         bar.close()
         close_all()
-    for text in summary.get("alerts", []):
-        name, _, message = text.partition(": ")
-        category = getattr(errors, name, errors.GranexWarning)
-        warnings.warn(message, category if isinstance(category, type) else
-                      errors.GranexWarning, stacklevel=2)
     return ReproduceResult(out=out, summary=io.to_jsonable(summary), files=tuple(written),
                            replaced=tuple(tmp.replaced))
 
