@@ -354,7 +354,8 @@ def _compaction_html(comp: Mapping[str, Any]) -> str:
         if r.get("caveats"):
             parts.append(_caveats_html([f"Γ = {fmt(r.get('gamma'))}: {c}"
                                         for c in r["caveats"]]))
-    parts.append(f"<p class=\"note\">Verdicts: {esc(verdict_legend())}.</p>")
+    parts.append(f"<p class=\"note\">Verdicts: {esc(verdict_legend())}; and here a lead that "
+                 "not every replica alone shares is at most weak.</p>")
     if runs:
         cols = [("gamma", "Γ"), ("n_taps", "taps"), ("replicas", "replicas"),
                 ("rho_end", "ρ at the end"), ("best", "best law"), ("verdict", "verdict"),
