@@ -121,6 +121,14 @@ def main() -> None:
                                          for n in (1.5, 2, 3, 10, 30, 100)))
     print("  beta held:    " + ", ".join(f"{b:g}: {profile_rms(u, y, n=N, fixed={'beta': b}):.2g}"
                                          for b in (0.8, 1.0, 1.2, 1.4, 1.6, 2.0)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        best = fit.fit_model(u, np.exp(y), parent="stretched", n=N, profile=False)
+    sd = np.sqrt(np.diag(best.covariance))
+    corr = best.covariance / np.outer(sd, sd)
+    print("  correlations of the free fit (" + ", ".join(best.free) + "): "
+          + "; ".join(f"{a}-{b} {corr[i, j]:+.3f}" for i, a in enumerate(best.free)
+                      for j, b in enumerate(best.free) if j > i))
     pre = facts.pre64_exponents()
     print(f"\nPRE 64's collapse exponent n (tau = h(Gamma^n/(2 pi f_s)), published "
           f"{pre['published'][0]:g}-{pre['published'][1]:g}):")

@@ -218,3 +218,16 @@ def test_gaussian_with_the_papers_a0_misses_the_criterion():
         r = fit.fit_model(u, np.exp(paper_ln_tau(u)), parent="gaussian", n=3.0, profile=False,
                           fixed={"upsilon0": P["upsilon0"]})
     assert math.sqrt(r.chisqr / u.size) == pytest.approx(0.116, abs=0.002)
+
+
+def test_the_four_free_parameters_are_nearly_collinear():
+    # the README: on the criterion's domain the free fit's correlations are |r| 0.976 .. 0.999
+    u = np.linspace(5e-4, 1.0212e-3, 100)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = fit.fit_model(u, np.exp(paper_ln_tau(u)), parent="stretched", n=3.0, profile=False)
+    assert r.free == ("A", "B", "upsilon0", "beta")
+    sd = np.sqrt(np.diag(r.covariance))
+    corr = np.abs(r.covariance / np.outer(sd, sd))[np.triu_indices(4, 1)]
+    assert 0.97 < corr.min() and corr.max() < 1.0
+    assert round(float(corr.min()), 2) == 0.98 and round(float(corr.max()), 3) == 0.999
