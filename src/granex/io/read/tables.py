@@ -12,21 +12,21 @@ from numpy.typing import NDArray
 
 from granex.errors import InputFileError
 from granex.io.read.delimited import (
-    _WHAT,
-    _Column,
-    _find,
-    _inspect,
-    _named,
-    _read_columns,
-    _split_name,
-    _symbols,
-    _unit_factor,
+    DIMENSION_WORDS,
+    Column,
     check_input_file,
+    find_column,
+    inspect_layout,
+    named_column,
+    read_columns,
     read_table,
+    split_name,
+    unit_factor_of,
+    unit_symbols,
 )
 
-__all__ = ["CompactionTable", "DiffusionTable", "TauTable", "read_compaction_table",
-           "read_diffusion_table", "read_tau_table", "table_kind"]
+__all__ = ["ChiTable", "CompactionTable", "DiffusionTable", "TauTable", "read_chi_table",
+           "read_compaction_table", "read_diffusion_table", "read_tau_table", "table_kind"]
 
 @dataclass(frozen=True)
 class TauTable:
@@ -113,16 +113,16 @@ def read_tau_table(path: str | os.PathLike, *, tau_column: str | None = None,
         values, fewer than 2 rows, disagreeing amplitude columns, several error columns.
     """
     p = check_input_file(path)
-    lay = _inspect(p)
+    lay = inspect_layout(p)
     src = str(p)
     if lay.headerless:
         raise InputFileError(f"{src!r} has no header row (line {lay.data_line} is numbers)",
                              "add a first line naming the columns, e.g. 'a_s,f_s,tau'")
     shown = ", ".join(lay.raw)
     if tau_column is not None:
-        tau = _named(lay, tau_column, "s", "relaxation-time")
+        tau = named_column(lay, tau_column, "s", "relaxation-time")
     else:
-        found = _find(lay, _TAU_COLUMNS, "s")
+        found = find_column(lay, _TAU_COLUMNS, "s")
         if not found:
             raise InputFileError(f"{src!r} has no 'tau' column (columns: {shown})",
                                  "name the relaxation-time column 'tau' (seconds), or choose "
@@ -134,28 +134,28 @@ def read_tau_table(path: str | os.PathLike, *, tau_column: str | None = None,
                                  f"{', '.join(lay.raw[c.index] for c in [tau, *same])})",
                                  "keep one, or choose it with --tau-column")
     used = {tau.index}
-    amps = [("a_s", c) for c in _find(lay, ("a_s",), "m")] + \
-        [("upsilon", c) for c in _find(lay, ("upsilon",), "m^1/2")]
+    amps = [("a_s", c) for c in find_column(lay, ("a_s",), "m")] + \
+        [("upsilon", c) for c in find_column(lay, ("upsilon",), "m^1/2")]
     amps = [(k, c) for k, c in amps if c.index not in used]
     if not amps:
         raise InputFileError(f"{src!r} has neither an 'a_s' nor an 'upsilon' column "
                              f"(columns: {shown})",
                              "add the shaking amplitude a_s [m] or Upsilon = sqrt(a_s) [m^1/2]")
-    freq = [c for c in _find(lay, ("f_s",), "Hz") if c.index not in used]
+    freq = [c for c in find_column(lay, ("f_s",), "Hz") if c.index not in used]
     if len(freq) > 1:
         raise InputFileError(f"{src!r} has several 'f_s' columns", "keep one")
-    err: tuple[str, _Column] | None = None
+    err: tuple[str, Column] | None = None
     if error_column is not None:
         if error_column.strip().lower() != "none":
-            key = _split_name(error_column)[0].lower()
+            key = split_name(error_column)[0].lower()
             ln = key.startswith("sigma") or "ln" in key
             err = ("ln" if ln else "abs",
-                   _named(lay, error_column, "1" if ln else "s", "error"))
+                   named_column(lay, error_column, "1" if ln else "s", "error"))
     else:
-        cands = [("abs", c) for c in _find(lay, _TAU_ERR_COLUMNS, "s")] + \
-            [("ln", c) for c in _find(lay, _LN_ERR_COLUMNS, "1")]
+        cands = [("abs", c) for c in find_column(lay, _TAU_ERR_COLUMNS, "s")] + \
+            [("ln", c) for c in find_column(lay, _LN_ERR_COLUMNS, "1")]
         if not cands:
-            cands = [("ln", c) for c in _find(lay, _AMBIGUOUS_ERR, "1")]
+            cands = [("ln", c) for c in find_column(lay, _AMBIGUOUS_ERR, "1")]
         if len(cands) > 1:
             raise InputFileError(f"{src!r} has several error columns ("
                                  f"{', '.join(lay.raw[c.index] for _, c in cands)})",
@@ -165,7 +165,7 @@ def read_tau_table(path: str | os.PathLike, *, tau_column: str | None = None,
     cols = [tau.index, *(c.index for _, c in amps), *(c.index for c in freq)]
     if err is not None:
         cols.append(err[1].index)
-    data = dict(zip(cols, _read_columns(lay, cols), strict=True))
+    data = dict(zip(cols, read_columns(lay, cols), strict=True))
     if data[tau.index].size < 2:
         raise InputFileError(f"{src!r} has {'a single row' if data[tau.index].size else 'no rows'}",
                              "a fit needs several points")
@@ -185,7 +185,7 @@ def read_tau_table(path: str | os.PathLike, *, tau_column: str | None = None,
     columns: dict[str, str] = {}
     units: dict[str, str] = {}
 
-    def si(col: _Column, role: str, default: str) -> NDArray[np.float64]:
+    def si(col: Column, role: str, default: str) -> NDArray[np.float64]:
         columns[role] = lay.raw[col.index]
         units[role] = col.unit if col.unit is not None else default
         return data[col.index] * (1.0 if col.factor is None else col.factor)
@@ -305,11 +305,11 @@ def table_kind(path: str | os.PathLike, *, tau_column: str | None = None) -> str
     p = check_input_file(path)
     if tau_column is not None:
         return "tau"
-    lay = _inspect(p)
+    lay = inspect_layout(p)
     if lay.headerless:
         return "tau"
     names = list(lay.names)
-    taus = _find(lay, _TAU_COLUMNS, "s")
+    taus = find_column(lay, _TAU_COLUMNS, "s")
     granex_points = bool(taus) and lay.names[taus[0].index] == "tau_noise"
     kinds = [k for k, present in (("tau", bool(taus)), ("compaction", "rho" in names),
                                   ("diffusion", "d" in names and not granex_points))
@@ -407,16 +407,16 @@ def _convert_units(p: Path, table: dict[str, NDArray[np.float64]], dims: dict[st
                    ) -> None:
     """Convert in place the columns of ``table`` whose header states a unit (``a_s [um]``,
     ``D [mrad^2/s]``) to SI; a unit granex does not know for that column is an error."""
-    lay = _inspect(p)
+    lay = inspect_layout(p)
     for j, name in enumerate(lay.names):
         if name in table and name in dims and lay.units[j] is not None:
-            f = _unit_factor(lay.units[j], dims[name])
+            f = unit_factor_of(lay.units[j], dims[name])
             if f is None:
                 dim = dims[name]
                 raise InputFileError(
                     f"{str(p)!r}: column {lay.raw[j]!r} has the unit {lay.units[j]!r}, which "
-                    f"granex does not know for {_WHAT[dim]}",
-                    f"write one of {', '.join(_symbols(dim))}")
+                    f"granex does not know for {DIMENSION_WORDS[dim]}",
+                    f"write one of {', '.join(unit_symbols(dim))}")
             if f != 1.0:
                 table[name] = table[name] * f
 
@@ -480,3 +480,108 @@ def read_diffusion_table(path: str | os.PathLike) -> DiffusionTable:
         e = table[errs[0]]
         sigma = e / table["d"] if errs[0] in _D_ERR_COLUMNS else e
     return DiffusionTable(a_s=a_s, upsilon=upsilon, D=table["d"], sigma=sigma, source=src)
+
+
+# --------------------------------------------------------------------------- chi tables
+
+_FREQ = ("f", "frequency", "f_p", "freq")
+_AMP = ("a_s", "amplitude", "a")
+_RE = ("chi_real", "chi_re", "re_chi", "re")
+_IM = ("chi_imag", "chi_im", "im_chi", "im")
+_CHI_ERR = ("chi_err", "chi_stderr", "chi_sigma")
+_TAN = ("tan_phi", "tan_delta", "loss_factor", "tanphi")
+_TAN_ERR = ("tan_phi_err", "tan_phi_stderr", "sigma", "tan_phi_sigma")
+
+
+def _first(table: dict[str, np.ndarray], names: tuple[str, ...]) -> str | None:
+    return next((n for n in names if n in table), None)
+
+
+@dataclass(frozen=True)
+class ChiTable:
+    """A measured susceptibility table.
+
+    Attributes
+    ----------
+    variable : {"frequency", "amplitude"}
+    x : ndarray
+        Drive frequencies [Hz] or shaking amplitudes [m].
+    chi, chi_stderr : ndarray or None
+        Complex chi [rad/(N m)] and its per-quadrature error, when the table has chi.
+    tan_phi, tan_phi_stderr : ndarray or None
+    columns : dict
+        Which column gave what.
+    """
+
+    variable: str
+    x: np.ndarray
+    chi: np.ndarray | None
+    chi_stderr: np.ndarray | None
+    tan_phi: np.ndarray
+    tan_phi_stderr: np.ndarray | None
+    columns: dict[str, str]
+
+
+def read_chi_table(path: str | os.PathLike) -> ChiTable:
+    """Read a susceptibility table: a CSV with a header, the columns (first match wins)
+
+    - scan variable: ``f`` / ``frequency`` / ``f_p`` / ``freq`` [Hz], or ``a_s`` /
+      ``amplitude`` / ``a`` [m], a unit in the header converted (``f [kHz]``, ``a_s [um]``);
+    - chi [rad/(N m)]: ``chi_real`` / ``chi_re`` / ``re_chi`` / ``re`` with ``chi_imag`` /
+      ``chi_im`` / ``im_chi`` / ``im``, optionally ``chi_err`` / ``chi_stderr`` (per
+      quadrature);
+    - or the loss factor: ``tan_phi`` / ``tan_delta`` / ``loss_factor``, optionally
+      ``tan_phi_err`` / ``tan_phi_stderr`` / ``sigma``.
+
+    A unit granex does not know for a column is an error, as in every table granex reads.
+    """
+    p = check_input_file(path)
+    table = read_table(p)
+    _convert_units(p, table, {**dict.fromkeys(_FREQ, "Hz"), **dict.fromkeys(_AMP, "m"),
+                              **dict.fromkeys((*_TAN, *_TAN_ERR), "1")})
+    lay = _inspect(p)
+    for name, raw, unit in zip(lay.names, lay.raw, lay.units, strict=True):
+        if name in (*_RE, *_IM, *_CHI_ERR) and unit is not None and \
+                unit.replace(" ", "").replace("*", "") not in ("rad/(Nm)", "rad/Nm"):
+            raise InputFileError(f"{str(p)!r}: column {raw!r} has the unit {unit!r}; chi is "
+                                 "read in rad/(N m)", "convert the column to rad/(N m)")
+    names = ", ".join(table)
+    fx, ax = _first(table, _FREQ), _first(table, _AMP)
+    if fx is None and ax is None:
+        raise InputFileError(f"{str(path)!r} has no frequency or amplitude column (columns: "
+                             f"{names})", "name one 'f' [Hz] or 'a_s' [m]")
+    if fx is not None and ax is not None:
+        raise InputFileError(f"{str(path)!r} has both a frequency ({fx!r}) and an amplitude "
+                             f"({ax!r}) column", "give one scan variable per table")
+    variable = "frequency" if fx is not None else "amplitude"
+    xcol = fx or ax
+    cols = {"x": xcol}
+    re_c, im_c = _first(table, _RE), _first(table, _IM)
+    chi = chi_err = tan_err = None
+    if re_c is not None and im_c is not None:
+        chi = table[re_c] + 1j * table[im_c]
+        cols.update(chi_real=re_c, chi_imag=im_c)
+        e = _first(table, _CHI_ERR)
+        if e is not None:
+            chi_err = table[e]
+            cols["chi_err"] = e
+        if np.any(chi.real == 0):
+            raise InputFileError(f"{str(path)!r}: Re chi = 0 in some rows",
+                                 "the loss factor -Im chi / Re chi is undefined there")
+        tan = -chi.imag / chi.real
+        if chi_err is not None:
+            tan_err = chi_err * np.hypot(1 / chi.real, chi.imag / chi.real**2)
+    else:
+        t = _first(table, _TAN)
+        if t is None:
+            raise InputFileError(f"{str(path)!r} has neither chi (chi_real, chi_imag) nor "
+                                 f"tan_phi columns (columns: {names})",
+                                 "add chi_real and chi_imag [rad/(N m)], or tan_phi")
+        tan = table[t]
+        cols["tan_phi"] = t
+        e = _first(table, _TAN_ERR)
+        if e is not None:
+            tan_err = table[e]
+            cols["tan_phi_err"] = e
+    return ChiTable(variable=variable, x=table[xcol], chi=chi, chi_stderr=chi_err,
+                    tan_phi=tan, tan_phi_stderr=tan_err, columns=cols)
