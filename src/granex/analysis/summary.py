@@ -17,8 +17,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from granex._validation import check_choice, check_scalar
 from granex.analysis._input import (
-    _is_dataarray,
     angle_series_rad,
+    is_dataarray,
     resolve_sample_rate,
     resolve_units,
 )
@@ -30,6 +30,8 @@ from granex.analysis.bands import (
     detect_resonance,
 )
 from granex.analysis.checks import cross_checks, warning
+from granex.analysis.corner import Corner, detect_corner
+from granex.analysis.fills import find_filled
 from granex.analysis.jumps import jump_statistics, position_variance
 from granex.analysis.powerlaw import (
     NoiseLevel,
@@ -46,7 +48,7 @@ from granex.analysis.relaxation import (
 )
 from granex.analysis.spectrum import Method, power_spectrum
 from granex.analysis.structure import (
-    _check_max_lag,
+    check_max_lag,
     diffusion_coefficient,
     structure_factor,
 )
@@ -76,13 +78,58 @@ def _blind_nperseg(x: NDArray[np.float64]) -> int:
     return seg
 
 
+def _filled_as_gaps(x: NDArray[np.float64]) -> tuple[NDArray[np.bool_], AnalysisWarning] | None:
+    """The samples that look filled by interpolation, and the warning that says so."""
+    runs = find_filled(x)
+    if not runs.runs:
+        return None
+    return runs.mask, warning(
+        "filled",
+        f"{runs.n_samples} samples look filled by interpolation, not measured: "
+        f"{runs.describe()} of zero differences (or values off the ADC grid) where a "
+        "measurement has noise; they are analysed as gaps (NaN). Give the record with NaN in "
+        "its gaps (granex skips them), or fills='keep' if those runs were measured",
+    )
+
+
+def _find_corner(x: NDArray[np.float64], fs: float, spectrum: Any) -> Corner | None:
+    """The Lorentzian corner of a bound probe (:mod:`granex.analysis.corner`), from the
+    spectrum and from those of segments N/4 and N/2 long (finer at the lowest bins); the
+    most significant. A corner must lie below 10 bins of the spectrum that finds it (the
+    bins above it show the 1/f^2 law), else it is no corner (a flat, white spectrum)."""
+    found = []
+    spectra = [spectrum]
+    for part in (4, 2):
+        long_seg = 2 ** int(np.floor(np.log2(max(x.size // part, 16))))
+        if long_seg > spectrum.nperseg:
+            try:
+                spectra.append(power_spectrum(x, fs, nperseg=long_seg, gaps="skip",
+                                              full_output=True))
+            except ValueError:  # no segment that long without a gap
+                pass
+    for sp in spectra:
+        c = detect_corner(sp)
+        if c is not None and c.frequency < 10.0 * sp.df:
+            found.append(c)
+    return max(found, key=lambda c: c.likelihood_ratio) if found else None
+
+
+def _segments_used(x: NDArray[np.float64], spectrum: Any) -> NDArray[np.bool_]:
+    """Which of the record's segments (starts 0, step, 2 step, ...) the spectrum averaged:
+    those without NaN (:func:`~granex.analysis.spectrum.power_spectrum`, ``gaps="skip"``)."""
+    seg = spectrum.nperseg
+    starts = np.arange(0, x.size - seg + 1, seg - spectrum.noverlap)
+    bad = np.concatenate(([0], np.cumsum(np.isnan(x))))
+    return (bad[starts + seg] - bad[starts]) == 0
+
+
 def _calibration(theta: Any, C: float | None, C_units: str, calibration: str, at: float):
     """(C, C_units, source) of :func:`summarize`."""
     check_choice("calibration", calibration, ("auto", "jump", "paper"))
     check_choice("C_units", C_units, C_UNITS)
     if C is not None:
         return check_scalar("C", C, positive=True), C_units, "argument"
-    attrs = theta.attrs if _is_dataarray(theta) else {}
+    attrs = theta.attrs if is_dataarray(theta) else {}
     jump = attrs.get("jump")
     if calibration in ("auto", "jump"):
         if isinstance(jump, int | float | np.floating) and float(jump) > 0:
@@ -96,7 +143,7 @@ def _calibration(theta: Any, C: float | None, C_units: str, calibration: str, at
                 "calibration='jump' needs a series with a positive 'jump' attribute (rms jump "
                 f"[rad], as granex.simulate writes), got {jump!r}"
             )
-    c = PAPER_C if C_units == "mrad^-2 s" else PAPER_C * 1e6
+    c = PAPER_C * C_UNITS["mrad^-2 s"] / C_UNITS[C_units]
     return c, C_units, "paper (2 pi 1500 mrad^-2 s at 1 Hz)"
 
 
@@ -151,6 +198,7 @@ def summarize(
     lag_range: tuple[float, float] | None = None,
     shaking_frequency: float | None = None,
     gaps: Literal["skip", "raise"] = "skip",
+    fills: Literal["gaps", "keep"] = "gaps",
     warn: bool = True,
 ) -> AnalysisSummary:
     """The blind analysis of one record: spectrum, 1/f^2 level, tau_x, structure factor, D.
@@ -158,6 +206,8 @@ def summarize(
     Every window is chosen from the data (and metadata a measurement has), never from a
     model: see :mod:`granex.analysis.bands`. In order:
 
+    0. Runs filled by interpolation (held, linear or spline: zero differences where a
+       measurement has none, :mod:`granex.analysis.fills`) become NaN gaps, with a warning.
     1. Welch spectrum (Hann, linear detrend), segments the largest power of two <= N/16
        (shorter where NaN gaps would leave less than half the data in whole segments);
        segments that contain NaN are skipped (never interpolated).
@@ -175,8 +225,16 @@ def summarize(
     7. Jump statistics from increments past the ring-down (:mod:`granex.analysis.jumps`):
        the finite-jump term ``(1 + v)/N_eff`` is added to the level's relative variance (v
        from the jumps' random places in the tapered segments,
-       :func:`~granex.analysis.jumps.position_variance`), and D's error is at least
-       ``D / sqrt(N_eff)``.
+       :func:`~granex.analysis.jumps.position_variance`, over the record: its end
+       segments and skipped ones count), and D's error is at least ``D / sqrt(N_eff)``.
+       D from the spectrum, ``pi^2 K2``, carries K2's whole error.
+    6b. A bound probe (its spectrum a Lorentzian ``K2 / (f^2 + f_c^2)``, its S(t)
+       saturating: :mod:`granex.analysis.corner`): the corner is found in the lowest bins
+       (and in a spectrum of N/4-long segments), the spectrum compensated by
+       ``1 + f_c^2/f^2`` before the band, slope and level (whose error takes f_c's), S(t)
+       fitted as ``offset + 2 D tau_r (1 - e^{-t/tau_r})`` over a window that ends by
+       tau_r (D's error takes tau_r's), and the jumps' increments taken before tau_r/2.
+       ``summary.corner`` reports it.
     8. Cross-checks (:mod:`granex.analysis.checks`): each failed one is an AnalysisWarning,
        emitted (``warn=True``) and returned in ``summary.warnings``.
 
@@ -212,6 +270,10 @@ def summarize(
         f_s [Hz]: its harmonics are masked (and fitted in S) even where not detected.
     gaps : {"skip", "raise"}
         NaN samples are gaps (default) or an error.
+    fills : {"gaps", "keep"}
+        Runs that look filled by interpolation (held values, straight lines, cubic splines:
+        :mod:`granex.analysis.fills`) are made gaps again (default, with ``gaps="skip"``:
+        an AnalysisWarning ``filled`` says how many; ``n_missing`` counts them) or kept.
     warn : bool
         Emit the AnalysisWarnings with :func:`warnings.warn` (they are returned either way).
 
@@ -229,10 +291,16 @@ def summarize(
     u = resolve_units(theta, units)
     check_choice("gaps", gaps, ("skip", "raise"))
     x = angle_series_rad(theta, u, min_length=16, allow_nan=gaps == "skip")
+    check_choice("fills", fills, ("gaps", "keep"))
+    filled = _filled_as_gaps(x) if fills == "gaps" and gaps == "skip" else None
+    if filled is not None:
+        x = np.where(filled[0], np.nan, x)
     n_missing = int(np.count_nonzero(np.isnan(x)))
     if n_missing > x.size // 2:
         raise ValueError(f"theta has {n_missing} NaN samples out of {x.size}: too few to analyse")
     found = _scale_checks(x, fs, u)
+    if filled is not None:
+        found.append(filled[1])
     nyq = fs / 2.0
     if at is not None:
         at = check_scalar("at", at, positive=True)
@@ -241,7 +309,7 @@ def summarize(
                 f"at = {at:.6g} Hz lies above the Nyquist frequency {nyq:.6g} Hz of the record"
             )
     f_ref = REFERENCE_FREQUENCY if at is None else at
-    if shaking_frequency is None and _is_dataarray(theta):
+    if shaking_frequency is None and is_dataarray(theta):
         fsh = theta.attrs.get("f_s")
         shaking_frequency = float(fsh) if isinstance(fsh, int | float) and fsh > 0 else None
     elif shaking_frequency is not None:
@@ -285,13 +353,27 @@ def summarize(
             seg = 2 * spectrum.nperseg
             continue
         break
-    fit = fit_power_law(spectrum, band=slope_band or fband, mask=lines.mask)
+    corner = _find_corner(x, fs, spectrum) if rule == "blind" and method == "welch" else None
+    fitted = spectrum
+    if corner is not None:
+        # a bound probe: its Lorentzian K2 / (f^2 + f_c^2) compensated to the walk's 1/f^2
+        fitted = dataclasses.replace(
+            spectrum, psd=spectrum.psd * (1.0 + (corner.frequency / spectrum.f) ** 2))
+        choice = choose_band(fitted, lines.mask, resonance)
+        fband, limit, slope_band = choice.band, choice.limit, choice.slope_band
+    fit = fit_power_law(fitted, band=slope_band or fband, mask=lines.mask)
     # the blind band carries a floor (fitted with the walk); the older rules a pure 1/f^2
-    walk = fit_walk_floor(spectrum, fband, mask=lines.mask, floor=rule == "blind")
+    walk = fit_walk_floor(fitted, fband, mask=lines.mask, floor=rule == "blind")
     log_k2, var_spec, n_band = walk.log_amplitude, walk.log_amplitude_var, walk.n_points
+    tau_r = None if corner is None else corner.relaxation_time
+    if corner is not None:
+        # ln K2 moves with ln f_c by the weighted mean of 2 f_c^2 / (f^2 + f_c^2)
+        fb = spectrum.f[walk.bins]
+        share = 2.0 * corner.frequency**2 / (fb**2 + corner.frequency**2)
+        var_spec += (float(np.sum(walk.weights * share)) * corner.log_stderr) ** 2
 
     if lag_range is None:
-        window = choose_lag_window(x.size, fs, resonance, lines.frequencies)
+        window = choose_lag_window(x.size, fs, resonance, lines.frequencies, relaxation=tau_r)
         lag_window, n_blocks, reason = window.lag_range, window.n_blocks, window.reason
     else:
         lag_window, n_blocks, reason = lag_range, None, "given"
@@ -299,21 +381,38 @@ def summarize(
     if max_lag is None:
         k_max = min(x.size - 1, max(1000, int(1.5 * k_win)))
     else:
-        k_max = _check_max_lag(max_lag, x.size)
+        k_max = check_max_lag(max_lag, x.size)
     # one structure factor of the whole series: returned, and reused by the D fit
     s = structure_factor(x, max(k_max, min(k_win, x.size - 1)), gaps="pairs")
-    diffusion = diffusion_coefficient(
-        x, fs, lag_window, n_blocks=n_blocks, line_frequencies=lines.frequencies,
-        gaps="pairs", block_lags=4.0, structure=s if s.size > k_win else None,
-    )
+    def fit_d(relaxation: float | None):
+        return diffusion_coefficient(
+            x, fs, lag_window, n_blocks=n_blocks, line_frequencies=lines.frequencies,
+            gaps="pairs", block_lags=4.0, structure=s if s.size > k_win else None,
+            relaxation=relaxation,
+        )
+
+    diffusion = fit_d(tau_r)
+    if corner is not None:
+        # the relaxation time's error, carried into D
+        spread = np.exp(corner.log_stderr)
+        d_hi, d_lo = fit_d(tau_r * spread).D, fit_d(tau_r / spread).D
+        diffusion = dataclasses.replace(
+            diffusion, stderr=float(np.hypot(diffusion.stderr, 0.5 * (d_hi - d_lo))))
     s = s[: k_max + 1]
     t_lo, t_hi = diffusion.lag_range
+    if tau_r is not None:
+        t_hi = max(t_lo, min(t_hi, 0.5 * tau_r))  # increments of a bound probe: before tau_r
     # the lag that resolves the jumps' fourth cumulant best, offset / (6 D), within the window
     jump_lag = t_lo
     if diffusion.D > 0 and diffusion.offset > 0:
         jump_lag = float(np.clip(diffusion.offset / (6.0 * diffusion.D), t_lo, t_hi))
+    d_increments = diffusion.D
+    if tau_r is not None:
+        # a bound probe's increments over L have the variance 2 D tau_r (1 - e^{-L/tau_r})
+        lag_k = max(1, int(round(jump_lag * fs))) / fs
+        d_increments = diffusion.D * tau_r * float(-np.expm1(-lag_k / tau_r)) / lag_k
     jumps = jump_statistics(
-        x, fs, jump_lag, diffusion.D, noise_variance=max(diffusion.offset, 0),
+        x, fs, jump_lag, d_increments, noise_variance=max(diffusion.offset, 0),
         line_frequencies=diffusion.line_frequencies, line_powers=diffusion.line_powers,
     )
     rel_jump = jumps.relative_variance if np.isfinite(jumps.relative_variance) else 0.0
@@ -321,7 +420,8 @@ def summarize(
     taper = scipy.signal.get_window(spectrum.window, spectrum.nperseg) if isinstance(
         spectrum.window, str | tuple) else np.ones(spectrum.nperseg)
     v_pos = position_variance(taper, spectrum.nperseg - spectrum.noverlap, walk.bins,
-                              walk.weights, detrend=spectrum.detrend)
+                              walk.weights, detrend=spectrum.detrend,
+                              segment_valid=_segments_used(x, spectrum), n_samples=x.size)
     var_ln = var_spec + rel_jump * (1.0 + v_pos)
     log_level = log_k2 - 2.0 * np.log(f_ref)
     with np.errstate(over="ignore", under="ignore"):
@@ -344,11 +444,13 @@ def summarize(
         floor = diffusion.D * float(np.sqrt(rel_jump))
         if floor > diffusion.stderr:
             diffusion = dataclasses.replace(diffusion, stderr=floor)
+    # D from the spectrum is pi^2 K2: K2's whole error (spectral and finite-jump) is its own
     d_spec = float(np.pi**2 * k2)
-    d_spec_err = d_spec * float(np.sqrt(var_spec))
+    d_spec_err = d_spec * float(np.sqrt(var_ln))
     found += cross_checks(
         D=diffusion.D, D_stderr=diffusion.stderr, D_spectrum=d_spec,
-        D_spectrum_stderr=d_spec_err, alpha=fit.alpha, alpha_stderr=fit.alpha_stderr,
+        D_spectrum_stderr=d_spec_err, shared_relative_variance=rel_jump,
+        alpha=fit.alpha, alpha_stderr=fit.alpha_stderr,
         band=fband, band_points=n_band, band_limit=limit, slope_band=fit.band,
         resonance=None if resonance is None else resonance.frequency,
         n_jumps=jumps.n_jumps, curvature_z=diffusion.curvature_z,
@@ -384,5 +486,6 @@ def summarize(
         band_limit=limit,
         lag_window_reason=reason,
         n_missing=n_missing,
+        corner=corner,
         warnings=tuple(found),
     )

@@ -16,18 +16,18 @@ from granex._validation import as_float_array, check_positive, check_scalar
 from granex.errors import FitError
 from granex.fit._checks import (
     ONE_SIGMA,
-    _threshold_checks,
     check_bounds,
     check_confidence,
     check_data,
     check_fixed,
     profile_names,
     tau_law,
+    threshold_checks,
 )
-from granex.fit._engine import _LOG_RANGE, Problem, at_optimum, solve
+from granex.fit._engine import LOG_RANGE, Problem, at_optimum, solve
 from granex.fit._linear_grid import linear_grid
 from granex.fit._result import FitResult, finish
-from granex.fit._starts import _basis_candidates, _model_candidates, nonlinear_grid
+from granex.fit._starts import basis_candidates, model_candidates, nonlinear_grid
 
 __all__ = ["fit_law", "fit_law_logs", "fit_vft_p"]
 
@@ -51,7 +51,7 @@ def _linear_part(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray, fixed: dict
             bb = max(float(dg @ (w * (y - ym))) / sgg if sgg > 0 else 0.0,
                      max(bounds["B"][0], 0.0))
             la = ym - bb * gm
-            if not (math.isfinite(gm) and math.isfinite(bb) and abs(la) < _LOG_RANGE):
+            if not (math.isfinite(gm) and math.isfinite(bb) and abs(la) < LOG_RANGE):
                 return None
             return la, min(bb, bounds["B"][1]), g
     ln_a = math.log(fixed["A"]) if "A" in fixed else None
@@ -183,7 +183,7 @@ def fit_law_logs(u: NDArray, y: NDArray, sigma: NDArray | None, law: _laws.Law,
         raise ValueError(f"{n} points for {k} free parameters of law {law.name!r}: without "
                          "sigma the error must be estimated from the scatter, which needs more "
                          "points than parameters")
-    _threshold_checks(law, u, fixed, bounds)
+    threshold_checks(law, u, fixed, bounds)
     s = np.ones_like(y) if sigma is None else sigma
     w = 1.0 / s**2
     if start is not None:
@@ -195,9 +195,9 @@ def fit_law_logs(u: NDArray, y: NDArray, sigma: NDArray | None, law: _laws.Law,
             lo, hi = bounds[kk]
             cands[0][kk] = float(np.clip(cands[0][kk], lo, hi))
     elif law.basis is not None:
-        cands = _basis_candidates(law, u, y, w, fixed, bounds)
+        cands = basis_candidates(law, u, y, w, fixed, bounds)
     elif law.name == "model":
-        cands = _model_candidates(law, u, y, w, fixed, bounds)
+        cands = model_candidates(law, u, y, w, fixed, bounds)
     else:
         mid = {kk: 0.5 * (lo + hi) if math.isfinite(lo + hi) else 1.0
                for kk, (lo, hi) in bounds.items()}
@@ -341,8 +341,7 @@ def fit_vft_p(upsilon: ArrayLike, ln_tau: ArrayLike) -> FitResult:
     All four parameters free within the law's bounds, no ``sigma`` (unweighted least squares in
     ``ln tau``), no profile intervals: what ``fit_law(upsilon, tau, "vft_p", profile=False)``
     computes, from ``ln tau`` (which may exceed ln of the largest double). It is the one VFT-p
-    fitter of granex; :meth:`granex.model.ExtremeEventModel.effective_vft` fits the model's own
-    curve with it.
+    fitter of granex; :func:`effective_vft` fits a model's own curve with it.
 
     Parameters
     ----------

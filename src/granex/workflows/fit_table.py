@@ -34,13 +34,10 @@ MIN_POINTS_PER_FREQUENCY = 5
 #: (:class:`granex.errors.PoorFitWarning`)
 POOR_FIT_P = 1e-3
 
-#: The laws fitted when none are named, per kind of table.
-DEFAULT_LAWS: dict[str, tuple[str, ...]] = {
-    "tau": ("vft", "vft_p", "arrhenius", "sqrt_vft"),
-    "compaction": ("kww", "knight_log"),
-    "diffusion": ("diffusion",),
-}
+#: The laws fitted when none are named, per kind of table (:data:`granex.laws.DEFAULT_LAWS`).
 _OBSERVABLE = {"tau": "tau", "compaction": "rho", "diffusion": "D"}
+DEFAULT_LAWS: dict[str, tuple[str, ...]] = {kind: laws.DEFAULT_LAWS[observable]
+                                            for kind, observable in _OBSERVABLE.items()}
 
 
 @dataclass(frozen=True)
@@ -98,7 +95,6 @@ class FitTableResult:
                 k = c["params"]["kappa"]
                 lines.append(f"collapse: kappa = {k['value']:.3g} +- {k['stderr']:.2g} "
                              "(tau ~ f_s^-kappa; 1: one attempt per cycle)")
-        lines += [f"WARNING: {w['message']}" for w in rec.get("warnings", [])]
         lines.append(f"wrote {self.out}/fit.json, figures and {self.out}/report.html")
         note = replaced_note(self.out, self.replaced)
         if note:
