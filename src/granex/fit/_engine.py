@@ -49,6 +49,9 @@ class Problem:
     y: NDArray
     sigma: NDArray
     sigma_given: bool
+    #: (name, value) -> chi^2 minimised exactly over the other free parameters with ``name``
+    #: held at ``value``, or None where it has no such closed form (then it is searched)
+    profiled: Callable[[str, float], float | None] | None = None
 
     # ---------------------------------------------------------------- coordinates
     def to_internal(self, name: str, value: float) -> float:
@@ -214,6 +217,9 @@ def profile_interval(problem: Problem, best: Mapping[str, float], free: Sequence
         current = dict(best)
 
         def prof(v: float, current: dict = current) -> float:
+            exact = None if problem.profiled is None else problem.profiled(name, v)
+            if exact is not None:
+                return exact - target
             start = {**current, name: v}
             p, res = solve(problem, start, others, max_nfev=100 * (len(others) + 1))
             if 2.0 * res.cost < target + 10 * delta:

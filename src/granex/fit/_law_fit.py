@@ -141,6 +141,33 @@ def _varpro_1d(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray, fixed: dict[s
     return nl, f"Brent's bounded minimum of the profile chi-square ({res.nfev} evaluations)"
 
 
+def _linear_profile(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
+                    fixed: dict[str, float], bounds: dict[str, tuple[float, float]],
+                    params: Mapping[str, float], free: Sequence[str]):
+    """The exact profile chi^2 of a law's one free nonlinear parameter: with it held, only
+    (ln A, B) remain, solved in closed form (where A and B have the registry's bounds, which
+    that solution honours); None for any other case."""
+    nl_free = [k for k in law.nonlinear if k in free]
+    if (len(nl_free) != 1 or "A" in fixed or "B" in fixed or bounds["A"] != (0.0, math.inf)
+            or bounds["B"][1] != math.inf):
+        return None
+    key = nl_free[0]
+    nl = {k: params[k] for k in law.nonlinear}
+
+    def profiled(name: str, v: float) -> float | None:
+        if name != key:
+            return None
+        lin = _linear_part(law, u, y, w, fixed, bounds, {**nl, key: v})
+        if lin is None:
+            return None
+        la, bb, g = lin
+        r = y - la - bb * g
+        c2 = float(w @ (r * r))
+        return c2 if math.isfinite(c2) else None
+
+    return profiled
+
+
 def _inside(params: Mapping[str, float], bounds: dict[str, tuple[float, float]],
             free: Sequence[str], law: _laws.Law, u: NDArray) -> bool:
     """Whether every free parameter lies clear of its bounds (by more than the 1e-6 of
@@ -224,6 +251,7 @@ def fit_law_logs(u: NDArray, y: NDArray, sigma: NDArray | None, law: _laws.Law,
                 names=law.param_names, bounds=bounds, log_params=frozenset({"A"}),
                 scales=_scales(law, u, params), predict=predict_data, y=y, sigma=s,
                 sigma_given=sigma is not None,
+                profiled=_linear_profile(law, u, y, w, fixed, bounds, params, free),
             )
             cands, best = [], (problem, params, at_optimum(problem, params, free, best[2]))
         else:
