@@ -381,6 +381,21 @@ def _generate(engine: Engine, n_samples: int, seed: SeedLike, theta0: float,
         x = kf * q
         return np.floor(x * (1.0 + 1e-12) + 1e-12)
 
+    def first_seen(attempts: NDArray[np.int64], k0: int, k1: int) -> NDArray[np.int64]:
+        """The first sample in [k0, k1) that has seen each attempt: the least k with
+        attempts_seen(k) >= a, from the inverse of k q, moved by whole samples until exact
+        (attempts_seen is monotone), O(attempts) rather than a pass over the samples."""
+        a = attempts.astype(np.float64)
+        k = np.ceil((a - 1e-12) / (q * (1.0 + 1e-12)))
+        for _ in range(4):
+            back = attempts_seen(k - 1.0) >= a
+            fwd = attempts_seen(k) < a
+            if not (back.any() or fwd.any()):
+                return np.clip(k, k0, k1).astype(np.int64)
+            k = k - back + fwd
+        seen = attempts_seen(np.arange(k0, k1, dtype=np.float64))  # never needed so far
+        return k0 + np.searchsorted(seen, attempts, side="left")
+
     end = int(attempts_seen(float(n_samples)))
     if engine.method == "event":
         source = _GeometricSource(engine.log_p, end, rng_events, rng_jumps, engine.jump)
@@ -410,8 +425,7 @@ def _generate(engine: Engine, n_samples: int, seed: SeedLike, theta0: float,
             elif integer_r:
                 first = attempts * r_int
             else:
-                seen = attempts_seen(np.arange(k0, k1, dtype=np.float64))
-                first = k0 + np.searchsorted(seen, attempts, side="left")
+                first = first_seen(attempts, k0, k1)
         else:
             first = np.empty(0, dtype=np.int64)
 
