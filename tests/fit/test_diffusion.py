@@ -92,3 +92,14 @@ def test_bad_input():
         fit.fit_diffusion(U, d, fixed={"A": 1.0})
     with pytest.raises(ValueError, match="fewer points"):
         fit.fit_diffusion(U[:1], d[:1], sigma=0.05)
+
+
+def test_report_prints_each_parameter_with_its_unit():
+    # the units of a law's parameters are the registry's (laws.Law.units): D = D0 exp(-B/Upsilon)
+    # with D in rad^2/s and Upsilon in m^1/2, so D0 in rad^2/s and B in m^1/2
+    u = np.linspace(5e-4, 2e-3, 12)
+    d = np.exp(laws.diffusion(u, D0=1e-6, B=4e-3))
+    text = fit.fit_diffusion(u, d * np.exp(0.02 * np.sin(40 * u / u[0]))).report()
+    d0, b = (next(ln for ln in text.splitlines() if ln.strip().startswith(k))
+             for k in ("D0 =", "B ="))
+    assert " rad^2/s" in d0 and " m^1/2" in b, text

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import optimize, stats
 
+from granex import laws as _laws
 from granex._repr import short_repr
 from granex.errors import FitError
 from granex.fit._engine import (
@@ -176,21 +177,23 @@ class FitResult:
                 else f"from the given sigma of {self.observable}"),
             "[[Parameters]]",
         ]
+        law = _laws.LAWS.get(self.law)
+        unit = {k: f" {u}" for k, u in (law.units if law is not None else {}).items() if u}
         for k, v in self.params.items():
             if k in self.fixed:
-                lines.append(f"    {k:>10} = {v:.6g} (fixed)")
+                lines.append(f"    {k:>10} = {v:.6g}{unit.get(k, '')} (fixed)")
                 continue
             se = self.stderr[k]
             rel = f" ({100 * se / abs(v):.3g}%)" if v != 0 and math.isfinite(se) else ""
             note = " (at a bound)" if k in self.at_bounds else ""
-            lines.append(f"    {k:>10} = {v:.6g} +/- {se:.3g}{rel}{note}")
+            lines.append(f"    {k:>10} = {v:.6g} +/- {se:.3g}{unit.get(k, '')}{rel}{note}")
         if self.intervals:
             lines.append(f"[[Profile-likelihood intervals, {100 * self.confidence:.3g}%]]")
             for k, (lo, hi) in self.intervals.items():
                 ol, oh = self.interval_open[k]
                 lo_s = f"{lo:.6g}" + (" (bound)" if ol else "")
                 hi_s = f"{hi:.6g}" + (" (bound)" if oh else "")
-                lines.append(f"    {k:>10}: [{lo_s}, {hi_s}]")
+                lines.append(f"    {k:>10}: [{lo_s}, {hi_s}]{unit.get(k, '')}")
         if self.message:
             lines.append(f"    note: {self.message}")
         return "\n".join(lines)

@@ -87,6 +87,9 @@ class Law:
     relaxation : callable or None
         For compaction laws, ``phi(t, **nonlinear)`` with ``rho = rho_inf + (rho_0 - rho_inf)
         phi``: ``(rho_inf, rho_0)`` enter linearly, which the fits use for starting values.
+    units : mapping
+        name -> the parameter's unit with Upsilon in m^1/2 ("" dimensionless; a parameter
+        left out has its data's unit: a compaction law's rho and t), for reports and printing.
     """
 
     name: str
@@ -102,6 +105,7 @@ class Law:
     observable: str = "tau"
     log_observable: bool = True
     relaxation: Callable[..., NDArray] | None = None
+    units: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
 
     def __call__(self, upsilon: ArrayLike, **params: float) -> NDArray | float:
         """The law at ``upsilon`` (its :attr:`variable`) for the parameters given by name."""
@@ -136,6 +140,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             name="vft",
             function=vft,
             param_names=("A", "B", "upsilon0"),
+            units=MappingProxyType({"A": "s", "B": "m^1/2", "upsilon0": "m^1/2"}),
             bounds=MappingProxyType({**_B_A, "upsilon0": (0.0, _INF)}),
             formula="tau = A exp[B / (upsilon - upsilon0)]",
             basis=vft_basis,
@@ -145,6 +150,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             name="vft_p",
             function=vft_p,
             param_names=("A", "B", "upsilon0", "p"),
+            units=MappingProxyType({"A": "s", "B": "(m^1/2)^p", "upsilon0": "m^1/2", "p": ""}),
             bounds=MappingProxyType({**_B_A, "upsilon0": (0.0, _INF), "p": (0.05, 20.0)}),
             formula="tau = A exp[B / (upsilon - upsilon0)^p]",
             basis=power_gap_basis,
@@ -154,6 +160,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             name="arrhenius",
             function=arrhenius,
             param_names=("A", "B"),
+            units=MappingProxyType({"A": "s", "B": "m^1/2"}),
             bounds=MappingProxyType(dict(_B_A)),
             formula="tau = A exp(B / upsilon)",
             basis=arrhenius_basis,
@@ -163,6 +170,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             name="sqrt_vft",
             function=sqrt_vft,
             param_names=("A", "B", "upsilon0"),
+            units=MappingProxyType({"A": "s", "B": "m^1/4", "upsilon0": "m^1/2"}),
             bounds=MappingProxyType({**_B_A, "upsilon0": (0.0, _INF)}),
             formula="tau = A exp[B / sqrt(upsilon^2 - upsilon0^2)]",
             basis=sqrt_vft_basis,
@@ -172,6 +180,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             name="model",
             function=model,
             param_names=("A", "B", "upsilon0", "beta"),
+            units=MappingProxyType({"A": "s", "B": "m^1/2", "upsilon0": "m^1/2", "beta": ""}),
             bounds=MappingProxyType({**_B_A, "upsilon0": (0.0, _INF), "beta": (0.3, 6.0)}),
             formula=(
                 "tau = tau0 / [1 - F_beta(x_f)^n], x_f = B/[sqrt(2 ln n) sqrt(upsilon^2 - "
@@ -214,6 +223,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             name="diffusion",
             function=diffusion,
             param_names=("D0", "B"),
+            units=MappingProxyType({"D0": "rad^2/s", "B": "m^1/2"}),
             bounds=MappingProxyType({"D0": (0.0, _INF), "B": (0.0, _INF)}),
             formula="D = D0 exp(-B / upsilon)",
             kernel=diffusion_kernel(arrhenius_basis),
@@ -224,6 +234,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             name="diffusion_gamma",
             function=diffusion_gamma,
             param_names=("D0", "B"),
+            units=MappingProxyType({"D0": "rad^2/s", "B": ""}),
             bounds=MappingProxyType({"D0": (0.0, _INF), "B": (0.0, _INF)}),
             formula="D = D0 exp(-B / sqrt(Gamma))",
             kernel=diffusion_kernel(inverse_sqrt_basis),

@@ -16,6 +16,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from granex import laws
+
 __all__ = ["fmt", "fmt_duration", "Cell", "Section", "page", "REPORT_NAME", "SUMMARY_NAME",
            "LAB_DURATION_S", "LAW_PARAMETERS"]
 
@@ -188,14 +190,10 @@ def page(title: str, intro: str, sections: Sequence[Section]) -> str:
 
 # --------------------------------------------------------------------------- names and units
 
-#: unit of each parameter of each law of :mod:`granex.laws` (tau in s, Upsilon in m^1/2):
-#: B is in (m^1/2)^p so that B/(Υ - Υ0)^p is a number
+#: unit of each parameter of the tau laws compared (:attr:`granex.laws.Law.units`: tau in s,
+#: Upsilon in m^1/2; B is in (m^1/2)^p so that B/(Υ - Υ0)^p is a number)
 LAW_PARAMETERS: Mapping[str, Mapping[str, str]] = {
-    "vft": {"A": "s", "B": "m^1/2", "upsilon0": "m^1/2"},
-    "vft_p": {"A": "s", "B": "(m^1/2)^p", "upsilon0": "m^1/2", "p": ""},
-    "arrhenius": {"A": "s", "B": "m^1/2"},
-    "sqrt_vft": {"A": "s", "B": "m^1/4", "upsilon0": "m^1/2"},
-}
+    name: laws.LAWS[name].units for name in laws.DEFAULT_LAWS["tau"]}
 SYMBOL = {"upsilon0": "Υ₀", "lambda": "λ", "mu": "μ", "kappa": "κ", "mu/lambda": "μ/λ",
            "beta": "β", "nu": "ν"}
 
