@@ -183,29 +183,7 @@ def fit_block_maxima(sample: ArrayLike | None = None, block_size: int | None = N
     confidence = check_scalar("confidence", confidence)
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence must lie in (0, 1), got {confidence!r}")
-    if sample is not None:
-        if block_size is None:
-            raise ValueError("block_size is required with sample")
-        x = extract_block_maxima(sample, block_size)
-        n_dropped = int(np.size(sample) - x.size * int(block_size))
-        block_size = int(block_size)
-    else:
-        x = as_float_array("maxima", maxima)
-        if x.ndim != 1:
-            raise ValueError(f"maxima must be 1-D, got an array of shape {x.shape}")
-        n_dropped = 0
-        if block_size is not None:
-            try:
-                block_size = check_int("block_size", block_size, 1)
-            except ValueError:
-                raise ValueError(
-                    f"block_size must be an integer >= 1, got {block_size!r}") from None
-    name = "maxima" if maxima is not None else "sample"
-    if x.size < MIN_MAXIMA:
-        raise ValueError(f"{name} gives {x.size} maxima; at least {MIN_MAXIMA} are needed")
-    if np.all(x == x[0]):
-        raise ValueError(f"{name} gives maxima that are all equal ({float(x[0])!r}): "
-                         "the scale is zero")
+    x, block_size, n_dropped = _maxima_of(sample, block_size, maxima)
     ref_shape, parent_name = _reference_shape(block_size, parent, reference_shape)
 
     # standardise: the optimiser then works on O(1) numbers whatever the units
@@ -231,6 +209,86 @@ def fit_block_maxima(sample: ArrayLike | None = None, block_size: int | None = N
     # --- profile likelihood of the shape; a profile point above the optimum away from the
     # edges is a second mode: restart from it (keeping the current optimum as a start)
     crit = float(stats.chi2.ppf(confidence, 1))
+    p, f, f_other, profile, lower, upper = _profiled(xs, xs_sorted, fun, p, f, f_other,
+                                                     p_gum, f_gum, crit)
+    f_other = f_other if f_other < f - 1e-6 else math.inf
+    global_maximum = not math.isfinite(f_other)
+    if not global_maximum:
+        warnings.warn(
+            f"the GEV fit is a regular local maximum (shape {p[2]:.4g}); the likelihood is "
+            f"higher, by {f - f_other:.3g} in nllh, at a degenerate edge of the shape range "
+            "(near -1 or very large shapes), as happens with few maxima",
+            NonRegularLikelihoodWarning, stacklevel=2)
+    if upper >= SHAPE_CAP:
+        upper = math.inf
+
+    # --- covariances in the units of the data: (loc, scale, shape) = (c + s mu, s sigma, xi)
+    q_hat, q_gum, cov, cov_gum, gradient_norm = _covariances(xs, spread, p, p_gum)
+
+    nllh = f + log_spread_term
+    nllh_gum = f_gum + log_spread_term
+    gumbel = GumbelFit(
+        loc=centre + spread * q_gum[0], scale=spread * q_gum[1],
+        stderr=MappingProxyType({"loc": float(np.sqrt(cov_gum[0, 0])),
+                                 "scale": float(np.sqrt(cov_gum[1, 1]))}),
+        covariance=cov_gum, nllh=float(nllh_gum), aic=float(4 + 2 * nllh_gum))
+
+    # --- tests and diagnosis
+    lr = max(0.0, 2.0 * (f_gum - f))
+    band, ref_stat, domain = _diagnosis(float(p[2]), f, ref_shape, profile, crit)
+
+    maxima_out = x.copy()
+    maxima_out.setflags(write=False)
+    return BlockMaximaFit(
+        loc=float(centre + spread * q_hat[0]), scale=float(spread * q_hat[1]),
+        shape=float(q_hat[2]),
+        stderr=MappingProxyType({k: float(np.sqrt(cov[i, i]))
+                                 for i, k in enumerate(("loc", "scale", "shape"))}),
+        covariance=cov, nllh=float(nllh), aic=float(6 + 2 * nllh), gumbel=gumbel,
+        confidence=confidence, shape_interval=(float(lower), float(upper)),
+        lr_statistic=float(lr), lr_pvalue=float(stats.chi2.sf(lr, 1)),
+        reference_shape=float(ref_shape), reference_band=band, reference_statistic=float(ref_stat),
+        reference_pvalue=float(stats.chi2.sf(ref_stat, 1)), domain=domain, n_maxima=int(m),
+        block_size=block_size, n_dropped=n_dropped, maxima=maxima_out, parent=parent_name,
+        gradient_norm=gradient_norm, global_maximum=global_maximum)
+
+
+def _maxima_of(sample: ArrayLike | None, block_size: int | None,
+               maxima: ArrayLike | None) -> tuple[NDArray[np.float64], int | None, int]:
+    """The maxima to fit, the block size and the values dropped, checked (one of sample and
+    maxima is given)."""
+    if sample is not None:
+        if block_size is None:
+            raise ValueError("block_size is required with sample")
+        x = extract_block_maxima(sample, block_size)
+        n_dropped = int(np.size(sample) - x.size * int(block_size))
+        block_size = int(block_size)
+    else:
+        x = as_float_array("maxima", maxima)
+        if x.ndim != 1:
+            raise ValueError(f"maxima must be 1-D, got an array of shape {x.shape}")
+        n_dropped = 0
+        if block_size is not None:
+            try:
+                block_size = check_int("block_size", block_size, 1)
+            except ValueError:
+                raise ValueError(
+                    f"block_size must be an integer >= 1, got {block_size!r}") from None
+    name = "maxima" if maxima is not None else "sample"
+    if x.size < MIN_MAXIMA:
+        raise ValueError(f"{name} gives {x.size} maxima; at least {MIN_MAXIMA} are needed")
+    if np.all(x == x[0]):
+        raise ValueError(f"{name} gives maxima that are all equal ({float(x[0])!r}): "
+                         "the scale is zero")
+    return x, block_size, n_dropped
+
+
+def _profiled(xs, xs_sorted, fun, p, f, f_other, p_gum, f_gum, crit):
+    """The profile likelihood of the shape about the GEV optimum (p, f) and its interval; a
+    profile point above the optimum away from the edges is a second mode: the fit restarts
+    from it (keeping the current optimum as a start), at most 3 times. Returns the optimum,
+    the best edge value f_other, the profile and the interval's bounds."""
+    m = xs.size
     for _ in range(3):
         profile = Profile(xs, xs_sorted, fun)
         profile.solutions[float(p[2])] = (p[:2], f)
@@ -251,18 +309,13 @@ def fit_block_maxima(sample: ArrayLike | None = None, block_size: int | None = N
         if f_new >= f - 1e-8:
             break
         p, f, f_other = p_new, f_new, min(f_other, f_other_new)
-    f_other = f_other if f_other < f - 1e-6 else math.inf
-    global_maximum = not math.isfinite(f_other)
-    if not global_maximum:
-        warnings.warn(
-            f"the GEV fit is a regular local maximum (shape {p[2]:.4g}); the likelihood is "
-            f"higher, by {f - f_other:.3g} in nllh, at a degenerate edge of the shape range "
-            "(near -1 or very large shapes), as happens with few maxima",
-            NonRegularLikelihoodWarning, stacklevel=2)
-    if upper >= SHAPE_CAP:
-        upper = math.inf
+    return p, f, f_other, profile, lower, upper
 
-    # --- covariances in the units of the data: (loc, scale, shape) = (c + s mu, s sigma, xi)
+
+def _covariances(xs, spread, p, p_gum):
+    """GEV and Gumbel estimates (loc, scale[, shape]) of the standardised maxima, their
+    covariances in the units of the data ((loc, scale, shape) = (c + s mu, s sigma, xi)) and
+    the largest gradient component in standard errors."""
     q_hat = np.array([p[0], math.exp(p[1]), p[2]])
     _, g_nat, H = nllh_terms(xs, q_hat[0], q_hat[1], q_hat[2])
     if H is None or np.any(np.linalg.eigvalsh(H) <= 0):
@@ -276,20 +329,15 @@ def fit_block_maxima(sample: ArrayLike | None = None, block_size: int | None = N
         raise FitError("the observed information of the Gumbel fit is not positive definite")
     cov_gum = spread**2 * np.linalg.inv(Hg[:2, :2])
     gradient_norm = float(np.max(np.abs(g_nat) * np.sqrt(np.diag(cov_std))))
+    return q_hat, q_gum, cov, cov_gum, gradient_norm
 
-    nllh = f + log_spread_term
-    nllh_gum = f_gum + log_spread_term
-    gumbel = GumbelFit(
-        loc=centre + spread * q_gum[0], scale=spread * q_gum[1],
-        stderr=MappingProxyType({"loc": float(np.sqrt(cov_gum[0, 0])),
-                                 "scale": float(np.sqrt(cov_gum[1, 1]))}),
-        covariance=cov_gum, nllh=float(nllh_gum), aic=float(4 + 2 * nllh_gum))
 
-    # --- tests and diagnosis
-    lr = max(0.0, 2.0 * (f_gum - f))
+def _diagnosis(shape, f, ref_shape, profile, crit):
+    """The reference band [min(xi_n, 0), max(xi_n, 0)], the profile-likelihood statistic of
+    its nearest point and the domain it gives."""
     band = (min(ref_shape, 0.0), max(ref_shape, 0.0))
-    nearest = min(max(float(p[2]), band[0]), band[1])
-    if nearest == p[2]:
+    nearest = min(max(shape, band[0]), band[1])
+    if nearest == shape:
         ref_stat = 0.0
     elif nearest > SHAPE_FLOOR:
         ref_stat = max(0.0, 2.0 * (profile(nearest) - f))
@@ -298,19 +346,5 @@ def fit_block_maxima(sample: ArrayLike | None = None, block_size: int | None = N
     if ref_stat <= crit:
         domain: Domain = "gumbel"
     else:
-        domain = "frechet" if p[2] > ref_shape else "weibull"
-
-    maxima_out = x.copy()
-    maxima_out.setflags(write=False)
-    return BlockMaximaFit(
-        loc=float(centre + spread * q_hat[0]), scale=float(spread * q_hat[1]),
-        shape=float(q_hat[2]),
-        stderr=MappingProxyType({k: float(np.sqrt(cov[i, i]))
-                                 for i, k in enumerate(("loc", "scale", "shape"))}),
-        covariance=cov, nllh=float(nllh), aic=float(6 + 2 * nllh), gumbel=gumbel,
-        confidence=confidence, shape_interval=(float(lower), float(upper)),
-        lr_statistic=float(lr), lr_pvalue=float(stats.chi2.sf(lr, 1)),
-        reference_shape=float(ref_shape), reference_band=band, reference_statistic=float(ref_stat),
-        reference_pvalue=float(stats.chi2.sf(ref_stat, 1)), domain=domain, n_maxima=int(m),
-        block_size=block_size, n_dropped=n_dropped, maxima=maxima_out, parent=parent_name,
-        gradient_norm=gradient_norm, global_maximum=global_maximum)
+        domain = "frechet" if shape > ref_shape else "weibull"
+    return band, ref_stat, domain
