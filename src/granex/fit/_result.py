@@ -224,30 +224,10 @@ def finish(problem: Problem, *, law: str, formula: str, params: Mapping[str, flo
     cov = covariance(problem, params, free, jac, scale)
     se = {name: (math.sqrt(cov[i, i]) if math.isfinite(cov[i, i]) else math.inf)
           for i, name in enumerate(free)}
-    at_bounds = []
-    for name in free:
-        lo, hi = problem.bounds[name]
-        v = params[name]
-        tol = 1e-6 * max(abs(v), problem.scales.get(name, 1.0) if name not in
-                         problem.log_params else abs(v))
-        if (math.isfinite(lo) and v - lo <= tol) or (math.isfinite(hi) and hi - v <= tol):
-            at_bounds.append(name)
+    at_bounds = _at_bounds(problem, params, free)
     aic, aicc, bic, _ = information_criteria(chisqr, n, k, problem.sigma_given,
                                              float(np.max(np.abs(problem.y))))
-    intervals: dict[str, tuple[float, float]] = {}
-    opened: dict[str, tuple[bool, bool]] = {}
-    if profile:
-        if problem.sigma_given:
-            delta = float(stats.chi2.ppf(confidence, 1))
-        else:
-            # F test, as lmfit's conf_interval: chi2 <= chi2_min (1 + F(cl; 1, N-k) / (N-k))
-            delta = chisqr * float(stats.f.ppf(confidence, 1, dof)) / dof
-        for name in profile:
-            if name not in free:
-                continue
-            iv, op = profile_interval(problem, params, free, name, chisqr, delta, se[name])
-            intervals[name] = iv
-            opened[name] = op
+    intervals, opened = _intervals(problem, params, free, profile, confidence, chisqr, dof, se)
     names = list(order) if order is not None else list(problem.names)
     message = str(res.message)
     if at_bounds:
@@ -285,6 +265,43 @@ def finish(problem: Problem, *, law: str, formula: str, params: Mapping[str, flo
         _refit=refit,
         observable=observable,
     )
+
+
+def _at_bounds(problem: Problem, params: Mapping[str, float],
+               free: Sequence[str]) -> list[str]:
+    """The free parameters within 1e-6 of their scale of a finite bound."""
+    at_bounds = []
+    for name in free:
+        lo, hi = problem.bounds[name]
+        v = params[name]
+        tol = 1e-6 * max(abs(v), problem.scales.get(name, 1.0) if name not in
+                         problem.log_params else abs(v))
+        if (math.isfinite(lo) and v - lo <= tol) or (math.isfinite(hi) and hi - v <= tol):
+            at_bounds.append(name)
+    return at_bounds
+
+
+def _intervals(problem: Problem, params: Mapping[str, float], free: Sequence[str],
+               profile: Sequence[str], confidence: float, chisqr: float, dof: int,
+               se: Mapping[str, float]
+               ) -> tuple[dict[str, tuple[float, float]], dict[str, tuple[bool, bool]]]:
+    """Profile-likelihood intervals of the free parameters in ``profile``, and whether each
+    end is open (at a bound)."""
+    intervals: dict[str, tuple[float, float]] = {}
+    opened: dict[str, tuple[bool, bool]] = {}
+    if profile:
+        if problem.sigma_given:
+            delta = float(stats.chi2.ppf(confidence, 1))
+        else:
+            # F test, as lmfit's conf_interval: chi2 <= chi2_min (1 + F(cl; 1, N-k) / (N-k))
+            delta = chisqr * float(stats.f.ppf(confidence, 1, dof)) / dof
+        for name in profile:
+            if name not in free:
+                continue
+            iv, op = profile_interval(problem, params, free, name, chisqr, delta, se[name])
+            intervals[name] = iv
+            opened[name] = op
+    return intervals, opened
 
 
 def _reorder(cov: NDArray, old: list[str], new: list[str]) -> NDArray:
