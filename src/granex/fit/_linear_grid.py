@@ -52,37 +52,10 @@ def linear_grid(y: NDArray, w: NDArray, g: NDArray, *, ln_a: float | None, b: fl
         return chi2, out_a, out_b, out_c
     gg = g[ok]
 
-    def solve_stack(b_fixed: float | None, rows: NDArray) -> tuple:
-        gr = gg[rows]
-        yy = np.broadcast_to(y, gr.shape).copy()
-        if ln_a is not None:
-            yy -= ln_a
-        if b_fixed is not None:
-            yy -= b_fixed * gr
-        cols = []
-        if ln_a is None:
-            cols.append(np.ones_like(gr))
-        if b_fixed is None:
-            cols.append(gr)
-        for j in range(ex.shape[1]):
-            cols.append(np.broadcast_to(ex[:, j], gr.shape))
-        yw = yy * sw
-        if not cols:
-            return (yw**2).sum(axis=1), [], None
-        d = np.stack(cols, axis=2) * sw[None, :, None]  # (M, N, C)
-        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-            norm = np.sqrt((d**2).sum(axis=1))  # (M, C)
-            norm = np.where(norm > 0, norm, 1.0)
-            dn = d / norm[:, None, :]
-            coef = np.einsum("mcn,mn->mc", np.linalg.pinv(dn), yw) / norm
-            fitted = np.einsum("mnc,mc->mn", d, coef)
-            c2 = ((yw - fitted) ** 2).sum(axis=1)
-        return np.where(np.isfinite(c2), c2, np.inf), coef, b_fixed
-
     idx = np.flatnonzero(ok)
     rows = np.arange(gg.shape[0])
     with np.errstate(invalid="ignore", over="ignore"):
-        c2, coef, _ = solve_stack(b, rows)
+        c2, coef, _ = _solve_stack(y, sw, ex, gg, ln_a, b, rows)
     col = 0
     a_fit = b_fit = None
     if ln_a is None:
@@ -95,7 +68,7 @@ def linear_grid(y: NDArray, w: NDArray, g: NDArray, *, ln_a: float | None, b: fl
     if b is None:
         neg = ~(b_fit >= b_min)
         if neg.any():
-            c2n, coefn, _ = solve_stack(b_min, rows[neg])
+            c2n, coefn, _ = _solve_stack(y, sw, ex, gg, ln_a, b_min, rows[neg])
             c2 = c2.copy()
             c2[neg] = c2n
             b_fit = b_fit.copy()
@@ -116,6 +89,37 @@ def linear_grid(y: NDArray, w: NDArray, g: NDArray, *, ln_a: float | None, b: fl
     bad = ~np.isfinite(out_a) | ~np.isfinite(out_b) | ~(np.abs(out_a) < LOG_RANGE)
     chi2[bad] = np.inf
     return chi2, out_a, out_b, out_c
+
+
+def _solve_stack(y: NDArray, sw: NDArray, ex: NDArray, gg: NDArray, ln_a: float | None,
+                 b_fixed: float | None, rows: NDArray) -> tuple:
+    """Weighted least squares of the rows ``rows`` of ``gg`` with B held at ``b_fixed``
+    (None: fitted): (chi2, coefficients (ln A?, B?, extra), b_fixed)."""
+    gr = gg[rows]
+    yy = np.broadcast_to(y, gr.shape).copy()
+    if ln_a is not None:
+        yy -= ln_a
+    if b_fixed is not None:
+        yy -= b_fixed * gr
+    cols = []
+    if ln_a is None:
+        cols.append(np.ones_like(gr))
+    if b_fixed is None:
+        cols.append(gr)
+    for j in range(ex.shape[1]):
+        cols.append(np.broadcast_to(ex[:, j], gr.shape))
+    yw = yy * sw
+    if not cols:
+        return (yw**2).sum(axis=1), [], None
+    d = np.stack(cols, axis=2) * sw[None, :, None]  # (M, N, C)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        norm = np.sqrt((d**2).sum(axis=1))  # (M, C)
+        norm = np.where(norm > 0, norm, 1.0)
+        dn = d / norm[:, None, :]
+        coef = np.einsum("mcn,mn->mc", np.linalg.pinv(dn), yw) / norm
+        fitted = np.einsum("mnc,mc->mn", d, coef)
+        c2 = ((yw - fitted) ** 2).sum(axis=1)
+    return np.where(np.isfinite(c2), c2, np.inf), coef, b_fixed
 
 
 def _linear_grid_2(y: NDArray, w: NDArray, g: NDArray, *, ln_a: float | None, b: float | None,
