@@ -30,6 +30,8 @@ def test_frequency_facts_default_collapses_paper_material_fans_out():
     assert not summary["criterion"]["paper_material"]["follows"]
     assert summary["pre64"]["published"] == [0.5, 0.6]
     assert set(summary["pre64"]["materials"]) == set(summary["criterion"])
+    assert summary["criterion_sentences"] == facts.criterion_sentences(summary["criterion"],
+                                                                       summary["pre64"])
 
 
 def test_attempt_discrimination_formula_matches_a_collapse_fit():
@@ -163,3 +165,22 @@ def test_a_fixed_rate_and_a_fixed_attempt_differ_only_near_a_few_cycles():
     assert spread(r, 1.5e-3) == pytest.approx(0.26, abs=0.005)
     assert float(np.exp(r.log_tau(1.5e-3**2, 113.0))) * 113.0 == pytest.approx(3.6, abs=0.05)
     assert spread(dflt, 1e-3) == 0.0 and spread(dflt, 1.5e-3) == 0.0
+
+
+def test_criterion_sentences_follow_their_records():
+    crit = {k: facts.material_criterion(m) for k, m in model.named_materials().items()}
+    pre = facts.pre64_exponents()
+    lines = facts.criterion_sentences(crit, pre)
+    assert len(lines) == 2
+    assert "default_material follows" in lines[0] and "paper_material does not follow" in lines[0]
+    assert "stated by the paper: 113 Hz; assumed: 50, 200 Hz" in lines[0]
+    assert "all inside the published range" in lines[1]
+    assert "paper_material 0.548" in lines[1]
+    # flip a record: the words flip with it
+    crit["default_material"] = {**crit["default_material"], "follows": False}
+    pre["materials"]["paper_material"] = {**pre["materials"]["paper_material"],
+                                          "inside_published": False}
+    lines = facts.criterion_sentences(crit, pre)
+    assert "default_material does not follow" in lines[0]
+    assert "inside the published range: default_material, rate_material" in lines[1]
+    assert facts.criterion_sentences({}, {}) == []

@@ -40,8 +40,8 @@ from granex import fit, laws, model, plots, units
 
 __all__ = ["ATTEMPT_NOISE", "ATTEMPT_POINTS", "CRITERION_FREQUENCIES", "CRITERION_STATED",
            "CRITERION_CYCLES", "CRITERION_RMS", "criterion_domain", "material_criterion",
-           "pre64_exponents", "frequency_facts", "attempt_discrimination", "facts_figures",
-           "FACTS_FIGURES", "FACTS_CAPTIONS"]
+           "pre64_exponents", "criterion_sentences", "frequency_facts", "attempt_discrimination",
+           "facts_figures", "FACTS_FIGURES", "FACTS_CAPTIONS"]
 
 #: error of ln tau assumed when asking which data reject the per-cycle attempt (10 % on tau)
 ATTEMPT_NOISE = 0.1
@@ -202,6 +202,51 @@ def pre64_exponents(materials: Mapping[str, model.ExtremeEventModel] | None = No
             "materials": rows}
 
 
+def criterion_sentences(criterion: Mapping[str, Mapping[str, Any]],
+                        pre64: Mapping[str, Any]) -> list[str]:
+    """The criterion's and PRE 64's results in words, read off their records only.
+
+    ``criterion``: material name -> :func:`material_criterion` record; ``pre64``: the record of
+    :func:`pre64_exponents`. For a report to print as they are: every verb and number comes from
+    the records (``follows``, ``inside_published``), so the words cannot drift from them.
+    """
+    out = []
+    if criterion:
+        first = next(iter(criterion.values()))
+        freqs = first["frequencies"]
+        stated = first["stated"]
+        assumed = [f for f in freqs if f not in stated]
+        lo, hi = first["upsilon_range"]
+        parts = []
+        for name, rec in criterion.items():
+            rms = " / ".join(f"{r:.2g}" for r in rec["rms_ln_tau"])
+            parts.append(f"{name} {'follows' if rec['follows'] else 'does not follow'} "
+                         f"(rms {rms})")
+        out.append(
+            f"Criterion: rms of ln tau against the paper's law at most {first['threshold']:g} "
+            f"at {', '.join(f'{f:g}' for f in freqs)} Hz (stated by the paper: "
+            f"{', '.join(f'{f:g}' for f in stated) or 'none'} Hz; assumed: "
+            f"{', '.join(f'{f:g}' for f in assumed) or 'none'} Hz), on Upsilon = {lo:.3g} .. "
+            f"{hi:.3g} m^1/2 (tau >= {CRITERION_CYCLES:g} cycles at every frequency): "
+            + "; ".join(parts) + ".")
+    if pre64 and pre64.get("materials"):
+        plo, phi = pre64["published"]
+        rows = pre64["materials"]
+        parts = [f"{name} {r['n']:.3f} (collapse rms {r['rms_ln_tau']:.2g})"
+                 for name, r in rows.items()]
+        inside = [name for name, r in rows.items() if r["inside_published"]]
+        if len(inside) == len(rows):
+            verdict = "all inside the published range, which therefore does not tell them apart"
+        elif inside:
+            verdict = f"inside the published range: {', '.join(inside)}"
+        else:
+            verdict = "none inside the published range"
+        out.append(f"PRE 64's collapse exponent n (tau = h(Gamma^n / (2 pi f_s)); published "
+                   f"{plo:g}-{phi:g}, {pre64['source']}): " + ", ".join(parts)
+                   + f"; {verdict}.")
+    return out
+
+
 def frequency_facts(frequencies: Sequence[float], n_points: int = 200
                     ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Both materials against the paper's Fig. 1b curve at each frequency.
@@ -213,8 +258,9 @@ def frequency_facts(frequencies: Sequence[float], n_points: int = 200
         curve at each frequency over the paper's Upsilon range (points with Gamma <= 1), and
         the attempt-time discrimination for the extreme frequencies (a power calculation);
         each row says whether the paper states its frequency (``stated``: only 113 Hz);
-        ``criterion`` (:func:`material_criterion` of each named material) and ``pre64``
-        (:func:`pre64_exponents`); ``curves``: the grid and ``ln tau`` per material and
+        ``criterion`` (:func:`material_criterion` of each named material), ``pre64``
+        (:func:`pre64_exponents`) and ``criterion_sentences`` (both in words,
+        :func:`criterion_sentences`); ``curves``: the grid and ``ln tau`` per material and
         frequency, for :func:`facts_figures`.
     """
     freqs = sorted(float(f) for f in frequencies)
@@ -249,6 +295,7 @@ def frequency_facts(frequencies: Sequence[float], n_points: int = 200
     summary["criterion"] = {name: material_criterion(m)
                             for name, m in model.named_materials().items()}
     summary["pre64"] = pre64_exponents()
+    summary["criterion_sentences"] = criterion_sentences(summary["criterion"], summary["pre64"])
     return summary, curves
 
 
