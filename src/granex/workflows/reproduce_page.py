@@ -321,7 +321,7 @@ def _caveats_html(caveats: Sequence[str]) -> str:
     """The reasons a verdict is not decisive, beside it."""
     if not caveats:
         return ""
-    return ('<p class="warn">Not decisive: the fit it rests on is degenerate: '
+    return ('<p class="warn">Why this verdict is not decisive: '
             + esc("; ".join(caveats)) + ".</p>")
 
 
@@ -354,7 +354,8 @@ def _compaction_html(comp: Mapping[str, Any]) -> str:
         if r.get("caveats"):
             parts.append(_caveats_html([f"Γ = {fmt(r.get('gamma'))}: {c}"
                                         for c in r["caveats"]]))
-    parts.append(f"<p class=\"note\">Verdicts: {esc(verdict_legend())}.</p>")
+    parts.append(f"<p class=\"note\">Verdicts: {esc(verdict_legend())}; and here a lead that "
+                 "not every replica alone shares is at most weak.</p>")
     if runs:
         cols = [("gamma", "Γ"), ("n_taps", "taps"), ("replicas", "replicas"),
                 ("rho_end", "ρ at the end"), ("best", "best law"), ("verdict", "verdict"),
