@@ -65,7 +65,8 @@ FACTS_CAPTIONS: dict[str, tuple[str, str]] = {
     "fig1b_frequencies": (
         "The paper's law at every frequency",
         "The paper's Fig. 1b law (one curve for all frequencies) against the exact model at "
-        "30, 60 and 113 Hz: the default material (fixed attempt time, stretched-exponential "
+        "30 and 60 Hz (assumed frequencies: the paper states only 113 Hz) and 113 Hz: the "
+        "default material (fixed attempt time, stretched-exponential "
         "fluctuations) follows it at every frequency, its three curves on top of each other; "
         "the paper's own Gaussian reading with one attempt per cycle fans out as 1/f_s."),
     "collapse_attempt": (
@@ -306,18 +307,19 @@ def facts_figures(curves: dict[str, Any], frequencies: Sequence[float]) -> dict[
     u = curves["upsilon"]
     paper_tau = np.exp(curves["ln_tau_paper"])
     figs: dict[str, Any] = {}
+    hz = {f: f"{f:g} Hz" + ("" if f in CRITERION_STATED else " (assumed)") for f in freqs}
     # one colour per frequency: solid for the default material, dashed for the per-cycle one
     lines = [("paper's Fig. 1b law", u, paper_tau, {"color": "black", "lw": 2.4, "ls": "-",
                                                     "zorder": 1})]
-    lines += [(f"default material, {f:g} Hz", u, np.exp(curves[f"ln_tau_default_material_{f:g}"]),
+    lines += [(f"default material, {hz[f]}", u, np.exp(curves[f"ln_tau_default_material_{f:g}"]),
                {"color": f"C{i}", "ls": "-", "lw": 3.0 - 0.8 * i}) for i, f in enumerate(freqs)]
-    lines += [(f"paper material (per cycle), {f:g} Hz", u,
+    lines += [(f"paper material (per cycle), {hz[f]}", u,
                np.exp(curves[f"ln_tau_paper_material_{f:g}"]),
                {"color": f"C{i}", "ls": "--", "lw": 1.2}) for i, f in enumerate(freqs)]
     fig, ax = plots.plot_tau_upsilon([], [], curves=lines)
     ax.set_title("one curve at every frequency?", fontsize="medium")
     figs["fig1b_frequencies"] = fig
-    lines = [(f"τ f_s, {f:g} Hz", u, f * np.exp(curves[f"ln_tau_paper_material_{f:g}"]),
+    lines = [(f"τ f_s, {hz[f]}", u, f * np.exp(curves[f"ln_tau_paper_material_{f:g}"]),
               {"color": f"C{i}", "ls": "--", "lw": 3.0 - 0.8 * i}) for i, f in enumerate(freqs)]
     fig, ax = plots.plot_tau_upsilon([], [], curves=lines)
     ax.set_ylabel(r"$\tau_x f_s$ [cycles]")

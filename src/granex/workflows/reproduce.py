@@ -346,7 +346,9 @@ def summary_text(summary: Mapping[str, Any]) -> str:
     facts = summary.get("facts", {})
     for name, rec in facts.get("materials", {}).items():
         lines.append(f"{name} against the paper's curve, rms ln tau at " + ", ".join(
-            f"{r['f_s']:g} Hz {r['rms_ln_tau']:.2g}" for r in rec["per_frequency"]))
+            f"{r['f_s']:g} Hz{'' if r.get('stated', True) else ' (assumed)'} "
+            f"{r['rms_ln_tau']:.2g}" for r in rec["per_frequency"]))
+    lines += facts.get("criterion_sentences", [])
     cal = summary.get("calibration")
     if cal:
         lines.append(f"calibration from a simulated loss-peak scan: C = {cal['C']:.4g} +- "

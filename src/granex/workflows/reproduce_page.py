@@ -93,7 +93,8 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
         body.append("<p>The model holds for Γ ≤ 1 (above it the medium is fluid-like). The "
                     "Γ = 1 limit for each forcing frequency:</p>")
         body.append(html_table(["f_s [Hz]", "a_s at Γ = 1 [µm]", "Υ at Γ = 1 [m^1/2]"],
-                           [[r["f_s"], r["a_s_um"], r["upsilon"]] for r in g1], "gamma1",
+                           [[_f_cell(r["f_s"], r.get("stated")), r["a_s_um"], r["upsilon"]]
+                            for r in g1], "gamma1",
                            name_columns=0))
     pf = paper.get("law_fits", [])
     rng = get(paper, "upsilon_range", default=[None, None])
@@ -124,7 +125,8 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
     facts = summary.get("facts")
     if facts:
         sections.append(Section("facts", "One curve at every frequency: the attempt time",
-                                _facts_html(facts) + figures_html(fig("fig1b_frequencies"),
+                                _facts_html(facts) + _criterion_html(facts)
+                                + figures_html(fig("fig1b_frequencies"),
                                                               fig("collapse_attempt"))))
 
     # 2. the synthetic experiment
@@ -142,7 +144,8 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
                                     named_rows(truth, TRUTH), "model-truth")))
     pts = synth.get("points", [])
     if pts:
-        body.append(_points_html(pts, synth.get("analysis", ""), synth.get("tau_check")))
+        body.append(_points_html(_stated_points(pts, paper.get("gamma1", [])),
+                                 synth.get("analysis", ""), synth.get("tau_check")))
     body.append(figures_html(fig("fig1a_series"), fig("spectrum_example"),
                          fig("structure_factor_example")))
     sf = synth.get("law_fits", [])
@@ -370,6 +373,7 @@ def _compaction_html(comp: Mapping[str, Any]) -> str:
 
 _MATERIAL_NAMES = {
     "default_material": "default material (granex.model.default_material)",
+    "rate_material": "per cycle, fluctuations at a fixed rate (granex.model.rate_material)",
     "paper_material": "the paper's Gaussian reading (granex.model.paper_material)",
 }
 
@@ -384,7 +388,8 @@ def _facts_html(facts: Mapping[str, Any]) -> str:
                    else "one per cycle" if attempt == "cycle" else fmt(attempt))
         for r in rec.get("per_frequency", []):
             rows.append([_MATERIAL_NAMES.get(name, name), f"{rec.get('parent', '')}, {attempt}",
-                         r.get("f_s"), r.get("rms_ln_tau"), r.get("max_abs_ln_tau"),
+                         _f_cell(r.get("f_s"), r.get("stated")), r.get("rms_ln_tau"),
+                         r.get("max_abs_ln_tau"),
                          r.get("n_points")])
     out = ["<p>The paper's first fact: for Γ &lt; 1, τ<sub>x</sub> depends on Υ = √a_s only, "
            "whatever a_s and f_s; its Fig. 1b fits one curve to all frequencies. Each material "
@@ -406,6 +411,76 @@ def _facts_html(facts: Mapping[str, Any]) -> str:
             f"answer needs a frequency ratio of at least {esc(fmt(d.get('ratio_decisive'), 3))}"
             f" at these errors, or errors below {esc(fmt(d.get('noise_decisive'), 3))} in "
             "ln τ at this ratio.</p>")
+    return "".join(out)
+
+
+def _f_cell(f_s: Any, stated: Any) -> Any:
+    """A shaking frequency, flagged "assumed" where its record says the paper does not state it."""
+    return Cell(fmt(f_s), "assumed") if stated is False else f_s
+
+
+def _stated_points(pts: Sequence[Mapping[str, Any]],
+                   gamma1: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """The synthetic points with each f_s flagged by the paper record's ``stated`` (Γ = 1 rows)."""
+    stated = {r.get("f_s"): r.get("stated") for r in gamma1}
+    return [{**p, "f_s": _f_cell(p.get("f_s"), stated.get(p.get("f_s")))} for p in pts]
+
+
+def _f_label(freqs: Sequence[float], stated: Sequence[float] | None) -> list[str]:
+    """Frequencies as "50 Hz (assumed)" where ``stated`` (a record's list) lacks them."""
+    return [f"{fmt(f)} Hz" + ("" if stated is None or f in stated else " (assumed)")
+            for f in freqs]
+
+
+def _criterion_html(facts: Mapping[str, Any]) -> str:
+    """The default-material criterion and PRE 64's collapse exponents, from their records."""
+    crit, pre = facts.get("criterion") or {}, facts.get("pre64") or {}
+    if not crit and not pre:
+        return ""
+    stated = next(iter(crit.values()), {}).get("stated")
+    out = ["<h3>Which material, by what criterion, and PRE 64's exponent</h3>"]
+    out += [f'<p class="verdict">{esc(t)}</p>' for t in facts.get("criterion_sentences", [])]
+    if crit:
+        first = next(iter(crit.values()))
+        heads = _f_label(first.get("frequencies", []), stated)
+        follow = [n for n, r in crit.items() if r.get("follows")]
+        if "default_material" in crit and "default_material" not in follow:
+            out.append('<p class="warn">The default material does not follow the paper\'s law '
+                       "by this criterion.</p>")
+        elif len(follow) > 1:
+            out.append("<p>" + esc(", ".join(_MATERIAL_NAMES.get(n, n) for n in follow))
+                       + " all follow the paper's law by this criterion, which therefore does "
+                       "not choose between them: default_material stays granex's default for "
+                       "continuity, not because the data prefer it; the others are "
+                       "alternatives on an equal footing.</p>")
+        elif follow:
+            out.append(f"<p>Only {esc(_MATERIAL_NAMES.get(follow[0], follow[0]))} follows the "
+                       "paper's law by this criterion.</p>")
+        out.append(html_table(
+            ["material"] + [f"rms ln τ, {h}" for h in heads]
+            + ["largest |Δ ln τ|", "threshold", "follows the paper's law"],
+            [[_MATERIAL_NAMES.get(n, n), *r.get("rms_ln_tau", []),
+              max(r.get("max_abs_ln_tau") or [None]), r.get("threshold"),
+              "yes" if r.get("follows") else "no"] for n, r in crit.items()],
+            "facts-criterion"))
+    if pre.get("materials"):
+        lo, hi = pre.get("published", [None, None])
+        out.append(
+            f"<p>PRE 64's test ({esc(pre.get('source', ''))}): the exponent n that best "
+            "collapses each material's τ on Γ<sup>n</sup>/(2π f_s) at "
+            + esc(", ".join(_f_label(pre.get("frequencies", []), stated)))
+            + f", beside the published n = {esc(fmt(lo))}–{esc(fmt(hi))}:</p>")
+        out.append(html_table(
+            ["material", "n", "collapse rms (ln τ) at n", f"rms at n = {fmt(lo)}",
+             f"rms at n = {fmt(hi)}", f"inside {fmt(lo)}–{fmt(hi)}"],
+            [[_MATERIAL_NAMES.get(n, n), r.get("n"), r.get("rms_ln_tau"),
+              *r.get("rms_at_published", [None, None]),
+              "yes" if r.get("inside_published") else "no"]
+             for n, r in pre["materials"].items()], "facts-pre64"))
+    out.append('<p class="note">Not recomputed here: how little the fit pins down the '
+               "default's constants (profiles of a0, n and β, about twenty refits): "
+               "<code>python scripts/calibrate_default_material.py</code> prints them, and the "
+               "README's “What the model predicts” tabulates them.</p>")
     return "".join(out)
 
 
