@@ -147,7 +147,10 @@ def test_every_frequency_the_paper_does_not_state_is_flagged_assumed():
     head = tables["facts-criterion"]["head"]
     assert head[1:4] == ["rms ln τ, 50 Hz (assumed)", "rms ln τ, 113 Hz",
                          "rms ln τ, 200 Hz (assumed)"]
-    assert "at 50 Hz (assumed), 113 Hz, 200 Hz (assumed)" in html.unescape(page)
+    text = html.unescape(page)
+    assert "at 50 Hz (assumed), 113 Hz, 200 Hz (assumed)" in text
+    assert ("use 30 Hz (assumed), 60 Hz (assumed), 113 Hz, the criterion 50 Hz (assumed), "
+            "113 Hz, 200 Hz (assumed). The EPL states 113 Hz;") in text
 
 
 @pytest.mark.slow

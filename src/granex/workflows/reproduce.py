@@ -331,7 +331,8 @@ def summary_text(summary: Mapping[str, Any]) -> str:
     lines = [
         f"paper: Upsilon0 = {paper['parameters']['upsilon0']:.3g} m^1/2 = a0 of "
         f"{paper['upsilon0_displacement_nm']:.3g} nm; Gamma = 1 at " + ", ".join(
-            f"{g['f_s']:g} Hz: a_s = {g['a_s_um']:.3g} um" for g in paper["gamma1"]),
+            f"{g['f_s']:g} Hz{'' if g.get('stated', True) else ' (assumed)'}: a_s = "
+            f"{g['a_s_um']:.3g} um" for g in paper["gamma1"]),
         "paper curve (no noise): the competitors fitted to it stay within an rms of " + ", ".join(
             f"{f['law']} {f['rms']:.2g}" for f in paper["law_fits"] if f["law"] != "vft_p")
         + " in ln tau",

@@ -401,13 +401,15 @@ def _facts_html(facts: Mapping[str, Any]) -> str:
     d = facts.get("attempt_discrimination")
     if d:
         out.append(
-            '<p class="verdict"><b>Which data tell the attempt times apart?</b> With one '
-            "attempt per cycle τ ∝ f_s<sup>−κ</sup> with κ = 1 at fixed Υ; with a fixed "
+            '<p class="verdict"><b>Which data tell the attempt times apart?</b> (a power '
+            "calculation on data a fixed attempt time would give, not a result on data) With "
+            "one attempt per cycle τ ∝ f_s<sup>−κ</sup> with κ = 1 at fixed Υ; with a fixed "
             "attempt time κ = 0. With "
             f"{esc(fmt(d.get('n_per_frequency')))} points at each of two frequencies "
             f"{esc(fmt(d.get('ratio'), 3))}× apart and errors of "
-            f"{esc(fmt(d.get('noise_ln_tau')))} in ln τ, the per-cycle attempt is rejected "
-            f"by ΔAIC = {esc(fmt(d.get('delta_aic'), 3))} (&gt; 10 is decisive); a decisive "
+            f"{esc(fmt(d.get('noise_ln_tau')))} in ln τ, the per-cycle attempt would be "
+            f"rejected by an expected ΔAIC = {esc(fmt(d.get('delta_aic'), 3))} (&gt; 10 is "
+            "decisive); a decisive "
             f"answer needs a frequency ratio of at least {esc(fmt(d.get('ratio_decisive'), 3))}"
             f" at these errors, or errors below {esc(fmt(d.get('noise_decisive'), 3))} in "
             "ln τ at this ratio.</p>")
@@ -430,6 +432,20 @@ def _f_label(freqs: Sequence[float], stated: Sequence[float] | None) -> list[str
     """Frequencies as "50 Hz (assumed)" where ``stated`` (a record's list) lacks them."""
     return [f"{fmt(f)} Hz" + ("" if stated is None or f in stated else " (assumed)")
             for f in freqs]
+
+
+def _frequency_note(plan: Sequence[float], criterion: Sequence[float],
+                    stated: Sequence[float] | None) -> str:
+    """Why the table above and the criterion use different frequencies (when they do)."""
+    if not plan or stated is None or list(plan) == list(criterion):
+        return ""
+    return ("<p class=\"note\">The table above and the synthetic experiment use "
+            f"{esc(', '.join(_f_label(plan, stated)))}, the criterion "
+            f"{esc(', '.join(_f_label(criterion, stated)))}. The EPL states "
+            f"{esc(', '.join(fmt(f) for f in stated) or 'none')} Hz; every other frequency "
+            "is an assumption. PRE 64's 50–200 Hz (the group's own susceptibility measurements) "
+            "is the sourced choice; the synthetic experiment keeps its frequencies for now "
+            "(changing them changes every number it reports).</p>")
 
 
 def _criterion_html(facts: Mapping[str, Any]) -> str:
@@ -456,6 +472,8 @@ def _criterion_html(facts: Mapping[str, Any]) -> str:
         elif follow:
             out.append(f"<p>Only {esc(_MATERIAL_NAMES.get(follow[0], follow[0]))} follows the "
                        "paper's law by this criterion.</p>")
+        out.append(_frequency_note(facts.get("frequencies", []), first.get("frequencies", []),
+                                   stated))
         out.append(html_table(
             ["material"] + [f"rms ln τ, {h}" for h in heads]
             + ["largest |Δ ln τ|", "threshold", "follows the paper's law"],
