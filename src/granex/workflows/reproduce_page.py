@@ -464,7 +464,8 @@ def _criterion_html(facts: Mapping[str, Any]) -> str:
             out.append('<p class="warn">The default material does not follow the paper\'s law '
                        "by this criterion.</p>")
         elif len(follow) > 1:
-            out.append("<p>" + esc(", ".join(_MATERIAL_NAMES.get(n, n) for n in follow))
+            names = [_MATERIAL_NAMES.get(n, n) for n in follow]
+            out.append("<p>" + esc("; ".join(names[:-1]) + " and " + names[-1])
                        + " all follow the paper's law by this criterion, which therefore does "
                        "not choose between them: default_material stays granex's default for "
                        "continuity, not because the data prefer it; the others are "
