@@ -268,4 +268,6 @@ def test_the_frequency_facts_section():
     rows = p.tables["facts-materials"][1:]
     assert rows[0][1:] == ["stretched_exponential, fixed, 0.0125 s", "30", "0.003", "0.006", "40"]
     assert rows[1][1:3] == ["gaussian, one per cycle", "30"] and rows[1][3] == "1.43"
-    assert "rejected by ΔAIC = 880" in html.unescape(text)
+    # a power calculation on data not taken: said so, and 'expected'
+    assert "(a power calculation" in html.unescape(text)
+    assert "would be rejected by an expected ΔAIC = 880" in html.unescape(text)
