@@ -12,6 +12,7 @@ import warnings
 import numpy as np
 import pytest
 import scipy.interpolate
+import scipy.signal
 
 from granex import analysis
 from granex.analysis.fills import adc_step, find_filled
@@ -78,6 +79,19 @@ def test_quantised_and_slow_records_are_not_filled():
     assert adc_step(rng.normal(size=10_000)) is None
 
 
+@pytest.mark.parametrize("relax", [0.75, 15.0, 75.0])
+def test_a_noiseless_smooth_relaxation_is_not_a_fill(relax):
+    # a bound probe without noise: an exponential return after each jump, sampled 100 times
+    # per second (its higher differences are small, never zero to rounding)
+    rng = np.random.default_rng(7)
+    n, dt = 90_000, 0.01
+    steps = np.zeros(n)
+    k = rng.poisson(n * dt / relax)
+    np.add.at(steps, rng.integers(0, n, k), rng.normal(0.0, 3e-4, k))
+    x = scipy.signal.lfilter([1.0], [1.0, -np.exp(-dt / relax)], steps)
+    assert not find_filled(x[np.argmax(x != 0):]).runs
+
+
 @pytest.mark.parametrize("how", ["linear", "spline"])
 def test_summarize_treats_fills_as_gaps_and_says_so(lab_record, how):
     zs = []
@@ -109,3 +123,21 @@ def test_fills_keep_leaves_the_record_alone(lab_record):
     assert s.n_missing == 0 and "filled" not in {w.code for w in s.warnings}
     with pytest.raises(ValueError, match="fills"):
         analysis.summarize(y, FS, fills="interpolate")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("how", ["linear", "constant", "spline"])
+def test_two_sigma_coverage_with_filled_gaps(lab_record, how):
+    zs = {"level": [], "tau": [], "D": []}
+    for seed in range(6000, 6024):
+        x, truth = lab_record(600.0, sample_rate=FS, tau=2.0, seed=seed)
+        y, _ = _dropouts(x, seed)
+        c = analysis.calibration_from_jump(truth["jump"])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", AnalysisWarning)
+            s = analysis.summarize(_fill(y, how), FS, C=c, C_units="rad^-2 s")
+        zs["level"].append(math.log(s.noise.value / truth["K2"]) / (s.noise.stderr / s.noise.value))
+        zs["tau"].append(math.log(s.tau_x / truth["tau"]) / (s.tau_x_stderr / s.tau_x))
+        zs["D"].append((s.diffusion.D - truth["D"]) / s.diffusion.stderr)
+    for name, z in zs.items():
+        assert np.mean(np.abs(np.array(z)) <= 2) >= 0.9, (name, z)

@@ -10,26 +10,34 @@ says so in a warning.
 
 The rule (:func:`find_filled`)
 ------------------------------
-For each order k = 1, 2, 4 (constant, linear, cubic fills), a k-th difference counts as zero
-where ``|d_k| <= 1e-3 median(|d_k|)`` (rounding of the filled values, and of a file's
-printed digits, stays far below that on a record with noise), and exactly zero where that
-median is itself zero (a quantised record that is mostly flat). A run of ``r`` consecutive
-zero differences is a fill only where chance runs that long are rare on this record: with
-``p`` the fraction of zero k-th differences over the whole record, ``N p^r < 1e-3`` (N the
-record's length) and ``r >= 3``. So:
+For each order k = 1, 2, 4 (constant, linear, cubic fills), a k-th difference counts as
+zero where it is below both ``1e-3 median(|d_k|)`` and the rounding of computed values,
+``2^k 16 eps`` times the largest |x| it takes, for at least half of a run (which then
+extends over the differences zero to the rounding of the largest |x| within 64 samples).
+A noiseless record's smooth relaxation has small higher differences, not zero ones. A run
+of ``r`` consecutive zero differences is a fill only where chance runs that long are rare
+where it lies: with ``p`` the fraction of zero k-th differences on its flanks
+(``max(4 r, 64)`` samples each side), ``p^r < 1e-3 / N`` (N the record's length), and
+``r >= 3``. So:
 
-- ADC quantisation, which gives repeated values and zero second differences by chance at a
-  rate ``p`` read from the record itself, raises the run length needed (a record whose
-  noise spans a few ADC steps needs runs of a dozen samples and more);
-- a real slow signal (smooth or quantised into plateaus: most differences zero, p near 1)
-  needs runs of a length no record holds, so nothing is flagged on it;
-- fills of one or two samples are not found: they bias nothing measurable.
+- on a record with noise, chance zeros do not occur: every run of 3 and more is found (a
+  fill of one or two samples is not, and biases nothing measurable);
+- ADC quantisation gives repeated values and zero differences by chance, clustered where the
+  signal is slow. A quantised record (values on a grid ``offset + q n``, :func:`adc_step`)
+  is tested otherwise: a value between the grid's steps was computed, never measured, so
+  off-grid runs are fills (grown over the straight or cubic stretch around them); a held
+  value (on the grid) must also outlast the record's own runs of repeated values by far
+  (3x their 99.9th percentile). A value held on a quantised record whose own plateaus are
+  as long is not found: there the data cannot tell them apart;
+- a real slow signal (smooth, or quantised into plateaus) has zero differences all around
+  its runs, or none at all: nothing is flagged on it (checked on slow quantised walks and
+  sinusoids in tests/analysis/test_fills.py).
 
 The samples flagged are every sample that enters a zero difference of a run (a run of r
 zero k-th differences flags r + k samples: the filled ones and up to k real neighbours).
-The independence behind ``N p^r`` is an approximation (an assumption: chance zeros of a
-quantised record cluster where its signal is slow); the margin of 1e-3 absorbs moderate
-clustering, and the record's own p makes plateau-rich records safe.
+A file printed with fewer digits than its values carry hides a fill from the rounding test
+(and shows it to the grid test only where its values lie on a grid): an assumption of the
+rule is that the values are read as computed.
 """
 
 from __future__ import annotations
@@ -37,6 +45,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.ndimage
 from numpy.typing import NDArray
 
 __all__ = ["FilledRuns", "adc_step", "find_filled"]
@@ -47,6 +56,10 @@ _ORDERS = ((1, "constant"), (2, "linear"), (4, "cubic"))
 _RELATIVE_ZERO = 1e-3
 #: expected number of chance runs per record that a fill must beat
 _FALSE_RUNS = 1e-3
+#: a difference is zero within this many float epsilons (times 2^k and its largest |x|)
+_ROUNDING = 16.0
+#: [samples] the neighbourhood whose largest |x| sets the rounding
+_NEAR = 64
 #: the shortest run of zero differences taken for a fill
 _MIN_RUN = 3
 #: on a quantised record, a held value must exceed this many times the 99.9th percentile
@@ -167,8 +180,24 @@ def find_filled(x: NDArray[np.float64]) -> FilledRuns:
         if not ok.any():
             continue
         scale = float(np.median(d[ok]))
-        zero = ok & (d <= _RELATIVE_ZERO * scale)
+        # zero to the rounding of computed values (not merely small: a noiseless record's
+        # smooth relaxation has small higher differences, never zero ones): of the k + 1
+        # values a difference takes; a run found so is extended over the differences zero
+        # to the rounding of the largest |x| within 64 samples (an interpolant's values
+        # near a zero crossing carry the rounding of the values around them)
+        ax = np.where(np.isfinite(x), np.abs(x), 0.0)
+        own = ax[: d.size].copy()
+        for j in range(1, k + 1):
+            np.fmax(own, ax[j : j + d.size], out=own)
+        near = scipy.ndimage.maximum_filter1d(ax, 2 * _NEAR + 1, mode="nearest")
+        eps = 2.0**k * _ROUNDING * np.finfo(np.float64).eps
+        small = ok & (d <= _RELATIVE_ZERO * scale)
+        strict = small & (d <= eps * own)
+        zero = small & (d <= eps * near[: d.size])
         found = _runs(zero)
+        if found.size:
+            cs = np.concatenate(([0], np.cumsum(strict)))
+            found = found[(cs[found[:, 1]] - cs[found[:, 0]]) * 2 >= found[:, 1] - found[:, 0]]
         if not found.size:
             continue
         # zeros and valid differences counted on each run's flanks (max(4 r, 64) samples a
