@@ -29,3 +29,21 @@ def test_quickstart_runs_and_recovers_the_truth():
         r"D = (\S+) \+- (\S+) rad\^2/s \(truth (\S+)\)", out).groups())
     assert abs(d - truth) < 4 * err
     assert "best: " in out and "verdict" in out
+
+
+@pytest.mark.slow
+def test_worked_C_example_matches_the_instruments_truth():
+    # scan -> granex chi -> tau; record -> granex analyze -> level -> C; analyze --C C at
+    # another state -> tau_x: C against the instrument's predicted C, tau_x against its tau
+    done = subprocess.run([sys.executable, str(EXAMPLES / "worked_C.py")], capture_output=True,
+                          text=True, timeout=900, check=False)
+    assert done.returncode == 0, done.stderr
+    out = done.stdout
+    c, c_err, c_true = map(float, re.search(
+        r"C = (\S+) \+- (\S+) mrad\^-2 s \(truth (\S+);", out).groups())
+    assert abs(c - c_true) < 3 * c_err
+    tau, tau_err, tau_true = map(float, re.search(
+        r"tau_x = (\S+) \+- (\S+) s \(truth (\S+);", out).groups())
+    assert abs(tau - tau_true) < 3 * tau_err
+    # no cross-check failed on the way (C given: no paper_C either)
+    assert "granex: warning" not in out
