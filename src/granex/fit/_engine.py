@@ -30,6 +30,7 @@ LOG_RANGE = 700.0
 __all__ = [
     "Problem",
     "at_optimum",
+    "stencil_jacobian",
     "covariance",
     "information_criteria",
     "profile_interval",
@@ -82,8 +83,14 @@ class Problem:
 
 
 def solve(problem: Problem, start: Mapping[str, float], free: Sequence[str], *,
-          max_nfev: int | None = None) -> tuple[dict[str, float], optimize.OptimizeResult]:
-    """Minimise chi^2 over the ``free`` parameters from ``start`` (others held at ``start``)."""
+          max_nfev: int | None = None,
+          rows: Callable[[NDArray], NDArray] | None = None,
+          ) -> tuple[dict[str, float], optimize.OptimizeResult]:
+    """Minimise chi^2 over the ``free`` parameters from ``start`` (others held at ``start``).
+
+    ``rows``, when given, maps internal coordinates (M, len(free)) to the residuals (M, N) of
+    all M points at once: the central-difference Jacobian is then one call per iteration
+    (:func:`stencil_jacobian`) instead of 2 len(free) calls of the residuals."""
     params = dict(start)
     free = list(free)
     if not free:
@@ -107,8 +114,10 @@ def solve(problem: Problem, start: Mapping[str, float], free: Sequence[str], *,
             params[k] = problem.to_natural(k, float(z[i]))
         return problem.residuals(params)
 
+    jac = "3-point" if rows is None else (
+        lambda z: stencil_jacobian(z, lo, hi, fun(z), rows))
     res = optimize.least_squares(
-        fun, z0, jac="3-point", bounds=(lo, hi), method="trf", x_scale="jac",
+        fun, z0, jac=jac, bounds=(lo, hi), method="trf", x_scale="jac",
         ftol=1e-12, xtol=1e-12, gtol=1e-12, diff_step=1e-6,
         max_nfev=max_nfev or 200 * (len(free) + 1),
     )
@@ -117,6 +126,29 @@ def solve(problem: Problem, start: Mapping[str, float], free: Sequence[str], *,
     res.fun = problem.residuals(params)
     res.cost = 0.5 * float(res.fun @ res.fun)
     return params, res
+
+
+def stencil_jacobian(z: NDArray, lo: NDArray, hi: NDArray, f0: NDArray,
+                     rows: Callable[[NDArray], NDArray]) -> NDArray:
+    """The central-difference Jacobian ``least_squares`` computes (relative step 1e-6, the
+    step rounded to a representable one, one-sided second order next to a bound), its points
+    evaluated in one call of ``rows`` (internal coordinates (M, k) -> residuals (M, N))."""
+    k = z.size
+    h = 1e-6 * np.where(z >= 0, 1.0, -1.0) * np.maximum(1.0, np.abs(z))
+    h = (z + h) - z
+    central = (lo <= z - np.abs(h)) & (z + np.abs(h) <= hi)
+    h = np.where(central, h, np.where(z + 2.0 * np.abs(h) <= hi, np.abs(h), -np.abs(h)))
+    pts = np.repeat(z[None, :], 2 * k, axis=0)
+    for i in range(k):
+        pts[2 * i, i] = z[i] - h[i] if central[i] else z[i] + h[i]
+        pts[2 * i + 1, i] = z[i] + h[i] if central[i] else z[i] + 2.0 * h[i]
+    r = rows(pts)
+    jac = np.empty((f0.size, k))
+    for i in range(k):
+        a, b = r[2 * i], r[2 * i + 1]
+        jac[:, i] = (b - a) / (2.0 * h[i]) if central[i] else (-3.0 * f0 + 4.0 * a - b) / (
+            2.0 * h[i])
+    return jac
 
 
 def at_optimum(problem: Problem, params: Mapping[str, float], free: Sequence[str],

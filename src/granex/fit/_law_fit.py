@@ -24,7 +24,7 @@ from granex.fit._checks import (
     tau_law,
     threshold_checks,
 )
-from granex.fit._engine import LOG_RANGE, Problem, at_optimum, solve
+from granex.fit._engine import LOG_RANGE, PENALTY, Problem, at_optimum, solve
 from granex.fit._linear_grid import linear_grid
 from granex.fit._result import FitResult, finish
 from granex.fit._starts import basis_candidates, model_candidates, nonlinear_grid
@@ -85,7 +85,22 @@ def _varpro_solve(law: _laws.Law, u: NDArray, y: NDArray, s: NDArray, w: NDArray
         problem = Problem(names=tuple(law.nonlinear), bounds=bounds, log_params=frozenset(),
                           scales=_scales(law, u, start), predict=predict, y=y, sigma=s,
                           sigma_given=True)
-        nl, res = solve(problem, nl_start, free_nl, max_nfev=400 * (len(free_nl) + 1))
+
+        def rows(z: NDArray) -> NDArray:
+            """Problem.residuals at many points: the basis and (ln A, B) of each in one go."""
+            vals = {k: np.full((z.shape[0], 1), float(nl_start[k])) for k in law.nonlinear}
+            for i, k in enumerate(free_nl):
+                vals[k] = (z[:, i] * problem.scales[k])[:, None]
+            with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+                g = law.basis(u[None, :], **vals)
+                chi2, la, bb, _ = linear_grid(y, w, g, ln_a=None, b=None,
+                                              b_min=max(bounds["B"][0], 0.0))
+                r = (la[:, None] + np.minimum(bb, bounds["B"][1])[:, None] * g - y) / s
+            r[~np.isfinite(chi2)] = np.inf
+            return np.where(np.isfinite(r), r, PENALTY)
+
+        nl, res = solve(problem, nl_start, free_nl, max_nfev=400 * (len(free_nl) + 1),
+                        rows=None if "A" in fixed or "B" in fixed else rows)
         if res.status <= 0 or not np.isfinite(res.cost):
             return None
         message = str(res.message)
