@@ -32,7 +32,8 @@ RANK = {
     "cli": 8,
 }
 
-# Issue 24: at most 20 `_`-names imported between sibling modules (103 at 18ebbd0).
+# Issue 24's bound: at most 20 `_`-names imported between sibling modules (103 at 18ebbd0; 5 once
+# its structure work landed, all the cli's option helpers).
 MAX_PRIVATE_IMPORTS = 20
 
 
@@ -185,7 +186,6 @@ def _private_imports() -> list[str]:
     return found
 
 
-@pytest.mark.xfail(strict=True, reason="issue 24: 103 today")
 def test_few_private_names_between_sibling_modules():
     found = _private_imports()
     assert len(found) <= MAX_PRIVATE_IMPORTS, (
