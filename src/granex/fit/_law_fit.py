@@ -315,8 +315,11 @@ def fit_law(upsilon: ArrayLike, tau: ArrayLike, law: str | _laws.Law,
     (``vft``, ``vft_p``, ``arrhenius``, ``sqrt_vft``) ``(ln A, B)`` are linear: they are solved
     exactly (``B >= 0``) at every node of a grid over the nonlinear parameters (``upsilon0``
     from just below the smallest ``upsilon`` down to its lower bound, geometrically spaced
-    towards the data; ``p`` from 0.1 to 10), and the best nodes start the nonlinear refinement
-    (scipy's ``least_squares``, trust-region reflective, bounds of :data:`granex.laws.LAWS`).
+    towards the data; ``p`` from 0.1 to 10), and the best nodes start the refinement of the
+    nonlinear parameters with ``(ln A, B)`` still solved exactly (Brent's bounded minimum
+    between the neighbouring nodes for one nonlinear parameter, else scipy's
+    ``least_squares``, trust-region reflective, bounds of :data:`granex.laws.LAWS`); an
+    optimum clear of the bounds is the fit's, otherwise all parameters are refined together.
     For the ``model`` law, a grid over ``(upsilon0, B)`` with ``ln A`` profiled out, and
     ``beta`` started at 1, 2 and 4.
 
