@@ -110,3 +110,20 @@ def test_model_command_prints_each_number_with_its_unit(tmp_path):
     assert res.exit_code == 0, res.output
     line = res.stdout.splitlines()[0]
     assert " s, B = " in line and " m^1/2, Upsilon0 = " in line, line
+
+
+def test_a_warning_the_json_lacks_is_printed_once_with_those_it_lists(capsys):
+    # one channel: the command prints its JSON's warnings, and a granex warning the workflow
+    # emitted that the list lacks (it would otherwise be lost), each once
+    import warnings
+
+    from granex.cli.group import echo_warnings
+    from granex.errors import DegenerateFitWarning, PoorFitWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        warnings.warn("the listed one", PoorFitWarning, stacklevel=1)
+        warnings.warn("only   emitted", DegenerateFitWarning, stacklevel=1)
+    echo_warnings([{"code": "PoorFitWarning", "message": "the listed one"}], caught)
+    assert capsys.readouterr().err.splitlines() == ["granex: warning: the listed one",
+                                                    "granex: warning: only emitted"]

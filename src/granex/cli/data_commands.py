@@ -8,7 +8,6 @@ import click
 
 from granex.cli.group import echo_warnings
 from granex.cli.options import _FORCE, ANGLE, FREQ, _csv_list
-from granex.errors import GranexWarning
 from granex.units import ANGLE_UNITS
 from granex.workflows import analyze as analyze_workflow
 from granex.workflows import fit_table as fit_workflow
@@ -60,14 +59,14 @@ def analyze(file: str, sample_rate: float | None, units: str | None, column: str
       granex analyze theta.csv --sample-rate 113Hz --units mrad --out results/
       granex analyze example_series.csv --jump 0.76mrad
     """
-    with warnings.catch_warnings():  # printed from the result, the list its JSON holds
-        warnings.simplefilter("ignore", GranexWarning)
+    with warnings.catch_warnings(record=True) as caught:  # printed with the JSON's list
+        warnings.simplefilter("default")
         result = analyze_workflow.analyze_file(file, sample_rate=sample_rate, units=units,
                                                column=column, C=C, jump=jump, out=out,
                                                time_column=time_column, time_units=time_units,
                                                force=force)
     click.echo(result.text())
-    echo_warnings(result.record["warnings"])
+    echo_warnings(result.record["warnings"], caught)
 
 
 # --------------------------------------------------------------------------- fit
@@ -118,13 +117,13 @@ def fit_cmd(file: str, laws: str | None, fit_kappa: bool, tau_column: str | None
       granex fit compaction.csv
     """
     names = None if laws is None else [s.strip() for s in laws.split(",") if s.strip()]
-    with warnings.catch_warnings():  # printed from the result, the list its JSON holds
-        warnings.simplefilter("ignore", GranexWarning)
+    with warnings.catch_warnings(record=True) as caught:  # printed with the JSON's list
+        warnings.simplefilter("default")
         result = fit_workflow.fit_table(file, names, fit_kappa=fit_kappa, out=out,
                                         tau_column=tau_column, error_column=error_column,
                                         force=force)
     click.echo(result.text())
-    echo_warnings(result.record.get("warnings", []))
+    echo_warnings(result.record.get("warnings", []), caught)
 
 
 # --------------------------------------------------------------------------- instrument

@@ -40,12 +40,17 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
-def echo_warnings(messages: Sequence[str | dict[str, Any]]) -> None:
+def echo_warnings(messages: Sequence[str | dict[str, Any]],
+                  caught: Sequence[warnings.WarningMessage] = ()) -> None:
     """Print the warnings of a command's result (its JSON's ``warnings``: messages, or records
-    with a ``message``) as ``granex: warning: WHAT`` on stderr: the one warning channel."""
-    for w in messages:
-        click.echo(f"granex: warning: {_one_line(w['message'] if isinstance(w, dict) else w)}",
-                   err=True)
+    with a ``message``) as ``granex: warning: WHAT`` on stderr: the one warning channel. Of
+    the warnings ``caught`` while the workflow ran, those the list lacks are printed too."""
+    texts = [_one_line(w["message"] if isinstance(w, dict) else w) for w in messages]
+    for text in texts:
+        click.echo(f"granex: warning: {text}", err=True)
+    for w in caught:
+        if not any(_one_line(str(w.message)) in text for text in texts):
+            _show_warning(w.message, w.category, w.filename, w.lineno)
 
 
 def _format_error(exc: BaseException, command: str | None) -> str:

@@ -9,7 +9,6 @@ import click
 
 from granex.cli.group import echo_warnings
 from granex.cli.options import _FORCE
-from granex.errors import GranexWarning
 from granex.workflows import report as report_workflow
 from granex.workflows import reproduce as reproduce_workflow
 
@@ -35,13 +34,13 @@ def reproduce(out: str, quick: bool, seed: int, no_progress: bool, force: bool) 
       granex reproduce --out granex-results
       granex reproduce --quick --out /tmp/quick --seed 1
     """
-    with warnings.catch_warnings():  # printed from the result, the list its JSON holds
-        warnings.simplefilter("ignore", GranexWarning)
+    with warnings.catch_warnings(record=True) as caught:  # printed with the JSON's list
+        warnings.simplefilter("default")
         result = reproduce_workflow.reproduce(out, quick=quick, seed=seed,
                                               progress=not no_progress and sys.stderr.isatty(),
                                               force=force)
     click.echo(reproduce_workflow.summary_text(result.summary))
-    echo_warnings(result.summary["warnings"])
+    echo_warnings(result.summary["warnings"], caught)
     click.echo(f"wrote {len(result.files)} files to {out}/ (open {out}/report.html)")
     if result.replaced:
         click.echo(f"replaced {len(result.replaced)} file(s) of the previous granex output in "
