@@ -8,7 +8,7 @@ from scipy import integrate
 
 from granex import instrument, model, simulate
 from granex.analysis import power_spectrum
-from granex.instrument import langevin, statespace
+from granex.instrument import statespace
 
 from .conftest import K
 
@@ -188,10 +188,10 @@ def test_arma_is_the_exact_sampled_process(tau, fs):
     """b/a against the state space: spectrum, and the stationary start's lag covariances."""
     osc = instrument.TorsionOscillator(inertia=3.2e-6, stiffness=K, damping=2e-5,
                                        medium_stiffness=0.025, medium_tau=tau)
-    ss = langevin.state_space(osc)
+    ss = statespace.state_space(osc)
     dt = 1 / fs
-    b, a = langevin.arma_coefficients(ss, dt, T)
-    Phi, Sigma = langevin.discretize(ss, dt, T)
+    b, a = statespace.arma_coefficients(ss, dt, T)
+    Phi, Sigma = statespace.discretize(ss, dt, T)
     for nu in (1e-7, 1e-4, 1e-2, 0.1, 0.3, 0.49):  # cycles per sample
         z = np.exp(2j * np.pi * nu)
         G = np.linalg.inv(np.eye(3) - Phi / z)

@@ -26,12 +26,13 @@ from granex.instrument.calibration import (
     predicted_C,
     simulated_calibration,
 )
-from granex.instrument.langevin import Drive, simulate
+from granex.instrument.langevin import simulate
 from granex.instrument.lockin import LockInResult, lock_in
 from granex.instrument.losspeak import LossPeakFit, fit_loss_peak
 from granex.instrument.medium import MediumResponse, medium_response
 from granex.instrument.oscillator import LossPeak, TorsionOscillator, zener_loss_factor
 from granex.instrument.scan import peak_amplitude, susceptibility_scan
+from granex.instrument.statespace import Drive
 from granex.instrument.teff import EffectiveTemperature, effective_temperature
 
 __all__ = [

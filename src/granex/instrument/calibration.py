@@ -46,10 +46,10 @@ from numpy.typing import ArrayLike, NDArray
 from granex._validation import as_float_array, check_choice, check_scalar
 from granex.analysis import power_spectrum
 from granex.errors import CalibrationRegimeWarning
-from granex.instrument.langevin import Drive
 from granex.instrument.lockin import lock_in
 from granex.instrument.losspeak import LossPeakFit, fit_loss_peak
 from granex.instrument.oscillator import TorsionOscillator
+from granex.instrument.statespace import Drive
 from granex.model import ExtremeEventModel
 from granex.units import C_UNITS
 

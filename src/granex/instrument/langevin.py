@@ -53,17 +53,16 @@ import pandas as pd
 import scipy.linalg
 import scipy.signal
 import xarray as xr
+from numpy.typing import NDArray
 
 from granex import __version__
 from granex._validation import check_choice, check_int, check_scalar
 from granex.instrument._jumps import draw_jumps
 from granex.instrument.statespace import (
-    DRIVE_STARTS,
     Drive,
     Oscillator,
     StateSpace,
     arma,
-    arma_coefficients,
     discretize,
     homogeneous,
     modes,
@@ -73,16 +72,7 @@ from granex.instrument.statespace import (
     steady_state,
 )
 
-__all__ = [
-    "DRIVE_STARTS",
-    "METHODS",
-    "Drive",
-    "StateSpace",
-    "arma_coefficients",
-    "discretize",
-    "simulate",
-    "state_space",
-]
+__all__ = ["METHODS", "simulate"]
 
 Method = Literal["arma", "state"]
 METHODS: tuple[str, ...] = ("arma", "state")
@@ -214,8 +204,25 @@ def simulate(osc: Oscillator, duration: float, sample_rate: float, *,
     seq = _seed_sequence(seed)
     s_th, s_zi, s_jt, s_jj, s_sensor, s_lines = seq.spawn(6)
     theta = np.empty(n)
+    _thermal(theta, ss_th, dt, T, method, chunk, s_zi, s_th)
+    jt, jj = _add_deterministic(theta, osc, ss_full, theta_r, drv, fs, chunk, s_jt, s_jj)
+    chi_d, phases = _add_waves_and_noise(theta, osc, drv, line_list, sensor, adc, fs, chunk,
+                                         s_sensor, s_lines)
+    attrs = _attrs(osc, duration, n, fs, T, drv, chi_d, theta_r, line_list, phases, sensor,
+                   adc, method, seq, jt, jj)
+    time = np.arange(n, dtype=np.float64)
+    time /= fs
+    index = xr.indexes.PandasIndex(pd.Index(time, copy=False), "time")
+    da = xr.DataArray(theta, dims=("time",), name="theta", attrs=attrs)
+    da = da.assign_coords(xr.Coordinates.from_xindex(index))
+    da["time"].attrs.update(units="s", long_name="time")
+    return da
 
-    # --- thermal part -----------------------------------------------------------------------
+
+def _thermal(theta: NDArray, ss_th: StateSpace, dt: float, T: float, method: str, chunk: int,
+             s_zi: np.random.SeedSequence, s_th: np.random.SeedSequence) -> None:
+    """Fill ``theta`` with the thermal part: a stationary ARMA filter or the state recursion."""
+    n = theta.size
     if T > 0 and method == "arma":
         Phi, Sigma = discretize(ss_th, dt, T)
         b, a = arma(Phi, Sigma, np.real(np.poly(poles(ss_th, dt))))
@@ -261,7 +268,13 @@ def simulate(osc: Oscillator, duration: float, sample_rate: float, *,
     else:
         theta.fill(0.0)
 
-    # --- deterministic initial state and jumps through 1/a(q) -------------------------------
+
+def _add_deterministic(theta: NDArray, osc: Oscillator, ss_full: StateSpace, theta_r: float,
+                       drv: Drive | None, fs: float, chunk: int, s_jt: np.random.SeedSequence,
+                       s_jj: np.random.SeedSequence) -> tuple[NDArray, NDArray]:
+    """Add the response to the initial state (release, switch-on, the jumps before t = 0) and to
+    the jumps in [0, n dt), through ``1/a(q)``; return the jumps' times and sizes."""
+    n, dt = theta.size, 1.0 / fs
     x0 = np.zeros(ss_full.n)
     if theta_r != 0:
         x0[0] = theta_r
@@ -296,43 +309,50 @@ def simulate(osc: Oscillator, duration: float, sample_rate: float, *,
             P_j = scipy.linalg.solve_continuous_lyapunov(ss_full.A, -q_j)
             w_, U = np.linalg.eigh(0.5 * (P_j + P_j.T))
             x0 = x0 + U @ (np.sqrt(np.clip(w_, 0.0, None)) * rng_t.standard_normal(ss_full.n))
-    if np.any(x0) or jt.size:
-        lam, V, Vi = modes(ss_full)
-        a_full = np.real(np.poly(np.exp(lam * dt)))
-        nf = ss_full.n
-        u = np.zeros(n)
-        if jt.size:
-            k = np.ceil(jt * fs - 1e-12).astype(np.int64)
-            k = np.clip(k, 0, None)
-            s = k * dt - jt  # in [0, dt)
-            wj = V[0, :] * (Vi @ ss_full.jump)
-            mu = np.exp(lam * dt)
-            # h_s[m] = theta response m samples after the first sample that sees the jump
-            hs = np.real(np.exp(np.multiply.outer(s, lam)) * wj
-                         @ (mu[:, None] ** np.arange(nf)[None, :]))  # (e, nf)
-            B = np.stack([sum(a_full[ll] * hs[:, m - ll] for ll in range(m + 1))
-                          for m in range(nf)], axis=1)
-            for m in range(nf):
-                idx = k + m
-                ok = idx < n
-                np.add.at(u, idx[ok], jj[ok] * B[ok, m])
-        zi = None
-        if np.any(x0):
-            past = homogeneous(ss_full, x0, -dt * np.arange(1, nf + 1))
-            zi = scipy.signal.lfiltic([1.0], a_full, past)
-        if zi is None:
-            nonzero = np.flatnonzero(u)
-            first = int(nonzero[0]) if nonzero.size else n
-            zi = np.zeros(nf)
-        else:
-            first = 0
-        for start in range(first, n, chunk):
-            m = min(chunk, n - start)
-            yj, zi = scipy.signal.lfilter([1.0], a_full, u[start:start + m], zi=zi)
-            theta[start:start + m] += yj
-        del u
+    if not (np.any(x0) or jt.size):
+        return jt, jj
+    lam, V, Vi = modes(ss_full)
+    a_full = np.real(np.poly(np.exp(lam * dt)))
+    nf = ss_full.n
+    u = np.zeros(n)
+    if jt.size:
+        k = np.ceil(jt * fs - 1e-12).astype(np.int64)
+        k = np.clip(k, 0, None)
+        s = k * dt - jt  # in [0, dt)
+        wj = V[0, :] * (Vi @ ss_full.jump)
+        mu = np.exp(lam * dt)
+        # h_s[m] = theta response m samples after the first sample that sees the jump
+        hs = np.real(np.exp(np.multiply.outer(s, lam)) * wj
+                     @ (mu[:, None] ** np.arange(nf)[None, :]))  # (e, nf)
+        B = np.stack([sum(a_full[ll] * hs[:, m - ll] for ll in range(m + 1))
+                      for m in range(nf)], axis=1)
+        for m in range(nf):
+            idx = k + m
+            ok = idx < n
+            np.add.at(u, idx[ok], jj[ok] * B[ok, m])
+    zi = None
+    if np.any(x0):
+        past = homogeneous(ss_full, x0, -dt * np.arange(1, nf + 1))
+        zi = scipy.signal.lfiltic([1.0], a_full, past)
+    if zi is None:
+        nonzero = np.flatnonzero(u)
+        first = int(nonzero[0]) if nonzero.size else n
+        zi = np.zeros(nf)
+    else:
+        first = 0
+    for start in range(first, n, chunk):
+        m = min(chunk, n - start)
+        yj, zi = scipy.signal.lfilter([1.0], a_full, u[start:start + m], zi=zi)
+        theta[start:start + m] += yj
+    return jt, jj
 
-    # --- drive, lines, sensor, ADC ------------------------------------------------------------
+
+def _add_waves_and_noise(theta: NDArray, osc: Oscillator, drv: Drive | None,
+                         line_list: list[tuple[float, float]], sensor: float, adc: float,
+                         fs: float, chunk: int, s_sensor: np.random.SeedSequence,
+                         s_lines: np.random.SeedSequence) -> tuple[complex | None, NDArray]:
+    """Add the drive's steady response, the shaking lines, sensor noise and ADC rounding."""
+    n = theta.size
     chi_d = None
     rng_s = np.random.default_rng(s_sensor)
     phases = np.random.default_rng(s_lines).uniform(0.0, 2.0 * math.pi, len(line_list))
@@ -360,16 +380,7 @@ def simulate(osc: Oscillator, duration: float, sample_rate: float, *,
         if adc > 0:
             np.round(seg / adc, out=seg)
             seg *= adc
-
-    attrs = _attrs(osc, duration, n, fs, T, drv, chi_d, theta_r, line_list, phases, sensor,
-                   adc, method, seq, jt, jj)
-    time = np.arange(n, dtype=np.float64)
-    time /= fs
-    index = xr.indexes.PandasIndex(pd.Index(time, copy=False), "time")
-    da = xr.DataArray(theta, dims=("time",), name="theta", attrs=attrs)
-    da = da.assign_coords(xr.Coordinates.from_xindex(index))
-    da["time"].attrs.update(units="s", long_name="time")
-    return da
+    return chi_d, phases
 
 
 def _attrs(osc, duration, n, fs, T, drv, chi_d, theta_r, line_list, phases, sensor, adc,
