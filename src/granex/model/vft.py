@@ -1,9 +1,5 @@
-"""The closed form of the extreme-event model.
-
-The norming constants' kind and the material behind a closed form
-(:meth:`ExtremeEventModel.from_vft_parameters` builds the model from it); the closed form's
-parameters are :meth:`ExtremeEventModel.vft_parameters`. The VFT-p law fitted to the exact curve
-is :func:`granex.fit.effective_vft` (fit sits above the model).
+"""The material behind a closed form (:meth:`ExtremeEventModel.from_vft_parameters`) and the
+kind of the norming constants; the VFT-p law of the exact curve is :func:`granex.fit.effective_vft`.
 """
 
 from __future__ import annotations

@@ -21,9 +21,7 @@ from granex.errors import FluidRegimeWarning
 from granex.simulate.engine import METHODS, Engine, Method, SeedLike
 
 __all__ = ["Model", "shaking_engine"]
-# The other functions here (shaking_parameters, make_plan, SeriesPlan, seed_sequence, seed_attrs,
-# model_attrs, common_attrs, time_axis, theta_array, check_fits_in_memory, PARAMETERS_DOC)
-# are shared by the modules of this package only.
+# The other plain names here are shared by the modules of this package only.
 
 
 @runtime_checkable
