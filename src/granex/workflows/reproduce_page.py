@@ -136,7 +136,8 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
     truth = synth.get("truth", {})
     if truth:
         body.append("<p>" + esc(truth.get("description", "")) + "</p>")
-        body.append(details_html("Ground truth of the model (closed form and effective VFT-p)",
+        body.append(details_html("Ground truth of the model (closed form, and VFT-p over the whole "
+                             "rare-event range)",
                              html_table(["model quantity", "value", "unit"],
                                     named_rows(truth, TRUTH), "model-truth")))
     pts = synth.get("points", [])
@@ -165,6 +166,14 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
             "law, are not meaningful.</p>")
         body.append(ranking_table(sf, "synthetic-ranking", joint=True))
         body.append(upsilon0_note(p.get("upsilon0"), model_y0, sf))
+        a_rows = [[f["law"], f["params"]["A"].get("value"), f["params"]["A"].get("stderr"),
+                   f["params"]["A"].get("stderr_with_calibration")]
+                  for f in sf if "stderr_with_calibration" in f.get("params", {}).get("A", {})]
+        if a_rows:
+            body.append("<p>Every τ_x shares the calibration C, so C's error moves every law's "
+                        "A by the same factor; the fits cannot see it. A's error with it:</p>"
+                        + html_table(["law", "A [s]", "s.e. (fit)", "s.e. with C's error"],
+                                 a_rows, "synthetic-A-calibration"))
         body.append(details_html("Parameters of each law with errors and ground truth",
                              param_table(sf, "synthetic-law-params", reference="truth",
                                           reference_label="ground truth")))
@@ -258,7 +267,9 @@ def _calibration_html(cal: Mapping[str, Any]) -> str:
         "(1 + Δ)<sup>−1/2</sup> correction of ω_p τ = 1) and the noise level at "
         f"{esc(fmt(cal.get('reference_frequency')))} Hz there gives C. The amplitude grid is "
         "the plan's, the peak is found in the data; the synthetic series above are analysed "
-        "with this C.</p>")
+        + ("with this C.</p>" if cal.get("used", True) else
+           "with their own jump calibration instead: the peak was fitted outside the scanned "
+           "amplitudes, so this C is an extrapolation and is not used.</p>"))
     rows = [["measured (loss-peak scan)", cal.get("C"), cal.get("C_stderr")],
             ["predicted by the oscillator model", cal.get("C_predicted"), None],
             ["from the observed jump, 2π² f_ref² / J²", cal.get("C_jump"), None],
@@ -310,7 +321,7 @@ def _caveats_html(caveats: Sequence[str]) -> str:
     """The reasons a verdict is not decisive, beside it."""
     if not caveats:
         return ""
-    return ('<p class="warn">Not decisive: the fit it rests on is degenerate: '
+    return ('<p class="warn">Why this verdict is not decisive: '
             + esc("; ".join(caveats)) + ".</p>")
 
 
@@ -332,13 +343,19 @@ def _compaction_html(comp: Mapping[str, Any]) -> str:
         parts.append('<p class="warn">The D law does not describe the synthetic D within '
                      f"their errors (χ²/dof = {esc(fmt(test.get('redchi')))}, p = "
                      f"{esc(fmt(test.get('p_value')))}): its D0 and B summarise a law the "
-                     "data reject, and their errors assume it holds.</p>")
+                     "data reject, and their errors assume it holds."
+                     + (" The D themselves agree with the model's exact D within their errors "
+                        f"(rms z = {esc(fmt(test['rms_z_D_truth'], 3))}), so it is the law that "
+                        "fails, not the error bars." if isinstance(
+                            test.get("rms_z_D_truth"), (int, float))
+                        and test["rms_z_D_truth"] < 1.5 else "") + "</p>")
     runs = comp.get("runs", [])
     for r in runs:
         if r.get("caveats"):
             parts.append(_caveats_html([f"Γ = {fmt(r.get('gamma'))}: {c}"
                                         for c in r["caveats"]]))
-    parts.append(f"<p class=\"note\">Verdicts: {esc(verdict_legend())}.</p>")
+    parts.append(f"<p class=\"note\">Verdicts: {esc(verdict_legend())}; and here a lead that "
+                 "not every replica alone shares is at most weak.</p>")
     if runs:
         cols = [("gamma", "Γ"), ("n_taps", "taps"), ("replicas", "replicas"),
                 ("rho_end", "ρ at the end"), ("best", "best law"), ("verdict", "verdict"),
