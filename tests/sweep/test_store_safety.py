@@ -12,6 +12,7 @@ import shutil
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -222,3 +223,27 @@ def test_two_sweeps_started_together_on_a_new_store(client, tmp_path):
                 assert "in use by another sweep run" in err, err
         ds = open_results(out)
         assert ds.attrs["n_done"] == 6, results
+
+
+def test_a_damaged_chunk_is_found_by_the_rerun_and_named_with_the_remedy(made):
+    spec, store, address = made
+    spec.write_text(SPEC.format(kind="model", num=11))
+    reference = open_results(store).log_tau.values
+    group = next(p for p in store.iterdir() if p.suffix == ".zarr")
+    chunk = sorted((group / "log_tau" / "c").rglob("*"))[-1]
+    assert chunk.is_file()
+    good = chunk.read_bytes()
+    for damaged in (good[:8] + bytes([good[8] ^ 0x01]) + good[9:],  # a flipped bit
+                    good[: len(good) // 2]):                          # a truncated chunk
+        chunk.write_bytes(damaged)
+        result = invoke(spec, "--scheduler", address, "--no-progress")
+        assert result.exit_code == 2, result.output
+        line = result.stderr.strip()
+        assert line.count("\n") == 0 and "damaged chunk" in line and str(chunk) in line
+        assert "status_code" in line and "rerun to compute its batch again" in line
+    status = line.split("remove '")[1].split("'")[0]
+    Path(status).unlink()  # the remedy the message gives
+    result = invoke(spec, "--scheduler", address, "--no-progress")
+    assert result.exit_code == 0, result.output
+    np.testing.assert_array_equal(open_results(store).log_tau.values, reference)
+    assert chunk.read_bytes() == good

@@ -342,6 +342,7 @@ def _already_complete(store: Store, spec, version: str, retry_failed: bool, tota
         codes = store.read_status(group.name)
         if codes.size != total or not codes.all() or (retry_failed and (codes == 2).any()):
             return None
+        store.verify(group.name)
         return group.batch_size
 
 
@@ -527,6 +528,7 @@ def _grid_for(store: Store, manifest: Manifest | None, sweep: Sweep, client, ver
             and not (retry_failed and not current.schema)):
         if batch_size is not None and batch_size != current.batch_size:
             say(f"the store keeps its batches of {current.batch_size} points")
+        store.verify(current.name)  # the stored batches read back, before more are added
         return manifest, {}
     _check_replace(store, manifest, spec, version, replace)
     previous = [g for g in (manifest.grids if manifest is not None else ())

@@ -17,11 +17,15 @@ then ``replicate``, then ``<name>_dim_0``, ... for a non-scalar result), ``statu
 a batch is one chunk of each array, written by the worker that computed it, ``status_code``
 last. Zarr writes each chunk file atomically (temp + rename), so a batch whose status chunk
 exists is complete; one without is absent and is computed (again) by the next run. Equal
-results give identical chunk bytes (no timestamps), whatever the workers or the order.
+results give identical chunk bytes (no timestamps), whatever the workers or the order. Each
+chunk ends in a crc32c checksum; a rerun reads every stored batch's chunks back first
+(:meth:`Store.verify`), so a damaged one is an error naming it, never silently wrong values.
 
 A changed grid gets a new group; points of earlier groups (same kind, root seed and granex
 version, same parameters) are copied into it instead of computed, and the earlier groups are
-deleted once the new one is complete.
+deleted once the new one is complete (a grid that would so delete stored points it does not
+share is refused unless the run says ``replace``). The manifest is read into a checked record
+(:mod:`granex.sweep._manifest`): it never names a path outside the store.
 
 Stores written by granex 0.1 (format ``granex-sweep-2``: one netCDF file per point under
 ``points/``) are not read or extended: rerun the sweep into a new directory (each old point
@@ -317,10 +321,16 @@ class Store:
                  "granex_version": version}
         group = zarr.open_group(path, mode="w-", zarr_format=3, attributes=attrs)
 
+        from zarr.codecs import Crc32cCodec, ZstdCodec
+
+        # zarr's default compressor, then a crc32c checksum of each chunk: a damaged chunk
+        # is an error when read (:meth:`verify`), never silently wrong values
+        compressors = (ZstdCodec(level=0, checksum=False), Crc32cCodec())
+
         def array(var, var_dims, var_shape, var_chunks, dtype, attributes=None):
             return group.create_array(var, shape=var_shape, chunks=var_chunks, dtype=dtype,
                                       fill_value=_fill_value(np.dtype(dtype)),
-                                      dimension_names=var_dims,
+                                      dimension_names=var_dims, compressors=compressors,
                                       attributes=dict(attributes or {}))
 
         for axis, values in axes.items():
@@ -350,6 +360,39 @@ class Store:
         import zarr
 
         return np.asarray(zarr.open_array(self.group_path(name) / "status_code", mode="r")[...])
+
+    def verify(self, name: str) -> None:
+        """Check that every chunk stored in group ``name`` reads back (its checksum included).
+
+        Raises
+        ------
+        ValueError
+            Naming the first chunk that does not decode, and the status chunk to remove so
+            that the next run computes its batch again.
+        """
+        import zarr
+
+        root = self.group_path(name)
+        group = zarr.open_group(root, mode="r")
+        status = group["status_code"]
+        for var, array in sorted(group.arrays()):
+            batched = array.chunks[:status.ndim] == status.chunks  # one chunk per batch
+            grid = [-(-n // c) for n, c in zip(array.shape, array.chunks, strict=True)]
+            for coords in np.ndindex(*grid):
+                chunk = root / var / array.metadata.encode_chunk_key(coords)
+                commit = root / "status_code" / status.metadata.encode_chunk_key(
+                    coords[:status.ndim]) if batched else None
+                if not chunk.is_file() or (commit is not None and not commit.is_file()):
+                    continue  # not stored, or of a batch the next run computes again
+                try:
+                    array.blocks[coords]
+                except Exception as exc:  # zarr's and the codecs' errors: any means damage
+                    remedy = (f"remove {str(commit)!r} and rerun to compute its batch again"
+                              if commit is not None else
+                              "rerun the sweep into a new directory")
+                    raise ValueError(f"the store {str(self.path)!r} holds a damaged chunk "
+                                     f"{str(chunk)!r} ({type(exc).__name__}: {exc}): "
+                                     f"{remedy}") from None
 
     def delete_group(self, name: str) -> None:
         shutil.rmtree(self.group_path(name), ignore_errors=True)
