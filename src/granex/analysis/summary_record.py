@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from granex.analysis.bands import LineSet, Resonance
+from granex.analysis.corner import Corner
 from granex.analysis.jumps import JumpStatistics
 from granex.analysis.powerlaw import NoiseLevel, PowerLawFit, WalkFloorFit
 from granex.analysis.spectrum import Spectrum
@@ -74,7 +75,9 @@ class AnalysisSummary:
     lag_window_reason : str
         What started the lag window.
     n_missing : int
-        NaN samples (gaps) in the input.
+        NaN samples (gaps) in the input, and samples filled by interpolation made gaps.
+    corner : Corner or None
+        The Lorentzian corner of a bound probe (:mod:`granex.analysis.corner`), when found.
     warnings : tuple of AnalysisWarning
         The failed cross-checks (:mod:`granex.analysis.checks`), also emitted as warnings.
     """
@@ -105,6 +108,7 @@ class AnalysisSummary:
     band_limit: str = "given"
     lag_window_reason: str = "given"
     n_missing: int = 0
+    corner: Corner | None = None
     warnings: tuple[AnalysisWarning, ...] = ()
 
     def __repr__(self) -> str:
@@ -119,8 +123,9 @@ class AnalysisSummary:
     def _n_jumps(self) -> float:
         return float("nan") if self.jumps is None else self.jumps.n_jumps
 
-    def report(self) -> str:
-        """A text summary: what was chosen, what was measured, what failed."""
+    def report(self, warnings: bool = True) -> str:
+        """A text summary: what was chosen, what was measured, what failed (``warnings``: one
+        ``WARNING: ...`` line per failed cross-check; the CLI prints them on stderr instead)."""
         lines = [
             f"theta: {self.n_samples} samples at {self.sample_rate:g} Hz "
             f"({self.n_samples / self.sample_rate:g} s), input in {self.units}"
@@ -147,24 +152,28 @@ class AnalysisSummary:
             f"D from the spectrum, pi^2 K2 = {self.D_spectrum:.5g} +/- "
             f"{self.D_spectrum_stderr:.2g} rad^2/s",
         ]
+        if self.corner is not None:
+            c = self.corner
+            lines.append(f"bound probe: Lorentzian corner at {c.frequency:.4g} Hz (relaxation "
+                         f"time {c.relaxation_time:.3g} s): S(t) saturates; the 1/f^2 law is "
+                         "read above the corner, D from S(t) = offset + 2 D tau_r "
+                         "(1 - exp(-t/tau_r))")
         if self.jumps is not None:
             j = self.jumps
             lines.append(f"jumps: about {j.n_jumps:.3g} (N_eff = {j.n_eff:.3g}, kurtosis "
                          f"{j.kurtosis:.3g}, {j.kurtosis_source}; increments at {j.lag:.3g} s)")
-        for w in self.warnings:
-            lines.append(f"WARNING: {w}")
+        lines += [f"WARNING: {w}" for w in self.warnings] if warnings else []
         return "\n".join(lines)
 
-    def to_dataset(self) -> Any:
-        """The summary as an xarray.Dataset: spectrum and structure factor on their coordinates,
-        scalars as 0-d variables, every variable with a ``units`` attr."""
-        import xarray as xr
-
-        f = self.spectrum.f
+    def scalars(self) -> dict[str, tuple[float, str, str]]:
+        """The scalar results, name -> (value, unit, meaning): the one field list of
+        :meth:`to_dataset` and of ``analysis.json``
+        (:func:`granex.workflows.records.analysis_record`); NaN where a result does not exist
+        (no jump statistics)."""
         d = self.diffusion
         j = self.jumps
         nan = float("nan")
-        scalars = {
+        return {
             "alpha": (self.fit.alpha, "1", "spectral exponent of P(f) = K f^-alpha"),
             "alpha_stderr": (self.fit.alpha_stderr, "1", "standard error of alpha"),
             "K": (self.fit.K, "rad^2/Hz Hz^alpha", "level of the power law at 1 Hz"),
@@ -180,14 +189,23 @@ class AnalysisSummary:
             "D": (d.D, "rad^2/s", "diffusion coefficient, S(t) = offset + 2 D t"),
             "D_stderr": (d.stderr, "rad^2/s", "standard error of D"),
             "D_spectrum": (self.D_spectrum, "rad^2/s", "pi^2 times the 1/f^2 amplitude"),
+            "D_spectrum_stderr": (self.D_spectrum_stderr, "rad^2/s", "standard error"),
             "offset": (d.offset, "rad^2", "noise floor of the structure factor"),
             "offset_stderr": (d.offset_stderr, "rad^2", "standard error of the offset"),
             "n_jumps": (nan if j is None else j.n_jumps, "1", "estimated number of jumps"),
             "n_eff": (nan if j is None else j.n_eff, "1", "N E[J^2]^2 / E[J^4]"),
         }
+
+    def to_dataset(self) -> Any:
+        """The summary as an xarray.Dataset: spectrum and structure factor on their coordinates,
+        scalars (:meth:`scalars`) as 0-d variables, every variable with a ``units`` attr."""
+        import xarray as xr
+
+        f = self.spectrum.f
+        d = self.diffusion
         data_vars = {
             name: ((), float(v), {"units": u, "long_name": ln})
-            for name, (v, u, ln) in scalars.items()
+            for name, (v, u, ln) in self.scalars().items()
         }
         data_vars["psd"] = (
             ("frequency",),
@@ -226,5 +244,11 @@ class AnalysisSummary:
                 "diffusion_lag_range": list(d.lag_range),
                 "diffusion_lag_range_units": "s",
                 "warnings": "\n".join(str(w) for w in self.warnings),
+                # a bound probe's Lorentzian corner, only where one was found
+                **({} if self.corner is None else {
+                    "corner_frequency": self.corner.frequency,
+                    "corner_frequency_units": "Hz",
+                    "relaxation_time": self.corner.relaxation_time,
+                    "relaxation_time_units": "s"}),
             },
         )

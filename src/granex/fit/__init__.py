@@ -32,13 +32,16 @@ from granex.fit._compaction import (
 )
 from granex.fit._compare import (
     DECISIVE,
+    VERDICT_RULES,
     WEAK,
     Comparison,
     ComparisonRow,
     Discrimination,
     compare_laws,
     discrimination,
+    fit_degeneracies,
     verdict,
+    verdict_legend,
 )
 from granex.fit._diffusion import fit_diffusion
 from granex.fit._law_fit import fit_law, fit_vft_p
@@ -48,6 +51,7 @@ from granex.fit._result import FitResult
 __all__ = [
     "DECISIVE",
     "PRE64_EXPONENT_RANGE",
+    "VERDICT_RULES",
     "WEAK",
     "BootstrapResult",
     "CollapseExponent",
@@ -67,9 +71,11 @@ __all__ = [
     "discrimination",
     "effective_vft",
     "fit_compaction",
+    "fit_degeneracies",
     "fit_diffusion",
     "fit_law",
     "fit_model",
     "fit_vft_p",
     "verdict",
+    "verdict_legend",
 ]

@@ -14,25 +14,25 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from granex.laws.compaction import (
-    _compaction_kernel,
-    _knight_relaxation,
-    _kww_relaxation,
+    compaction_kernel,
     knight_log,
+    knight_relaxation,
     kww,
+    kww_relaxation,
 )
-from granex.laws.diffusion import _diffusion_kernel, _inverse_sqrt_basis, diffusion, diffusion_gamma
+from granex.laws.diffusion import diffusion, diffusion_gamma, diffusion_kernel, inverse_sqrt_basis
 from granex.laws.tau import (
     MODEL_N,
-    _arrhenius_basis,
-    _linear_in_basis,
-    _model_kernel,
-    _power_gap_basis,
-    _sqrt_vft_basis,
-    _vft_basis,
     arrhenius,
+    arrhenius_basis,
+    linear_in_basis,
     model,
+    model_kernel,
+    power_gap_basis,
     sqrt_vft,
+    sqrt_vft_basis,
     vft,
+    vft_basis,
     vft_p,
 )
 
@@ -87,6 +87,9 @@ class Law:
     relaxation : callable or None
         For compaction laws, ``phi(t, **nonlinear)`` with ``rho = rho_inf + (rho_0 - rho_inf)
         phi``: ``(rho_inf, rho_0)`` enter linearly, which the fits use for starting values.
+    units : mapping
+        name -> the parameter's unit with Upsilon in m^1/2 ("" dimensionless; a parameter
+        left out has its data's unit: a compaction law's rho and t), for reports and printing.
     """
 
     name: str
@@ -102,6 +105,7 @@ class Law:
     observable: str = "tau"
     log_observable: bool = True
     relaxation: Callable[..., NDArray] | None = None
+    units: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
 
     def __call__(self, upsilon: ArrayLike, **params: float) -> NDArray | float:
         """The law at ``upsilon`` (its :attr:`variable`) for the parameters given by name."""
@@ -120,7 +124,7 @@ class Law:
         """Unvalidated fast path on a float array (used inside fits)."""
         if self.basis is not None:
             g = self.basis(u, **{k: params[k] for k in self.nonlinear})
-            return _linear_in_basis(float(np.log(params["A"])), float(params["B"]), g, u,
+            return linear_in_basis(float(np.log(params["A"])), float(params["B"]), g, u,
                                     float(params.get("upsilon0", 0.0)))
         if self.kernel is not None:
             return self.kernel(u, params, self.options)
@@ -136,42 +140,47 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             name="vft",
             function=vft,
             param_names=("A", "B", "upsilon0"),
+            units=MappingProxyType({"A": "s", "B": "m^1/2", "upsilon0": "m^1/2"}),
             bounds=MappingProxyType({**_B_A, "upsilon0": (0.0, _INF)}),
             formula="tau = A exp[B / (upsilon - upsilon0)]",
-            basis=_vft_basis,
+            basis=vft_basis,
             nonlinear=("upsilon0",),
         ),
         "vft_p": Law(
             name="vft_p",
             function=vft_p,
             param_names=("A", "B", "upsilon0", "p"),
+            units=MappingProxyType({"A": "s", "B": "(m^1/2)^p", "upsilon0": "m^1/2", "p": ""}),
             bounds=MappingProxyType({**_B_A, "upsilon0": (0.0, _INF), "p": (0.05, 20.0)}),
             formula="tau = A exp[B / (upsilon - upsilon0)^p]",
-            basis=_power_gap_basis,
+            basis=power_gap_basis,
             nonlinear=("upsilon0", "p"),
         ),
         "arrhenius": Law(
             name="arrhenius",
             function=arrhenius,
             param_names=("A", "B"),
+            units=MappingProxyType({"A": "s", "B": "m^1/2"}),
             bounds=MappingProxyType(dict(_B_A)),
             formula="tau = A exp(B / upsilon)",
-            basis=_arrhenius_basis,
+            basis=arrhenius_basis,
             nonlinear=(),
         ),
         "sqrt_vft": Law(
             name="sqrt_vft",
             function=sqrt_vft,
             param_names=("A", "B", "upsilon0"),
+            units=MappingProxyType({"A": "s", "B": "m^1/4", "upsilon0": "m^1/2"}),
             bounds=MappingProxyType({**_B_A, "upsilon0": (0.0, _INF)}),
             formula="tau = A exp[B / sqrt(upsilon^2 - upsilon0^2)]",
-            basis=_sqrt_vft_basis,
+            basis=sqrt_vft_basis,
             nonlinear=("upsilon0",),
         ),
         "model": Law(
             name="model",
             function=model,
             param_names=("A", "B", "upsilon0", "beta"),
+            units=MappingProxyType({"A": "s", "B": "m^1/2", "upsilon0": "m^1/2", "beta": ""}),
             bounds=MappingProxyType({**_B_A, "upsilon0": (0.0, _INF), "beta": (0.3, 6.0)}),
             formula=(
                 "tau = tau0 / [1 - F_beta(x_f)^n], x_f = B/[sqrt(2 ln n) sqrt(upsilon^2 - "
@@ -180,7 +189,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             basis=None,
             nonlinear=("upsilon0", "beta"),
             options=MappingProxyType({"n": MODEL_N}),
-            kernel=_model_kernel,
+            kernel=model_kernel,
         ),
         "kww": Law(
             name="kww",
@@ -190,11 +199,11 @@ LAWS: Mapping[str, Law] = MappingProxyType(
                                      "tau": (0.0, _INF), "beta": (0.05, 5.0)}),
             formula="rho = rho_inf - (rho_inf - rho_0) exp[-(t/tau)^beta]",
             nonlinear=("tau", "beta"),
-            kernel=_compaction_kernel(_kww_relaxation, ("tau", "beta")),
+            kernel=compaction_kernel(kww_relaxation, ("tau", "beta")),
             variable="t",
             observable="rho",
             log_observable=False,
-            relaxation=_kww_relaxation,
+            relaxation=kww_relaxation,
         ),
         "knight_log": Law(
             name="knight_log",
@@ -204,19 +213,20 @@ LAWS: Mapping[str, Law] = MappingProxyType(
                                      "B": (0.0, _INF), "tau": (0.0, _INF)}),
             formula="rho = rho_inf - (rho_inf - rho_0) / [1 + B ln(1 + t/tau)]",
             nonlinear=("B", "tau"),
-            kernel=_compaction_kernel(_knight_relaxation, ("B", "tau")),
+            kernel=compaction_kernel(knight_relaxation, ("B", "tau")),
             variable="t",
             observable="rho",
             log_observable=False,
-            relaxation=_knight_relaxation,
+            relaxation=knight_relaxation,
         ),
         "diffusion": Law(
             name="diffusion",
             function=diffusion,
             param_names=("D0", "B"),
+            units=MappingProxyType({"D0": "rad^2/s", "B": "m^1/2"}),
             bounds=MappingProxyType({"D0": (0.0, _INF), "B": (0.0, _INF)}),
             formula="D = D0 exp(-B / upsilon)",
-            kernel=_diffusion_kernel(_arrhenius_basis),
+            kernel=diffusion_kernel(arrhenius_basis),
             variable="upsilon",
             observable="D",
         ),
@@ -224,9 +234,10 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             name="diffusion_gamma",
             function=diffusion_gamma,
             param_names=("D0", "B"),
+            units=MappingProxyType({"D0": "rad^2/s", "B": ""}),
             bounds=MappingProxyType({"D0": (0.0, _INF), "B": (0.0, _INF)}),
             formula="D = D0 exp(-B / sqrt(Gamma))",
-            kernel=_diffusion_kernel(_inverse_sqrt_basis),
+            kernel=diffusion_kernel(inverse_sqrt_basis),
             variable="gamma",
             observable="D",
         ),

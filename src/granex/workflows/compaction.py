@@ -23,7 +23,7 @@ from scipy import stats
 
 from granex import fit
 from granex._validation import as_float_array, check_int, check_scalar
-from granex.errors import PoorFitWarning, UnstableVerdictWarning
+from granex.errors import DegenerateFitWarning, PoorFitWarning, UnstableVerdictWarning
 from granex.model import Crossover, ExtremeEventModel
 from granex.simulate import parking_lot
 from granex.simulate.parking import ratio_of_gamma
@@ -81,9 +81,22 @@ class CompactionRun:
         return self.comparison.best
 
     @property
+    def caveats(self) -> tuple[str, ...]:
+        """Why the verdict is not decisive: the comparison's (a degenerate best fit) and a
+        best law that not every replica alone picks."""
+        out = list(self.comparison.caveats)
+        if self.replica_best and self.agreement < 1.0:
+            k = sum(b == self.best for b in self.replica_best)
+            out.append(f"{self.best} is best on only {k} of the {len(self.replica_best)} "
+                       "replicas alone (consecutive taps are correlated)")
+        return tuple(out)
+
+    @property
     def verdict(self) -> str:
-        """"decisive", "weak" or "indistinguishable" against the runner-up."""
-        return self.comparison.verdict
+        """"decisive", "weak" or "indistinguishable" against the runner-up; never "decisive"
+        with a caveat (:attr:`caveats`)."""
+        v = self.comparison.verdict
+        return "weak" if v == "decisive" and self.caveats else v
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,7 +143,8 @@ class CompactionSection:
                         "delta_aicc": second.delta_aicc, "runner_up": second.law,
                         "rho_inf": best.params["rho_inf"],
                         "rho_inf_stderr": best.stderr["rho_inf"],
-                        "tau": best.params["tau"], "tau_stderr": best.stderr["tau"]})
+                        "tau": best.params["tau"], "tau_stderr": best.stderr["tau"],
+                        "caveats": list(r.caveats)})
         return out
 
     @property
@@ -179,7 +193,8 @@ class CompactionSection:
                 f"{row['best']}, {row['verdict']} against {row['runner_up']} "
                 f"(dAICc {row['delta_aicc']:.3g}; best on {row['replicas_agreeing']} of "
                 f"{row['replicas']} replicas alone); rho_inf = {row['rho_inf']:.4f} +- "
-                f"{row['rho_inf_stderr']:.2g}")
+                f"{row['rho_inf_stderr']:.2g}"
+                + ("; not decisive: " + "; ".join(row["caveats"]) if row["caveats"] else ""))
         return lines
 
 
@@ -266,15 +281,18 @@ def compaction_section(upsilon: ArrayLike, D: ArrayLike, sigma_ln_D: ArrayLike |
         rho.attrs.update(replicas=nrep, gamma=g)
         taps = rho.tap.values
         comp = fit.compare_compaction(taps, mean, sigma=sigma)
-        alone = tuple(fit.compare_compaction(taps, s.values).best for s in series)
+        with warnings.catch_warnings():  # each replica alone only votes for a best law
+            warnings.simplefilter("ignore", DegenerateFitWarning)
+            alone = tuple(fit.compare_compaction(taps, s.values).best for s in series)
         run = CompactionRun(gamma=g, ratio=ratio, n_taps=n, replicas=nrep, rho=rho,
                             sigma=sigma, comparison=comp, replica_best=alone)
         if run.agreement < 1.0:
             warnings.warn(
                 f"compaction at Gamma = {g:g}: {comp.best} is best on the mean of the "
-                f"replicas ({comp.verdict}), but only on {sum(b == comp.best for b in alone)} "
-                f"of the {nrep} replicas alone: consecutive taps are correlated, so the "
-                "verdict overstates the evidence; simulate more taps or replicas",
+                f"replicas (dAICc {comp.table[1].delta_aicc:.3g}), but only on "
+                f"{sum(b == comp.best for b in alone)} of the {nrep} replicas alone: "
+                "consecutive taps are correlated, so the verdict is at most 'weak'; simulate "
+                "more taps or replicas",
                 UnstableVerdictWarning, stacklevel=2)
         runs.append(run)
     return CompactionSection(diffusion=diff, runs=tuple(runs), gamma_f=gf,

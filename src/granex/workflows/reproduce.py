@@ -66,8 +66,8 @@ from granex.workflows._support import (
 from granex.workflows.calibration import instrument_calibration
 from granex.workflows.compaction import compaction_record, compaction_section
 from granex.workflows.facts import FACTS_CAPTIONS, FACTS_FIGURES, facts_figures, frequency_facts
-from granex.workflows.figures import CAPTIONS, figures
 from granex.workflows.figures import FIGURES as SERIES_FIGURES
+from granex.workflows.figures import figure_captions, figures
 from granex.workflows.fracture import fracture_side
 from granex.workflows.page import REPORT_NAME, SUMMARY_NAME
 from granex.workflows.paper import paper_side
@@ -147,6 +147,9 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
                               model=m, f_s=pl.law_frequency,
                               n_taps=pl.compaction_taps, seed=seed)
         compaction = compaction_record(section, warn)
+        # the D's errors checked against the truth: tells a failing law from bad error bars
+        z_d = np.array([p["z_D"] for p in pts], dtype=float)
+        compaction["diffusion_test"]["rms_z_D_truth"] = float(np.sqrt(np.mean(z_d**2)))
         # the paper's asymptotics are those of its Gaussian reading
         fracture, fracture_curve = fracture_side(model.paper_material(), pl.law_frequency)
         bar.update(1)
@@ -161,8 +164,11 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
         truth = {
             "description": (
                 "Ground truth of the synthetic experiment: the model's closed-form "
-                f"(paper-form) parameters at {pl.law_frequency:g} Hz, and the VFT-p law fitted "
-                "to the model's own exact curve (granex.fit.effective_vft)."),
+                f"(paper-form) parameters at {pl.law_frequency:g} Hz, and, for orientation "
+                "only, the VFT-p law fitted to the model's exact curve over its whole "
+                "rare-event range (granex.fit.effective_vft). The laws' comparisons below use "
+                "another reference: each law fitted to the model's exact tau_x at the measured "
+                "amplitudes, with the same weights."),
             "paper_form_A": float(A), "paper_form_B": float(B),
             "paper_form_upsilon0": float(y0),
             "effective_A": eff.A, "effective_B": eff.B, "effective_upsilon0": eff.upsilon0,
@@ -185,11 +191,15 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
             "compaction": compaction,
         }
         summary["synthetic"]["truth"] = truth
+        # every part's warnings in one list: the page's, summary.json's and the CLI's
+        summary["warnings"] = sorted({w for part in (paper, synth, calibration, compaction)
+                                      for w in (part or {}).get("warnings", [])})
+        summary["alerts"] = alerts(summary)
         curves = {"paper": paper_curve, "fracture": fracture_curve}
         plots.use_file_backend()
         figs = figures(summary, curves, synth, m, fig1a)
         figs.update(facts_figures(facts_curve, pl.frequencies))
-        captions = {**CAPTIONS, **FACTS_CAPTIONS}
+        captions = {**figure_captions(summary["figure_checks"]), **FACTS_CAPTIONS}
         summary["figures"] = [{"stem": s, "title": captions[s][0], "caption": captions[s][1]}
                               for s in FIGURES]
         bar.update(1)
@@ -230,6 +240,21 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
                 "fig1a_series.nc": ds_fig1a}
     summary["meta"]["elapsed_s"] = time.perf_counter() - t0
     return {"summary": summary, "tables": tables, "datasets": datasets, "figures": figs}
+
+
+#: The warnings that qualify a headline result (a verdict, a law, the calibration): at the
+#: top of the report, not only in the list of all warnings (the terminal prints them all).
+ALERT_CATEGORIES: tuple[str, ...] = ("DegenerateFitWarning", "PoorFitWarning",
+                                     "CalibrationRegimeWarning", "UnstableVerdictWarning")
+
+
+def alerts(summary: Mapping[str, Any]) -> list[str]:
+    """The warnings of :data:`ALERT_CATEGORIES` among the calibration's, the synthetic
+    experiment's and the compaction section's (each "Category: message")."""
+    seen = [*summary.get("calibration", {}).get("warnings", []),
+            *summary.get("synthetic", {}).get("warnings", []),
+            *summary.get("compaction", {}).get("warnings", [])]
+    return sorted({w for w in seen if w.split(":", 1)[0] in ALERT_CATEGORIES})
 
 
 def reproduce(out: str | Path = "granex-results", *, quick: bool = False, seed: int = 20030101,
@@ -330,7 +355,8 @@ def summary_text(summary: Mapping[str, Any]) -> str:
     pts = synth["points"]
     lines.append(f"synthetic: {len(pts)} series, tau_x from the noise level: "
                  + tau_check_text(synth["tau_check"]))
-    lines.append(f"laws on recovered tau_x: verdict '{synth['verdict']}' (best {synth['best']})")
+    lines.append(f"laws on recovered tau_x: verdict '{synth['verdict']}' (best {synth['best']})"
+                 + "".join(f"; {c}" for c in synth.get("verdict_caveats", [])))
     col = synth.get("collapse", {}).get("params", {})
     if col:
         lines.append("collapse: " + ", ".join(

@@ -10,11 +10,14 @@ import os
 import re
 import stat
 import warnings
-from collections.abc import Sequence
+from collections import deque
+from collections.abc import Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 from numpy.typing import NDArray
 
 from granex.errors import InputFileError
@@ -24,9 +27,14 @@ __all__ = ["check_input_file", "read_table"]
 
 #: cells read as NaN (compared in lower case, blanks stripped)
 _NAN_TOKENS = frozenset({"", "nan", "na", "n/a", "null", "none"})
-#: text parsed per step of the chunked reader [characters]
+#: the same cells as pandas reads them (exact strings): lower case, upper case, capitalised
+_NAN_CELLS = sorted({v for t in _NAN_TOKENS for v in (t, t.upper(), t.capitalize())} | {"NaN"})
+#: text parsed per step of the chunked reader [bytes; characters for a UTF-16 file]
 _CHUNK_CHARS = 1 << 23
-
+#: most chunks parsed at once (threads: pandas' parser releases the GIL)
+_MAX_WORKERS = 4
+#: a shorter chunk goes straight to numpy's parser (pandas costs ~1 ms a call)
+_PANDAS_MIN_BYTES = 1 << 12
 
 
 # --------------------------------------------------------------------------- files
@@ -137,7 +145,7 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def _split_name(cell: str) -> tuple[str, str | None]:
+def split_name(cell: str) -> tuple[str, str | None]:
     """``"theta [mrad]"`` -> ``("theta", "mrad")``; ``"t (s)"`` -> ``("t", "s")``; the name
     with its blanks joined by ``_``, case kept."""
     text = cell.strip().strip('"').strip()
@@ -163,10 +171,10 @@ def _comment_units(line: str, into: dict[str, str]) -> None:
     for item in body[len("units:"):].split(","):
         if "=" in item:
             key, value = item.split("=", 1)
-            into[_split_name(key)[0].lower()] = value.strip()
+            into[split_name(key)[0].lower()] = value.strip()
 
 
-def _inspect(p: Path) -> _Layout:
+def inspect_layout(p: Path) -> _Layout:
     """Read the comments and the first line of a CSV file."""
     src = str(p)
     comment_units: dict[str, str] = {}
@@ -204,7 +212,7 @@ def _inspect(p: Path) -> _Layout:
                 merged.append(c)
         cells = merged
     raw = tuple(c.strip().strip('"').strip() for c in cells)
-    split = [_split_name(c) for c in raw]
+    split = [split_name(c) for c in raw]
     cased = tuple(s[0] for s in split)
     names = tuple(c.lower() for c in cased)
     units = []
@@ -231,8 +239,10 @@ def _parse_slow(lines: list[str], lineno: int, lay: _Layout, cols: Sequence[int]
     """Line by line: the exact line and column of a bad cell; empty cells and NaN tokens."""
     rows: list[list[float]] = []
     what = "the header has" if not lay.headerless else "the first line has"
+    # blanks around a line, not the separator itself: "1.5<TAB>" has an empty (NaN) last cell
+    blanks = " \t\r\n\f\v".replace(lay.delimiter or "\0", "")
     for k, line in enumerate(lines):
-        text = line.split("#", 1)[0].strip()
+        text = line.split("#", 1)[0].strip(blanks)
         if not text:
             continue
         cells = _split(text, lay.delimiter)
@@ -280,44 +290,148 @@ def _parse_block(block: str, lineno: int, lay: _Layout, cols: Sequence[int]
     return arr
 
 
-def _read_columns(lay: _Layout, cols: Sequence[int]) -> list[NDArray[np.float64]]:
+def _parse_fast(block: bytes, lay: _Layout, cols: Sequence[int]
+                ) -> list[NDArray[np.float64]] | None:
+    """One chunk of whole lines -> its columns ``cols`` (float64) by pandas' C reader
+    (thread-safe, the GIL released while it parses); None where that reader cannot vouch for
+    the chunk: a cell it does not read as a number or NaN, a row of another length, comments
+    or quotes that hide delimiters in a chunk with NaN cells, comments that are not ASCII
+    (those go to :func:`_parse_block`), a chunk too short to pay for pandas."""
+    comments = b"#" in block
+    # only a comment can hide bytes that are not UTF-8 from pandas: the old refusal holds
+    if len(block) < _PANDAS_MIN_BYTES or comments and not block.isascii():
+        return None
+    try:
+        frame = pd.read_csv(_stdio.BytesIO(block), sep=lay.delimiter or r"\s+", header=None,
+                            index_col=False, dtype=np.float64, keep_default_na=False,
+                            na_values=_NAN_CELLS, engine="c",
+                            # comment handling costs 1.35x: only for a chunk with a '#'
+                            comment="#" if comments else None)
+    except ValueError:  # a cell that is not a number, a long row, no data
+        return None
+    if frame.shape[1] != lay.ncols:
+        return None
+    values = frame.to_numpy(dtype=np.float64)
+    # a short row reads as NaN in the last column: where that column has NaN cells, the
+    # delimiters must number (ncols - 1) per row (runs of blanks cannot be counted)
+    if np.isnan(values[:, -1]).any() and (
+            lay.delimiter is None or
+            block.count(lay.delimiter.encode()) != values.shape[0] * (lay.ncols - 1)):
+        return None
+    return [np.ascontiguousarray(values[:, j]) for j in cols]
+
+
+def _blocks(lay: _Layout) -> Iterator[tuple[bytes, int | None]]:
+    """The data lines of a CSV file as (UTF-8 bytes of about :data:`_CHUNK_CHARS` in whole
+    lines, their byte offset in the file, or None). Read as bytes; a UTF-16 file, or one whose
+    lines end in a bare carriage return, through the text layer (universal newlines)."""
+    with open(lay.path, "rb") as fh:
+        head = fh.read(2)
+        fh.seek(0)
+        for _ in range(lay.data_line - 1):
+            fh.readline()
+        offset = fh.tell()
+        first = fh.read(_CHUNK_CHARS)
+        fh.seek(0)
+        text = head in (b"\xff\xfe", b"\xfe\xff") or b"\r" in (
+            fh.read(offset) + first).replace(b"\r\n", b"")
+        if not text:
+            if offset == 0 and first.startswith(b"\xef\xbb\xbf"):
+                first, offset = first[3:], 3
+            fh.seek(offset + len(first))
+            block = first
+            while block:
+                if not block.endswith(b"\n"):
+                    block += fh.readline()
+                yield block, offset
+                offset += len(block)
+                block = fh.read(_CHUNK_CHARS)
+            return
+    with _open_text(lay.path) as tf:
+        for _ in range(lay.data_line - 1):
+            tf.readline()
+        while chars := tf.read(_CHUNK_CHARS):
+            if not chars.endswith("\n"):
+                chars += tf.readline()
+            yield chars.encode("utf-8"), None
+
+
+class _Lines:
+    """The file line of a chunk's first line, counted only when a chunk needs it (the exact
+    place of a problem): the newlines before its byte offset, read once and remembered."""
+
+    def __init__(self, lay: _Layout) -> None:
+        self.path, self.offset, self.line = lay.path, None, lay.data_line
+
+    def at(self, block: bytes, offset: int | None) -> int:
+        if offset is None:  # the text layer's chunks come in order: count as they pass
+            line = self.line
+            self.line += block.count(b"\n")
+            return line
+        with open(self.path, "rb") as fh:
+            if self.offset is None:  # the data start after the header's lines
+                for _ in range(self.line - 1):
+                    fh.readline()
+                self.offset = fh.tell()
+            fh.seek(self.offset)
+            while self.offset < offset:
+                piece = fh.read(min(_CHUNK_CHARS, offset - self.offset))
+                self.line += piece.count(b"\n")
+                self.offset += len(piece)
+        return self.line
+
+
+def read_columns(lay: _Layout, cols: Sequence[int]) -> list[NDArray[np.float64]]:
     """The columns ``cols`` of a CSV file as float64 arrays, read chunk by chunk.
 
-    Each chunk is about :data:`_CHUNK_CHARS` characters of whole lines; the output arrays are
-    sized from the first chunk's characters per row and the file size (2 % spare), grown by
-    25 % when short and trimmed in place at the end.
+    Chunks of about :data:`_CHUNK_CHARS` bytes of whole lines are parsed by pandas' C reader,
+    up to :data:`_MAX_WORKERS` at a time in threads (a chunk it cannot vouch for goes to
+    numpy's parser, then line by line for the exact place of a problem). The output arrays are
+    sized from the first chunk's bytes per row and the file size (2 % spare), grown by 25 % when
+    short and trimmed in place at the end; at most ``workers + 1`` chunks are held at once.
     """
     cols = list(cols)
     size = max(lay.path.stat().st_size, 1)
     outs: list[NDArray[np.float64]] = []
     n = 0
-    lineno = lay.data_line
+    workers = max(1, min(_MAX_WORKERS, len(os.sched_getaffinity(0))
+                         if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1))
+    lines = _Lines(lay)
+    pending: deque = deque()
+    blocks = _blocks(lay)
     try:
-        with _open_text(lay.path) as fh:
-            for _ in range(lay.data_line - 1):
-                fh.readline()
+        with ThreadPoolExecutor(workers) as pool:
             while True:
-                block = fh.read(_CHUNK_CHARS)
-                if not block:
+                item = next(blocks, None)
+                if item is not None:
+                    pending.append((*item, pool.submit(_parse_fast, item[0], lay, cols)))
+                if not pending:
                     break
-                if not block.endswith("\n"):
-                    block += fh.readline()
-                arr = _parse_block(block, lineno, lay, cols)
-                m = arr.shape[0]
-                if not outs:  # capacity from the first chunk's characters per row
+                if item is not None and len(pending) <= workers:
+                    continue
+                block, offset, job = pending.popleft()
+                got = job.result()
+                if got is None:
+                    arr = _parse_block(block.decode("utf-8"), lines.at(block, offset), lay, cols)
+                    got = [arr[:, j] for j in range(len(cols))]
+                elif offset is None:
+                    lines.at(block, offset)
+                m = got[0].shape[0]
+                if not outs:  # capacity from the first chunk's bytes per row
                     est = int(size / max(len(block) / max(m, 1), 1.0) * 1.02) + 16
                     outs = [np.empty(max(est, m), dtype=np.float64) for _ in cols]
                 if n + m > outs[0].size:
                     grow = max(n + m, int(outs[0].size * 1.25))
                     for o in outs:
                         o.resize(grow, refcheck=False)
-                for j, o in enumerate(outs):
-                    o[n:n + m] = arr[:, j]
+                for o, g in zip(outs, got, strict=True):
+                    o[n:n + m] = g
                 n += m
-                lineno += block.count("\n")
-                del block, arr
+                del block, got
     except UnicodeDecodeError as exc:
         raise _not_text(lay.path, exc) from exc
+    finally:
+        blocks.close()
     if not outs:
         return [np.empty(0, dtype=np.float64) for _ in cols]
     for o in outs:
@@ -347,7 +461,7 @@ def read_table(path: str | os.PathLike, *, columns: Sequence[str] | None = None
         is not a number (the message gives the line and column), a missing column.
     """
     p = check_input_file(path)
-    lay = _inspect(p)
+    lay = inspect_layout(p)
     src = str(p)
     names = list(lay.names)
     if lay.headerless:
@@ -365,12 +479,12 @@ def read_table(path: str | os.PathLike, *, columns: Sequence[str] | None = None
     else:
         idx = []
         for c in columns:
-            key = _split_name(c)[0].lower()
+            key = split_name(c)[0].lower()
             if key not in names:
                 raise InputFileError(f"{src!r} has no column {c!r} (columns: "
                                      f"{', '.join(names)})", "choose among those")
             idx.append(names.index(key))
-    data = _read_columns(lay, idx)
+    data = read_columns(lay, idx)
     if data[0].size == 0:
         raise InputFileError(f"{src!r} has a header but no data rows", "add data rows")
     return {names[j]: arr for j, arr in zip(idx, data, strict=True)}
@@ -386,12 +500,12 @@ _SQRT = re.compile(r"^(?:sqrt\((?P<a>[^()]+)\)|(?P<b>[^^*()]+?)\s*(?:\^|\*\*)\s*
                    r"(?:1/2|0?\.5)\s*\)?)$")
 _PER_TIME = re.compile(r"^(?P<a>[^/^\s]+)\s*\^\s*2\s*/\s*(?P<t>\S+)$")
 _DIMENSIONLESS = ("", "1", "-", "dimensionless")
-_WHAT = {"rad": "an angle", "s": "a time", "m": "a length", "Hz": "a frequency",
+DIMENSION_WORDS = {"rad": "an angle", "s": "a time", "m": "a length", "Hz": "a frequency",
          "m^1/2": "Upsilon (a square root of a length)", "1": "a dimensionless number",
          "rad^2/s": "a diffusion coefficient (an angle squared per time)"}
 
 
-def _symbols(dim: str) -> tuple[str, ...]:
+def unit_symbols(dim: str) -> tuple[str, ...]:
     if dim == "rad^2/s":
         return tuple(f"{u}^2/s" for u in UNITS["rad"] if u.isascii())
     if dim == "m^1/2":
@@ -401,7 +515,7 @@ def _symbols(dim: str) -> tuple[str, ...]:
     return UNITS[dim]
 
 
-def _unit_factor(text: str, dim: str) -> float | None:
+def unit_factor_of(text: str, dim: str) -> float | None:
     """The factor of ``text`` to SI of dimension ``dim``; None when it is not such a unit.
 
     Exact symbols first, then a case-insensitive match when it is unique (``MRAD``, ``hz``).
@@ -413,13 +527,13 @@ def _unit_factor(text: str, dim: str) -> float | None:
         m = _PER_TIME.match(t)
         if m is None:
             return None
-        fa, ft = _unit_factor(m.group("a"), "rad"), _unit_factor(m.group("t"), "s")
+        fa, ft = unit_factor_of(m.group("a"), "rad"), unit_factor_of(m.group("t"), "s")
         return None if fa is None or ft is None else fa * fa / ft
     if dim == "m^1/2":
         m = _SQRT.match(t)
         if m is None:
             return None
-        f = _unit_factor(m.group("a") or m.group("b"), "m")
+        f = unit_factor_of(m.group("a") or m.group("b"), "m")
         return None if f is None else math.sqrt(f)
     table = UNITS[dim]
     if t not in table:
@@ -431,14 +545,14 @@ def _unit_factor(text: str, dim: str) -> float | None:
 
 
 @dataclass(frozen=True)
-class _Column:
+class Column:
     index: int
     unit: str | None     # the unit as stated, None when the file states none
     stated: str          # "header", "column name", "file comment" or ""
     factor: float | None  # to SI; None when no unit is stated
 
 
-def _resolve(lay: _Layout, j: int, dim: str, alias: str | None) -> _Column | None:
+def resolve_column(lay: _Layout, j: int, dim: str, alias: str | None) -> Column | None:
     """Column ``j`` as the quantity ``alias`` of dimension ``dim`` (None: it is not);
     ``alias=None`` takes the column whatever its name (an explicit choice)."""
     name, cased = lay.names[j], lay.cased[j]
@@ -448,17 +562,17 @@ def _resolve(lay: _Layout, j: int, dim: str, alias: str | None) -> _Column | Non
             return None
         suffix = cased[len(alias) + 1:]
         # a suffix names a unit only as written, case kept ("tau_D" is not tau in days)
-        if dim in ("1",) or suffix not in _symbols(dim):
+        if dim in ("1",) or suffix not in unit_symbols(dim):
             return None
     elif alias is None:
         for sep in ("_", "/"):
             head, _, tail = cased.rpartition(sep)
-            if head and dim not in ("1",) and tail in _symbols(dim):
+            if head and dim not in ("1",) and tail in unit_symbols(dim):
                 suffix = tail
                 break
     stated_unit, stated = lay.units[j], lay.unit_from[j]
     if suffix is not None:
-        if stated_unit is not None and _unit_factor(stated_unit, dim) != _unit_factor(suffix,
+        if stated_unit is not None and unit_factor_of(stated_unit, dim) != unit_factor_of(suffix,
                                                                                       dim):
             raise InputFileError(
                 f"{lay.source!r}: column {lay.raw[j]!r} names two units ({suffix!r} and "
@@ -466,37 +580,37 @@ def _resolve(lay: _Layout, j: int, dim: str, alias: str | None) -> _Column | Non
         if stated_unit is None:
             stated_unit, stated = suffix, "column name"
     if stated_unit is None:
-        return _Column(j, None, "", None)
-    factor = _unit_factor(stated_unit, dim)
+        return Column(j, None, "", None)
+    factor = unit_factor_of(stated_unit, dim)
     if factor is None:
         raise InputFileError(
             f"{lay.source!r}: column {lay.raw[j]!r} has the unit {stated_unit!r}, which granex "
-            f"does not know for {_WHAT[dim]}",
-            f"write one of {', '.join(_symbols(dim))}, e.g. '{name} [{_symbols(dim)[0]}]'")
-    return _Column(j, stated_unit.strip(), stated, factor)
+            f"does not know for {DIMENSION_WORDS[dim]}",
+            f"write one of {', '.join(unit_symbols(dim))}, e.g. '{name} [{unit_symbols(dim)[0]}]'")
+    return Column(j, stated_unit.strip(), stated, factor)
 
 
-def _find(lay: _Layout, aliases: Sequence[str], dim: str,
-          exclude: Sequence[int] = ()) -> list[_Column]:
+def find_column(lay: _Layout, aliases: Sequence[str], dim: str,
+          exclude: Sequence[int] = ()) -> list[Column]:
     """Every column that is one of ``aliases`` (in their order of preference)."""
     found = []
     for alias in aliases:
         for j in range(lay.ncols):
             if j in exclude or any(c.index == j for c in found):
                 continue
-            col = _resolve(lay, j, dim, alias)
+            col = resolve_column(lay, j, dim, alias)
             if col is not None:
                 found.append(col)
     return found
 
 
-def _named(lay: _Layout, wanted: str, dim: str, what: str) -> _Column:
+def named_column(lay: _Layout, wanted: str, dim: str, what: str) -> Column:
     """The column the user named (``theta``, ``theta [mrad]`` or ``theta_mrad``)."""
-    key = _split_name(wanted)[0].lower()
+    key = split_name(wanted)[0].lower()
     raw = wanted.strip().lower()
     for j in range(lay.ncols):
         if lay.names[j] == key or lay.raw[j].lower() == raw:
-            col = _resolve(lay, j, dim, None)
+            col = resolve_column(lay, j, dim, None)
             assert col is not None
             return col
     raise InputFileError(f"{lay.source!r} has no column {wanted!r} (columns: "

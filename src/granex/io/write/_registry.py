@@ -20,8 +20,8 @@ import threading
 from pathlib import Path
 from typing import Any
 
-__all__ = ["_LIST_FORMAT", "_LIST_NAME", "_TMP_NAME", "_identity", "_key", "_mac", "_pid_alive",
-           "_register", "_registry_state", "_state_dir", "_try_lock", "_writer_dead"]
+__all__ = ["LIST_FORMAT", "LIST_NAME", "TMP_NAME", "identity", "state_key", "record_mac",
+           "pid_alive", "register", "registry_state", "state_dir", "try_lock", "writer_dead"]
 
 
 # --------------------------------------------------------------------------- temporaries
@@ -33,7 +33,7 @@ __all__ = ["_LIST_FORMAT", "_LIST_NAME", "_TMP_NAME", "_identity", "_key", "_mac
 # specification says). A later run removes the temporaries of writers that are no longer
 # running (killed by SIGKILL, a power cut). A writer is known dead only by evidence that holds
 # across hosts sharing $HOME and across PID namespaces: its list starts with a header naming
-# its host, boot and PID namespace (:func:`_identity`), and the live writer holds an ``flock``
+# its host, boot and PID namespace (:func:`identity`), and the live writer holds an ``flock``
 # on its list for its whole life. A list is cleaned only when it is a regular file of this
 # user, its header is granex's and of this host, and either its boot is over or its lock is
 # free; each record carries an HMAC under the state directory's key (a file of this user,
@@ -42,16 +42,16 @@ __all__ = ["_LIST_FORMAT", "_LIST_NAME", "_TMP_NAME", "_identity", "_key", "_mac
 # one. A list of another host is never touched (its writer may run there).
 
 #: the name of a granex temporary: ``.<name>.<pid>.<random>.tmp``
-_TMP_NAME = re.compile(r"^\..+\.(\d+)\.[A-Za-z0-9_]+\.tmp$")
+TMP_NAME = re.compile(r"^\..+\.(\d+)\.[A-Za-z0-9_]+\.tmp$")
 #: the name of a writer's list: ``<pid>.<16 hex>.tmplist``
-_LIST_NAME = re.compile(r"^(\d+)\.[0-9a-f]{16}\.tmplist$")
-_LIST_FORMAT = "granex-tmplist/2"
+LIST_NAME = re.compile(r"^(\d+)\.[0-9a-f]{16}\.tmplist$")
+LIST_FORMAT = "granex-tmplist/2"
 _KEY_FILE = ".key"
 _registry_lock = threading.Lock()
-_registry_state: dict[str, Any] = {"cleaned": -math.inf, "atexit": False}
+registry_state: dict[str, Any] = {"cleaned": -math.inf, "atexit": False}
 
 
-def _state_dir() -> Path:
+def state_dir() -> Path:
     env = os.environ.get("GRANEX_STATE_DIR")
     if env and os.path.isabs(env):
         return Path(env)
@@ -61,7 +61,7 @@ def _state_dir() -> Path:
     return Path(cache) / "granex" / "writers"
 
 
-def _identity() -> dict[str, Any]:
+def identity() -> dict[str, Any]:
     """This process's host, boot and PID namespace: where its pid means something."""
     def read(path: str) -> str:
         try:
@@ -78,7 +78,7 @@ def _identity() -> dict[str, Any]:
             "pidns": namespace}
 
 
-def _writer_dead(record: Any, lock_free: bool | None) -> bool | None:
+def writer_dead(record: Any, lock_free: bool | None) -> bool | None:
     """Whether the writer of a record (a list's header, a journal) is known to be dead.
 
     ``lock_free``: whether its lock could be taken now (None: the file system has no locks).
@@ -86,7 +86,7 @@ def _writer_dead(record: Any, lock_free: bool | None) -> bool | None:
     """
     if not isinstance(record, dict):
         return None
-    here = _identity()
+    here = identity()
     if record.get("host") != here["host"] or not here["boot"]:
         return None
     if record.get("boot") != here["boot"]:
@@ -94,11 +94,11 @@ def _writer_dead(record: Any, lock_free: bool | None) -> bool | None:
     if lock_free is not None:
         return lock_free  # the kernel's own lock: true across PID namespaces
     if record.get("pidns") == here["pidns"] and isinstance(record.get("pid"), int):
-        return not _pid_alive(record["pid"])
+        return not pid_alive(record["pid"])
     return None
 
 
-def _try_lock(fd: int) -> bool | None:
+def try_lock(fd: int) -> bool | None:
     """Take an exclusive ``flock`` on ``fd`` if free: True, False (held), None (no locks)."""
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -109,9 +109,9 @@ def _try_lock(fd: int) -> bool | None:
     return True
 
 
-def _key(create: bool) -> bytes | None:
+def state_key(create: bool) -> bytes | None:
     """The state directory's HMAC key (this user's, mode 0600), made when ``create``."""
-    path = _state_dir() / _KEY_FILE
+    path = state_dir() / _KEY_FILE
     if create and not path.exists():
         with contextlib.suppress(FileExistsError):
             fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
@@ -130,12 +130,12 @@ def _key(create: bool) -> bytes | None:
     return key
 
 
-def _mac(key: bytes, path: str, dev: int, ino: int) -> str:
+def record_mac(key: bytes, path: str, dev: int, ino: int) -> str:
     return hmac.new(key, f"{path}\0{dev}\0{ino}".encode(), hashlib.sha256).hexdigest()
 
 
 def _forget_own_list() -> None:  # at exit: every temporary of this process is gone by now
-    own = _registry_state.get("list")
+    own = registry_state.get("list")
     if own is not None and own[0] == os.getpid():
         with contextlib.suppress(OSError):
             os.unlink(own[1])
@@ -145,24 +145,24 @@ def _forget_own_list() -> None:  # at exit: every temporary of this process is g
 
 def _own_list() -> tuple[int, bytes] | None:
     """This process's list (its fd, held locked for the process's life) and the key."""
-    own = _registry_state.get("list")
+    own = registry_state.get("list")
     if own is not None and own[0] == os.getpid():
         return own[2], own[3]
-    d = _state_dir()
+    d = state_dir()
     d.mkdir(parents=True, exist_ok=True)
-    key = _key(create=True)
+    key = state_key(create=True)
     if key is None:
         return None
     path = d / f"{os.getpid()}.{os.urandom(8).hex()}.tmplist"
     fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_APPEND, 0o600)
-    _try_lock(fd)
-    header = {"format": _LIST_FORMAT, **_identity(), "pid": os.getpid()}
+    try_lock(fd)
+    header = {"format": LIST_FORMAT, **identity(), "pid": os.getpid()}
     os.write(fd, (json.dumps(header) + "\n").encode())
-    _registry_state["list"] = (os.getpid(), str(path), fd, key)
+    registry_state["list"] = (os.getpid(), str(path), fd, key)
     return fd, key
 
 
-def _register(path: Path) -> None:
+def register(path: Path) -> None:
     """Record a temporary this process created (path, device, inode); best effort."""
     import atexit
 
@@ -175,16 +175,16 @@ def _register(path: Path) -> None:
                 return  # no key of this user: the temporary is just not cleanable later
             fd, key = own
             os.write(fd, (json.dumps({"path": name, "dev": st.st_dev, "ino": st.st_ino,
-                                      "mac": _mac(key, name, st.st_dev, st.st_ino)})
+                                      "mac": record_mac(key, name, st.st_dev, st.st_ino)})
                           + "\n").encode())
-            if not _registry_state["atexit"]:
+            if not registry_state["atexit"]:
                 atexit.register(_forget_own_list)
-                _registry_state["atexit"] = True
+                registry_state["atexit"] = True
     except OSError:  # no writable state directory: the temporary is just not cleanable later
         pass
 
 
-def _pid_alive(pid: int) -> bool:
+def pid_alive(pid: int) -> bool:
     if pid <= 0 or os.name == "nt":
         # not a pid a writer can have; on Windows os.kill(pid, 0) would end the process
         return True

@@ -17,30 +17,30 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
-from granex.io.write._commit import _finish_commit_of
+from granex.io.write._commit import finish_commit_of
 from granex.io.write._registry import (
-    _LIST_FORMAT,
-    _LIST_NAME,
-    _TMP_NAME,
-    _key,
-    _mac,
-    _register,
-    _registry_state,
-    _state_dir,
-    _try_lock,
-    _writer_dead,
+    LIST_FORMAT,
+    LIST_NAME,
+    TMP_NAME,
+    record_mac,
+    register,
+    registry_state,
+    state_dir,
+    state_key,
+    try_lock,
+    writer_dead,
 )
 
 __all__ = ["atomic_path", "clean_stale_temporaries", "staged_outputs"]
 
 
-def _umask() -> int:
+def current_umask() -> int:
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
 
 
-def _unwritable(dest: Path, parent: Path, exc: OSError) -> OSError:
+def unwritable(dest: Path, parent: Path, exc: OSError) -> OSError:
     """The error for an output that cannot be created: it names the output, not the temporary."""
     reason = exc.strerror or type(exc).__name__
     return OSError(f"cannot write {str(dest)!r}: {str(parent)!r} is not writable ({reason}); "
@@ -65,18 +65,18 @@ def clean_stale_temporaries() -> list[Path]:
         The temporaries removed.
     """
     removed: list[Path] = []
-    key = _key(create=False)
+    key = state_key(create=False)
     try:
-        names = sorted(os.listdir(_state_dir()))
+        names = sorted(os.listdir(state_dir()))
     except OSError:
         return removed
     if key is None:
         return removed
     for name in names:
-        m = _LIST_NAME.match(name)
+        m = LIST_NAME.match(name)
         if m is None or int(m.group(1)) == os.getpid():
             continue
-        lst = _state_dir() / name
+        lst = state_dir() / name
         try:
             fd = os.open(lst, os.O_RDWR | getattr(os, "O_NOFOLLOW", 0))
         except OSError:
@@ -85,21 +85,21 @@ def clean_stale_temporaries() -> list[Path]:
             st = os.fstat(fd)
             if not stat.S_ISREG(st.st_mode) or st.st_uid != os.getuid():
                 continue
-            free = _try_lock(fd)
+            free = try_lock(fd)
             try:
                 lines = fh.read().splitlines()
                 header = json.loads(lines[0]) if lines else None
             except (OSError, ValueError):
                 continue
-            if not isinstance(header, dict) or header.get("format") != _LIST_FORMAT or \
-                    header.get("pid") != int(m.group(1)) or not _writer_dead(header, free):
+            if not isinstance(header, dict) or header.get("format") != LIST_FORMAT or \
+                    header.get("pid") != int(m.group(1)) or not writer_dead(header, free):
                 continue
             for line in lines[1:]:
                 path = _stale_temporary(line, key, header["pid"])
                 if path is None:
                     continue
                 try:
-                    if path.is_dir() and not path.is_symlink() and _finish_commit_of(path):
+                    if path.is_dir() and not path.is_symlink() and finish_commit_of(path):
                         removed.append(path)
                     elif path.is_dir() and not path.is_symlink():
                         shutil.rmtree(path)
@@ -120,9 +120,9 @@ def _stale_temporary(line: str, key: bytes, pid: int) -> Path | None:
         path, dev, ino, mac = Path(rec["path"]), int(rec["dev"]), int(rec["ino"]), rec["mac"]
     except (ValueError, KeyError, TypeError):
         return None
-    m = _TMP_NAME.match(path.name)
+    m = TMP_NAME.match(path.name)
     if m is None or int(m.group(1)) != pid or not isinstance(mac, str) or \
-            not hmac.compare_digest(mac, _mac(key, str(path), dev, ino)):
+            not hmac.compare_digest(mac, record_mac(key, str(path), dev, ino)):
         return None
     try:
         st = os.lstat(path)
@@ -133,17 +133,17 @@ def _stale_temporary(line: str, key: bytes, pid: int) -> Path | None:
     return path
 
 
-def _clean_once() -> None:
+def clean_once() -> None:
     """:func:`clean_stale_temporaries` when a writer started since the last time, else at most
     once a second (a sweep writes many files)."""
     now = time.monotonic()
     try:  # a new writer's list changes the folder's mtime: then clean at once
-        stamp = os.stat(_state_dir()).st_mtime_ns
+        stamp = os.stat(state_dir()).st_mtime_ns
     except OSError:
         return
-    if now - _registry_state["cleaned"] >= 1.0 or stamp != _registry_state.get("stamp"):
-        _registry_state["cleaned"] = now
-        _registry_state["stamp"] = stamp
+    if now - registry_state["cleaned"] >= 1.0 or stamp != registry_state.get("stamp"):
+        registry_state["cleaned"] = now
+        registry_state["stamp"] = stamp
         clean_stale_temporaries()
 
 
@@ -152,7 +152,7 @@ def _mkstemp_next_to(dest: Path) -> Path:
 
     Named ``.<name>.<pid>.<random>.tmp`` and recorded for :func:`clean_stale_temporaries`.
     """
-    _clean_once()
+    clean_once()
     parent = dest.parent if str(dest.parent) else Path(".")
     if not parent.is_dir():
         raise FileNotFoundError(f"output directory {str(parent)!r} does not exist")
@@ -160,10 +160,10 @@ def _mkstemp_next_to(dest: Path) -> Path:
         fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.{os.getpid()}.", suffix=".tmp",
                                    dir=parent)
     except OSError as exc:
-        raise _unwritable(dest, parent, exc) from exc
+        raise unwritable(dest, parent, exc) from exc
     os.close(fd)
-    _register(Path(tmp))
-    os.chmod(tmp, 0o666 & ~_umask())
+    register(Path(tmp))
+    os.chmod(tmp, 0o666 & ~current_umask())
     return Path(tmp)
 
 
