@@ -41,8 +41,8 @@ def test_the_cli_says_so_in_its_output_the_json_and_the_report(lab_record, tmp_p
                                         "250Hz", "--out", str(tmp_path / "a")],
                              catch_exceptions=False)
     assert res.exit_code == 0, res.output
-    # analyze prints its warnings, one a line, with the report
-    assert "WARNING: tau_x uses the paper's calibration" in res.output
+    # analyze prints its warnings, one a line (stdout and stderr together here)
+    assert "tau_x uses the paper's calibration" in res.output
     rec = json.loads((tmp_path / "a" / "analysis.json").read_text())
     assert "paper_C" in {w["code"] for w in rec["warnings"]}
     assert "granex chi" in (tmp_path / "a" / "report.html").read_text()

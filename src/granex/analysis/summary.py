@@ -294,23 +294,8 @@ def summarize(
     check_choice("gaps", gaps, ("skip", "raise"))
     x = angle_series_rad(theta, u, min_length=16, allow_nan=gaps == "skip")
     check_choice("fills", fills, ("gaps", "keep"))
-    filled = _filled_as_gaps(x) if fills == "gaps" and gaps == "skip" else None
-    if filled is not None:
-        x = np.where(filled[0], np.nan, x)
-    n_missing = int(np.count_nonzero(np.isnan(x)))
-    if n_missing > x.size // 2:
-        raise ValueError(f"theta has {n_missing} NaN samples out of {x.size}: too few to analyse")
-    found = _scale_checks(x, fs, u)
-    if filled is not None:
-        found.append(filled[1])
-    nyq = fs / 2.0
-    if at is not None:
-        at = check_scalar("at", at, positive=True)
-        if at > nyq:
-            raise ValueError(
-                f"at = {at:.6g} Hz lies above the Nyquist frequency {nyq:.6g} Hz of the record"
-            )
-    f_ref = REFERENCE_FREQUENCY if at is None else at
+    x, n_missing, found = _record(x, fs, u, fills == "gaps" and gaps == "skip")
+    f_ref = _reference_frequency(at, fs)
     if shaking_frequency is None and is_dataarray(theta):
         fsh = theta.attrs.get("f_s")
         shaking_frequency = float(fsh) if isinstance(fsh, int | float) and fsh > 0 else None
@@ -318,27 +303,155 @@ def summarize(
         shaking_frequency = check_scalar("shaking_frequency", shaking_frequency, positive=True)
     c_val, c_units, c_source = _calibration(theta, C, C_units, calibration, f_ref)
     if calibration == "auto" and c_source.startswith("paper"):
-        found.append(warning(
-            "paper_C",
-            "tau_x uses the paper's calibration C = 2 pi 1500 mrad^-2 s at 1 Hz (D'Anna et "
-            "al.'s instrument, EPL 61, 60 (2003)): C belongs to an instrument (its spring, "
-            "probe and medium), so on another one tau_x is off by the ratio of the two C's. "
-            "Calibrate your own: fit a loss-peak scan with granex chi (or "
-            "analysis.calibrate_from_susceptibility), which gives C, and pass it (--C, C=); "
-            "or pass the rms jump if it is known (--jump)",
-        ))
+        found.append(_paper_c_warning())
+    rule = _band_rule(band)
+    sp = _spectral(x, fs, method, nperseg, rule, shaking_frequency, n_missing)
+    st = _structure(x, fs, sp, lag_range, max_lag)
+    jumps = _jumps(x, fs, st.diffusion, sp.relaxation)
+    rel_jump = jumps.relative_variance if np.isfinite(jumps.relative_variance) else 0.0
+    var_ln = sp.var_spec + rel_jump * (1.0 + _position_term(x, sp))
+    k2, noise = _level(sp.walk.log_amplitude, var_ln, f_ref, fs)
+    tau = float(relaxation_time(noise, c_val, C_units=c_units))
+    if not (np.isfinite(tau) and tau > 0):
+        raise ValueError(
+            f"tau_x = {tau!r} s (level {noise.value:.3g} rad^2/Hz, C = {c_val:.3g} {c_units}): "
+            "beyond the float range; check the time axis and the units"
+        )
+    diffusion = st.diffusion
+    if diffusion.D > 0 and rel_jump > 0:
+        floor = diffusion.D * float(np.sqrt(rel_jump))
+        if floor > diffusion.stderr:
+            diffusion = dataclasses.replace(diffusion, stderr=floor)
+    # D from the spectrum is pi^2 K2: K2's whole error (spectral and finite-jump) is its own
+    d_spec = float(np.pi**2 * k2)
+    d_spec_err = d_spec * float(np.sqrt(var_ln))
+    found += cross_checks(
+        D=diffusion.D, D_stderr=diffusion.stderr, D_spectrum=d_spec,
+        D_spectrum_stderr=d_spec_err, shared_relative_variance=rel_jump,
+        alpha=sp.fit.alpha, alpha_stderr=sp.fit.alpha_stderr,
+        band=sp.band, band_points=sp.walk.n_points, band_limit=sp.limit,
+        slope_band=sp.fit.band,
+        resonance=None if sp.resonance is None else sp.resonance.frequency,
+        n_jumps=jumps.n_jumps, curvature_z=diffusion.curvature_z,
+        lag_range=diffusion.lag_range,
+    )
+    if warn:
+        for w in found:
+            warnings.warn(w, stacklevel=2)
+    return AnalysisSummary(
+        sample_rate=fs,
+        n_samples=int(x.size),
+        units=u,
+        spectrum=sp.spectrum,
+        fit=sp.fit,
+        noise=noise,
+        tau_x=tau,
+        tau_x_stderr=tau * float(np.sqrt(var_ln)),
+        C=float(c_val),
+        C_units=c_units,
+        lags=np.arange(st.structure.size) / fs,
+        structure=st.structure,
+        diffusion=diffusion,
+        amplitude=k2,
+        amplitude_stderr=k2 * float(np.sqrt(var_ln)),
+        calibration=c_source,
+        D_spectrum=d_spec,
+        D_spectrum_stderr=d_spec_err,
+        jumps=jumps,
+        lines=sp.lines,
+        resonance=sp.resonance,
+        band=(float(sp.band[0]), float(sp.band[1])),
+        walk_fit=sp.walk,
+        band_limit=sp.limit,
+        lag_window_reason=st.reason,
+        n_missing=n_missing,
+        corner=sp.corner,
+        warnings=tuple(found),
+    )
 
+
+# --------------------------------------------------------------------------- the steps
+
+
+def _record(x: NDArray[np.float64], fs: float, units: str, fills: bool
+            ) -> tuple[NDArray[np.float64], int, list[AnalysisWarning]]:
+    """Step 0: filled runs made gaps (``fills``), the NaN count, the scale checks."""
+    filled = _filled_as_gaps(x) if fills else None
+    if filled is not None:
+        x = np.where(filled[0], np.nan, x)
+    n_missing = int(np.count_nonzero(np.isnan(x)))
+    if n_missing > x.size // 2:
+        raise ValueError(f"theta has {n_missing} NaN samples out of {x.size}: too few to analyse")
+    found = _scale_checks(x, fs, units)
+    if filled is not None:
+        found.append(filled[1])
+    return x, n_missing, found
+
+
+def _reference_frequency(at: float | None, fs: float) -> float:
+    """The level's frequency: ``at`` (checked against Nyquist) or REFERENCE_FREQUENCY."""
+    if at is None:
+        return REFERENCE_FREQUENCY
+    at = check_scalar("at", at, positive=True)
+    if at > fs / 2.0:
+        raise ValueError(
+            f"at = {at:.6g} Hz lies above the Nyquist frequency {fs / 2.0:.6g} Hz of the record"
+        )
+    return at
+
+
+def _paper_c_warning() -> AnalysisWarning:
+    return warning(
+        "paper_C",
+        "tau_x uses the paper's calibration C = 2 pi 1500 mrad^-2 s at 1 Hz (D'Anna et "
+        "al.'s instrument, EPL 61, 60 (2003)): C belongs to an instrument (its spring, "
+        "probe and medium), so on another one tau_x is off by the ratio of the two C's. "
+        "Calibrate your own: fit a loss-peak scan with granex chi (or "
+        "analysis.calibrate_from_susceptibility), which gives C, and pass it (--C, C=); "
+        "or pass the rms jump if it is known (--jump)",
+    )
+
+
+def _band_rule(band: Any) -> Any:
+    """"blind", "auto", "decade" or a checked (fmin, fmax)."""
     rule: Any = "blind" if band is None else band
     if isinstance(rule, str):
         check_choice("band", rule, ("blind", "auto", "decade"))
-    else:
-        try:
-            rule = tuple(check_scalar("band", b) for b in band)  # (refuses bool, complex)
-        except TypeError as exc:
-            raise ValueError(f"band must be a pair (fmin, fmax) or a rule name, got {band!r}"
-                             ) from exc
-        if len(rule) != 2:
-            raise ValueError(f"band must be a pair (fmin, fmax) or a rule name, got {band!r}")
+        return rule
+    try:
+        rule = tuple(check_scalar("band", b) for b in band)  # (refuses bool, complex)
+    except TypeError as exc:
+        raise ValueError(f"band must be a pair (fmin, fmax) or a rule name, got {band!r}"
+                         ) from exc
+    if len(rule) != 2:
+        raise ValueError(f"band must be a pair (fmin, fmax) or a rule name, got {band!r}")
+    return rule
+
+
+@dataclasses.dataclass(frozen=True)
+class _Spectral:
+    """Steps 1-5: the spectrum, its lines and resonance, a bound probe's corner, the bands,
+    the free slope fit and the level's fit (``var_spec``: its spectral variance of ln K2,
+    with the corner's share)."""
+
+    spectrum: Any
+    lines: Any
+    resonance: Any
+    corner: Corner | None
+    band: tuple[float, float]
+    limit: str
+    fit: Any
+    walk: Any
+    var_spec: float
+
+    @property
+    def relaxation(self) -> float | None:
+        return None if self.corner is None else self.corner.relaxation_time
+
+
+def _spectral(x: NDArray[np.float64], fs: float, method: Any, nperseg: int | None, rule: Any,
+              shaking_frequency: float | None, n_missing: int) -> _Spectral:
+    """Steps 1-5 (:func:`summarize`)."""
     seg = nperseg
     if seg is None and rule == "blind" and method == "welch":
         seg = _blind_nperseg(x)
@@ -376,16 +489,32 @@ def summarize(
     fit = fit_power_law(fitted, band=slope_band or fband, mask=lines.mask)
     # the blind band carries a floor (fitted with the walk); the older rules a pure 1/f^2
     walk = fit_walk_floor(fitted, fband, mask=lines.mask, floor=rule == "blind")
-    log_k2, var_spec, n_band = walk.log_amplitude, walk.log_amplitude_var, walk.n_points
-    tau_r = None if corner is None else corner.relaxation_time
+    var_spec = walk.log_amplitude_var
     if corner is not None:
         # ln K2 moves with ln f_c by the weighted mean of 2 f_c^2 / (f^2 + f_c^2)
         fb = spectrum.f[walk.bins]
         share = 2.0 * corner.frequency**2 / (fb**2 + corner.frequency**2)
         var_spec += (float(np.sum(walk.weights * share)) * corner.log_stderr) ** 2
+    return _Spectral(spectrum=spectrum, lines=lines, resonance=resonance, corner=corner,
+                     band=fband, limit=limit, fit=fit, walk=walk, var_spec=var_spec)
 
+
+@dataclasses.dataclass(frozen=True)
+class _Structure:
+    """Step 6: S(t) (lags 0 .. max_lag), D over the lag window, what started it."""
+
+    structure: NDArray[np.float64]
+    diffusion: Any
+    reason: str
+
+
+def _structure(x: NDArray[np.float64], fs: float, sp: _Spectral,
+               lag_range: tuple[float, float] | None, max_lag: int | None) -> _Structure:
+    """Step 6 (:func:`summarize`)."""
+    tau_r = sp.relaxation
     if lag_range is None:
-        window = choose_lag_window(x.size, fs, resonance, lines.frequencies, relaxation=tau_r)
+        window = choose_lag_window(x.size, fs, sp.resonance, sp.lines.frequencies,
+                                   relaxation=tau_r)
         lag_window, n_blocks, reason = window.lag_range, window.n_blocks, window.reason
     else:
         lag_window, n_blocks, reason = lag_range, None, "given"
@@ -396,21 +525,27 @@ def summarize(
         k_max = check_max_lag(max_lag, x.size)
     # one structure factor of the whole series: returned, and reused by the D fit
     s = structure_factor(x, max(k_max, min(k_win, x.size - 1)), gaps="pairs")
+
     def fit_d(relaxation: float | None):
         return diffusion_coefficient(
-            x, fs, lag_window, n_blocks=n_blocks, line_frequencies=lines.frequencies,
+            x, fs, lag_window, n_blocks=n_blocks, line_frequencies=sp.lines.frequencies,
             gaps="pairs", block_lags=4.0, structure=s if s.size > k_win else None,
             relaxation=relaxation,
         )
 
     diffusion = fit_d(tau_r)
-    if corner is not None:
+    if tau_r is not None:
         # the relaxation time's error, carried into D
-        spread = np.exp(corner.log_stderr)
+        spread = np.exp(sp.corner.log_stderr)
         d_hi, d_lo = fit_d(tau_r * spread).D, fit_d(tau_r / spread).D
         diffusion = dataclasses.replace(
             diffusion, stderr=float(np.hypot(diffusion.stderr, 0.5 * (d_hi - d_lo))))
-    s = s[: k_max + 1]
+    return _Structure(structure=s[: k_max + 1], diffusion=diffusion, reason=reason)
+
+
+def _jumps(x: NDArray[np.float64], fs: float, diffusion: Any, tau_r: float | None):
+    """Step 7 (:func:`summarize`): the jump statistics from increments past the ring-down
+    (before tau_r / 2 for a bound probe)."""
     t_lo, t_hi = diffusion.lag_range
     if tau_r is not None:
         t_hi = max(t_lo, min(t_hi, 0.5 * tau_r))  # increments of a bound probe: before tau_r
@@ -423,18 +558,25 @@ def summarize(
         # a bound probe's increments over L have the variance 2 D tau_r (1 - e^{-L/tau_r})
         lag_k = max(1, int(round(jump_lag * fs))) / fs
         d_increments = diffusion.D * tau_r * float(-np.expm1(-lag_k / tau_r)) / lag_k
-    jumps = jump_statistics(
+    return jump_statistics(
         x, fs, jump_lag, d_increments, noise_variance=max(diffusion.offset, 0),
         line_frequencies=diffusion.line_frequencies, line_powers=diffusion.line_powers,
     )
-    rel_jump = jumps.relative_variance if np.isfinite(jumps.relative_variance) else 0.0
-    # each jump's weight in the Welch average depends on where it falls in its segments
+
+
+def _position_term(x: NDArray[np.float64], sp: _Spectral) -> float:
+    """v of the finite-jump term: each jump's weight in the Welch average depends on where it
+    falls in its segments (over the record: its end segments and skipped ones count)."""
+    spectrum = sp.spectrum
     taper = scipy.signal.get_window(spectrum.window, spectrum.nperseg) if isinstance(
         spectrum.window, str | tuple) else np.ones(spectrum.nperseg)
-    v_pos = position_variance(taper, spectrum.nperseg - spectrum.noverlap, walk.bins,
-                              walk.weights, detrend=spectrum.detrend,
-                              segment_valid=_segments_used(x, spectrum), n_samples=x.size)
-    var_ln = var_spec + rel_jump * (1.0 + v_pos)
+    return position_variance(taper, spectrum.nperseg - spectrum.noverlap, sp.walk.bins,
+                             sp.walk.weights, detrend=spectrum.detrend,
+                             segment_valid=_segments_used(x, spectrum), n_samples=x.size)
+
+
+def _level(log_k2: float, var_ln: float, f_ref: float, fs: float) -> tuple[float, NoiseLevel]:
+    """Step 5's numbers: K2 and the level K2 / f_ref^2 with its error (var_ln of ln K2)."""
     log_level = log_k2 - 2.0 * np.log(f_ref)
     with np.errstate(over="ignore", under="ignore"):
         k2 = float(np.exp(log_k2))
@@ -444,60 +586,5 @@ def summarize(
             f"the 1/f^2 amplitude is exp({log_k2:.4g}) rad^2/s at sample_rate {fs:.3g} Hz: "
             "beyond the float range; check the time axis and the units"
         )
-    noise = NoiseLevel(value=level_value, stderr=level_value * float(np.sqrt(var_ln)),
-                       frequency=float(f_ref))
-    tau = float(relaxation_time(noise, c_val, C_units=c_units))
-    if not (np.isfinite(tau) and tau > 0):
-        raise ValueError(
-            f"tau_x = {tau!r} s (level {level_value:.3g} rad^2/Hz, C = {c_val:.3g} {c_units}): "
-            "beyond the float range; check the time axis and the units"
-        )
-    if diffusion.D > 0 and rel_jump > 0:
-        floor = diffusion.D * float(np.sqrt(rel_jump))
-        if floor > diffusion.stderr:
-            diffusion = dataclasses.replace(diffusion, stderr=floor)
-    # D from the spectrum is pi^2 K2: K2's whole error (spectral and finite-jump) is its own
-    d_spec = float(np.pi**2 * k2)
-    d_spec_err = d_spec * float(np.sqrt(var_ln))
-    found += cross_checks(
-        D=diffusion.D, D_stderr=diffusion.stderr, D_spectrum=d_spec,
-        D_spectrum_stderr=d_spec_err, shared_relative_variance=rel_jump,
-        alpha=fit.alpha, alpha_stderr=fit.alpha_stderr,
-        band=fband, band_points=n_band, band_limit=limit, slope_band=fit.band,
-        resonance=None if resonance is None else resonance.frequency,
-        n_jumps=jumps.n_jumps, curvature_z=diffusion.curvature_z,
-        lag_range=diffusion.lag_range,
-    )
-    if warn:
-        for w in found:
-            warnings.warn(w, stacklevel=2)
-    return AnalysisSummary(
-        sample_rate=fs,
-        n_samples=int(x.size),
-        units=u,
-        spectrum=spectrum,
-        fit=fit,
-        noise=noise,
-        tau_x=tau,
-        tau_x_stderr=tau * float(np.sqrt(var_ln)),
-        C=float(c_val),
-        C_units=c_units,
-        lags=np.arange(s.size) / fs,
-        structure=s,
-        diffusion=diffusion,
-        amplitude=k2,
-        amplitude_stderr=k2 * float(np.sqrt(var_ln)),
-        calibration=c_source,
-        D_spectrum=d_spec,
-        D_spectrum_stderr=d_spec_err,
-        jumps=jumps,
-        lines=lines,
-        resonance=resonance,
-        band=(float(fband[0]), float(fband[1])),
-        walk_fit=walk,
-        band_limit=limit,
-        lag_window_reason=reason,
-        n_missing=n_missing,
-        corner=corner,
-        warnings=tuple(found),
-    )
+    return k2, NoiseLevel(value=level_value, stderr=level_value * float(np.sqrt(var_ln)),
+                          frequency=float(f_ref))
