@@ -229,6 +229,20 @@ def test_local_workers_keep_glibc_dynamic_malloc(tmp_path, monkeypatch):
     assert ds.omp_num_threads.item() == "1"  # Dask's one-thread-per-worker setting stays
 
 
+@pytest.mark.slow
+def test_a_local_cluster_table_gets_the_same_worker_settings(tmp_path, monkeypatch):
+    # issue 28: the cluster a [cluster] table starts ran its points with Dask's malloc
+    # setting, 4-5x slower than those of the cluster granex starts for itself
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "65536")  # as a Dask nanny leaves it
+    sweep = Sweep(kind=environment, axes={"i": [0]},
+                  cluster={"kind": "local", "jobs": 1, "memory": "1GiB"})
+    run_sweep(sweep, out=tmp_path, progress=False)
+    assert os.environ["MALLOC_TRIM_THRESHOLD_"] == "65536"  # restored here
+    ds = open_results(tmp_path).load()
+    assert ds.malloc_trim_threshold_.item() == "unset"
+    assert ds.omp_num_threads.item() == "1"
+
+
 def test_scheduler_address_string(client, tmp_path):
     sweep = make_sweep(mus=(5.0,), replicates=1)
     summary = run_sweep(sweep, client.scheduler.address, out=tmp_path / "a", progress=False)

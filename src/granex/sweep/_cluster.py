@@ -21,11 +21,37 @@ directly. dask-jobqueue is an optional dependency: ``pip install 'granex[hpc]'``
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Mapping
+import os
+from collections.abc import Iterator, Mapping
 from typing import Any
 
-__all__ = ["CLUSTER_KINDS", "check_cluster_config", "cluster_from_config"]
+__all__ = ["CLUSTER_KINDS", "check_cluster_config", "cluster_from_config", "plain_malloc"]
+
+MALLOC_VARIABLE = "MALLOC_TRIM_THRESHOLD_"
+LOCAL_ENVIRON_KEY = f"distributed.nanny.pre-spawn-environ.{MALLOC_VARIABLE}"
+
+
+@contextlib.contextmanager
+def plain_malloc() -> Iterator[None]:
+    """Local Dask workers started inside this keep glibc's dynamic mmap threshold.
+
+    Dask starts workers with MALLOC_TRIM_THRESHOLD_=65536 (and leaves it in this process's
+    environment, which workers inherit); setting it at all disables glibc's dynamic mmap
+    threshold, so every large temporary array is mmap'ed and page-faulted afresh: numpy-heavy
+    points ran 1.6-2x slower than in a plain process. Both are off inside (Dask's one thread
+    per worker, OMP_NUM_THREADS=1 and the like, stays); the variable is restored after.
+    """
+    import dask
+
+    saved = os.environ.pop(MALLOC_VARIABLE, None)
+    try:
+        with dask.config.set({LOCAL_ENVIRON_KEY: None}):
+            yield
+    finally:
+        if saved is not None:
+            os.environ[MALLOC_VARIABLE] = saved
 
 #: ``kind`` -> the dask-jobqueue class name (``local``: distributed.LocalCluster).
 CLUSTER_KINDS = {"slurm": "SLURMCluster", "pbs": "PBSCluster", "sge": "SGECluster",
@@ -90,9 +116,11 @@ def cluster_from_config(config: Mapping[str, Any], scale: bool = True):
     if config["kind"] == "local":
         from distributed import LocalCluster
 
-        return LocalCluster(n_workers=config["jobs"], threads_per_worker=1, processes=True,
-                            host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                            memory_limit=options.get("memory", "auto"), silence_logs=40)
+        with plain_malloc():  # the workers, spawned here, keep the settings of a plain run
+            return LocalCluster(n_workers=config["jobs"], threads_per_worker=1,
+                                processes=True, host="127.0.0.1",
+                                dashboard_address="127.0.0.1:0",
+                                memory_limit=options.get("memory", "auto"), silence_logs=40)
     try:
         import dask_jobqueue
     except ImportError as exc:

@@ -22,7 +22,7 @@ from granex.sweep._batch import (
     merge_probes,
     probe,
 )
-from granex.sweep._cluster import cluster_from_config
+from granex.sweep._cluster import cluster_from_config, plain_malloc
 from granex.sweep._loop import BatchOutcome, run_batches
 from granex.sweep._manifest import Grid, Manifest, group_name
 from granex.sweep._reuse import lost_points, source_map
@@ -34,8 +34,6 @@ __all__ = ["CHUNK_SECONDS", "DEFAULT_TARGET_SECONDS", "MAX_BATCH", "MIN_BATCHES"
            "OVERHEAD_SHARE", "TASK_SECONDS", "BatchOutcome", "SweepSummary",
            "batch_bookkeeping", "choose_batch_size", "run_sweep"]
 
-MALLOC_VARIABLE = "MALLOC_TRIM_THRESHOLD_"
-LOCAL_ENVIRON_KEY = f"distributed.nanny.pre-spawn-environ.{MALLOC_VARIABLE}"
 
 #: Seconds one batch task should take: long enough that scheduling (a few ms per task) is
 #: negligible, short enough that a lost worker or an interruption loses little.
@@ -176,27 +174,16 @@ def _client(scheduler, n_workers: int, memory_limit, cluster_config) -> Iterator
         finally:
             cluster.close()
         return
-    import dask
-
-    # Dask starts workers with MALLOC_TRIM_THRESHOLD_=65536 (and leaves it in this process's
-    # environment, which workers inherit); setting it at all disables glibc's dynamic mmap
-    # threshold, so every large temporary array is mmap'ed and page-faulted afresh:
-    # numpy-heavy points ran 1.6-2x slower than in a plain process. Both stay off for the
-    # cluster's life, so that restarted workers start the same way.
-    saved = os.environ.pop(MALLOC_VARIABLE, None)
-    try:
-        with dask.config.set({LOCAL_ENVIRON_KEY: None}):
-            cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                                   host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                                   memory_limit=memory_limit, silence_logs=40)
-            try:
-                with Client(cluster) as client:
-                    yield client
-            finally:
-                cluster.close()
-    finally:
-        if saved is not None:
-            os.environ[MALLOC_VARIABLE] = saved
+    # for the cluster's life, so that restarted workers start the same way
+    with plain_malloc():
+        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                               memory_limit=memory_limit, silence_logs=40)
+        try:
+            with Client(cluster) as client:
+                yield client
+        finally:
+            cluster.close()
 
 
 @contextlib.contextmanager
