@@ -71,7 +71,7 @@ def test_default_output_next_to_the_input_only_where_writable(tmp_path, monkeypa
 
 def test_a_warning_is_one_granex_line_without_a_source_path(tmp_path):
     code = ("from granex import cli; cli.main(['simulate', '-a', '30um', '-f', '113Hz', '-d', "
-            f"'1s', '--seed', '1', '-o', {str(tmp_path / 's.nc')!r}])")
+            f"'1s', '--seed', '1', '--allow-fluid', '-o', {str(tmp_path / 's.nc')!r}])")
     done = _python(code, tmp_path)
     assert done.returncode == 0, done.stderr
     lines = done.stderr.strip().splitlines()

@@ -80,10 +80,15 @@ def test_simulate_from_the_shipped_toml_material(tmp_path):
 
 
 def test_simulate_refuses_gamma_above_one_unless_allow_fluid(tmp_path):
-    """A bare -a 0.6 is 0.6 m: Gamma = a (2 pi f)^2 / g ~ 3e4 at 113 Hz, where the bed takes
-    off (the weakly vibrated regime of the paper is Gamma < 1); refused like granex dem."""
+    """A bare -a 0.6 needs its unit; 0.6m gives Gamma = a (2 pi f)^2 / g ~ 3e4 at 113 Hz,
+    where the bed takes off (the weakly vibrated regime of the paper is Gamma < 1); refused
+    like granex dem."""
     out = tmp_path / "s.nc"
     res = _run("simulate", "-a", "0.6", "-f", "113Hz", "-d", "2s", "-o", str(out))
+    lines = res.stderr.strip().splitlines()
+    assert res.exit_code == 2 and len(lines) == 1, res.output
+    assert "'0.6' has no unit: give one, e.g. 0.6um or 0.6m" in lines[0]
+    res = _run("simulate", "-a", "0.6m", "-f", "113Hz", "-d", "2s", "-o", str(out))
     gamma = 0.6 * (2 * np.pi * 113.0) ** 2 / 9.81
     lines = res.stderr.strip().splitlines()
     assert res.exit_code == 2 and len(lines) == 1, res.output

@@ -80,8 +80,9 @@ def _material_flags(kw: dict[str, Any]) -> tuple[dict[str, Any], str | None]:
 def simulate(output: str, **kw: Any) -> None:
     """Simulate a torsion-oscillator series theta(t) for one shaking condition.
 
-    Unit strings are accepted (20um, 113Hz, 10min, 1mrad). The material is the default one
-    unless --material FILE.toml or flags change it.
+    Unit strings are accepted (20um, 113Hz, 10min, 1mrad); lengths and angles need theirs (a
+    bare -a 0.6 is refused: 0.6 m or 0.6um?). Gamma >= 1 is refused unless --allow-fluid. The
+    material is the default one unless --material FILE.toml or flags change it.
 
     \b
     Example:

@@ -19,12 +19,18 @@ _FORCE = click.option(
 
 
 class Quantity(click.ParamType):
-    """A number with an optional unit, converted to SI with :func:`granex.units.parse_quantity`."""
+    """A number with a unit, converted to SI with :func:`granex.units.parse_quantity`.
+
+    ``require_unit``: refuse a bare number. Lengths and angles need their unit on the command
+    line: their values span the prefixes (``-a 0.6`` would be 0.6 m, not 0.6 um; ``--jump 1``
+    1 rad, not 1 mrad); a frequency or a duration without one is in Hz or s.
+    """
 
     name = "quantity"
 
-    def __init__(self, unit: str) -> None:
+    def __init__(self, unit: str, require_unit: bool = False) -> None:
         self.unit = unit
+        self.require_unit = require_unit
 
     def get_metavar(self, param: click.Parameter, ctx: click.Context | None = None) -> str:
         return {"m": "LENGTH", "Hz": "FREQ", "s": "TIME", "rad": "ANGLE"}[self.unit]
@@ -34,13 +40,24 @@ class Quantity(click.ParamType):
             return value
         from granex.units import parse_quantity  # lazy: numpy, not needed by --help
 
+        name = param.opts[0] if param else None
         try:
-            return parse_quantity(value, self.unit, name=param.opts[0] if param else None)
+            bare = float(value)  # a number alone, no unit
+        except (TypeError, ValueError):
+            bare = None
+        if self.require_unit and bare is not None and bare != 0:
+            example = {"m": "um", "rad": "mrad"}[self.unit]
+            self.fail(f"{value!r} has no unit: give one, e.g. {value}{example} or {value}"
+                      f"{self.unit} (a bare number is ambiguous across the prefixes)",
+                      param, ctx)
+        try:
+            return parse_quantity(value, self.unit, name=name)
         except ValueError as exc:
             self.fail(str(exc), param, ctx)
 
 
-LENGTH, FREQ, TIME, ANGLE = Quantity("m"), Quantity("Hz"), Quantity("s"), Quantity("rad")
+LENGTH, ANGLE = Quantity("m", require_unit=True), Quantity("rad", require_unit=True)
+FREQ, TIME = Quantity("Hz"), Quantity("s")
 
 _UPSILON_RE = re.compile(
     r"^\s*(?P<num>[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*"
