@@ -74,6 +74,7 @@ def _material_flags(kw: dict[str, Any]) -> tuple[dict[str, Any], str | None]:
 @click.option("--method", type=click.Choice(["event", "cycle"]), default="event",
               show_default=True, help="Event-driven fast path or per-cycle reference.")
 @_material_options
+@click.option("--allow-fluid", is_flag=True, help="Allow Gamma >= 1 (the bed takes off).")
 @click.option("--output", "-o", required=True, type=click.Path(dir_okay=False),
               help="Output file: .nc (netCDF, all metadata) or .csv.")
 def simulate(output: str, **kw: Any) -> None:
@@ -88,9 +89,9 @@ def simulate(output: str, **kw: Any) -> None:
       granex simulate --material my_material.toml -o series.csv
     """
     material, file = _material_flags(kw)
-    method = kw.pop("method")
+    method, allow_fluid = kw.pop("method"), kw.pop("allow_fluid")
     click.echo(simulate_workflow.simulate_file(output, material, file=file, shaking=kw,
-                                               method=method))
+                                               method=method, allow_fluid=allow_fluid))
 
 
 # --------------------------------------------------------------------------- model

@@ -46,7 +46,6 @@ the summary (:func:`summary_text`).
 from __future__ import annotations
 
 import time
-import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,7 +54,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from granex import __version__, errors, fit, io, model, plots, simulate
+from granex import __version__, fit, io, model, plots, simulate
 from granex.workflows import report as rep
 from granex.workflows._support import (
     close_all,
@@ -148,6 +147,9 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
                               model=m, f_s=pl.law_frequency,
                               n_taps=pl.compaction_taps, seed=seed)
         compaction = compaction_record(section, warn)
+        # the D's errors checked against the truth: tells a failing law from bad error bars
+        z_d = np.array([p["z_D"] for p in pts], dtype=float)
+        compaction["diffusion_test"]["rms_z_D_truth"] = float(np.sqrt(np.mean(z_d**2)))
         # the paper's asymptotics are those of its Gaussian reading
         fracture, fracture_curve = fracture_side(model.paper_material(), pl.law_frequency)
         bar.update(1)
@@ -240,8 +242,8 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
     return {"summary": summary, "tables": tables, "datasets": datasets, "figures": figs}
 
 
-#: The warnings that qualify a headline result (a verdict, a law, the calibration): they go
-#: on the terminal and at the top of the report, not only in the list of all warnings.
+#: The warnings that qualify a headline result (a verdict, a law, the calibration): at the
+#: top of the report, not only in the list of all warnings (the terminal prints them all).
 ALERT_CATEGORIES: tuple[str, ...] = ("DegenerateFitWarning", "PoorFitWarning",
                                      "CalibrationRegimeWarning", "UnstableVerdictWarning")
 
@@ -318,11 +320,6 @@ def reproduce(out: str | Path = "granex-results", *, quick: bool = False, seed: 
     finally:
         bar.close()
         close_all()
-    for text in summary.get("alerts", []):
-        name, _, message = text.partition(": ")
-        category = getattr(errors, name, errors.GranexWarning)
-        warnings.warn(message, category if isinstance(category, type) else
-                      errors.GranexWarning, stacklevel=2)
     return ReproduceResult(out=out, summary=io.to_jsonable(summary), files=tuple(written),
                            replaced=tuple(tmp.replaced))
 
@@ -334,7 +331,8 @@ def summary_text(summary: Mapping[str, Any]) -> str:
     lines = [
         f"paper: Upsilon0 = {paper['parameters']['upsilon0']:.3g} m^1/2 = a0 of "
         f"{paper['upsilon0_displacement_nm']:.3g} nm; Gamma = 1 at " + ", ".join(
-            f"{g['f_s']:g} Hz: a_s = {g['a_s_um']:.3g} um" for g in paper["gamma1"]),
+            f"{g['f_s']:g} Hz{'' if g.get('stated', True) else ' (assumed)'}: a_s = "
+            f"{g['a_s_um']:.3g} um" for g in paper["gamma1"]),
         "paper curve (no noise): the competitors fitted to it stay within an rms of " + ", ".join(
             f"{f['law']} {f['rms']:.2g}" for f in paper["law_fits"] if f["law"] != "vft_p")
         + " in ln tau",
@@ -349,7 +347,9 @@ def summary_text(summary: Mapping[str, Any]) -> str:
     facts = summary.get("facts", {})
     for name, rec in facts.get("materials", {}).items():
         lines.append(f"{name} against the paper's curve, rms ln tau at " + ", ".join(
-            f"{r['f_s']:g} Hz {r['rms_ln_tau']:.2g}" for r in rec["per_frequency"]))
+            f"{r['f_s']:g} Hz{'' if r.get('stated', True) else ' (assumed)'} "
+            f"{r['rms_ln_tau']:.2g}" for r in rec["per_frequency"]))
+    lines += facts.get("criterion_sentences", [])
     cal = summary.get("calibration")
     if cal:
         lines.append(f"calibration from a simulated loss-peak scan: C = {cal['C']:.4g} +- "
