@@ -193,3 +193,14 @@ def test_a_live_commit_in_another_pid_namespace_is_not_finished_by_another_run(t
     assert writer.returncode == 0 and "done" in stdout, stderr
     assert [(out / n).read_text() for n in ("a.txt", "b.txt")] == ["new a.txt", "new b.txt"]
     assert not (out / ".granex-commit").exists()
+
+
+def test_writers_started_together_share_one_whole_key(tmp_path, state):
+    code = ("from granex.io.write import _registry; "
+            "print(_registry.state_key(create=True).hex())")
+    runs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                             text=True, env=_env(state)) for _ in range(6)]
+    keys = {r.communicate(timeout=120)[0].strip() for r in runs}
+    assert len(keys) == 1 and len(bytes.fromhex(keys.pop())) == 32
+    assert sorted(p.name for p in state.iterdir()) == [".key"]
+    assert (state / ".key").stat().st_mode & 0o777 == 0o600

@@ -112,11 +112,19 @@ def try_lock(fd: int) -> bool | None:
 def state_key(create: bool) -> bytes | None:
     """The state directory's HMAC key (this user's, mode 0600), made when ``create``."""
     path = state_dir() / _KEY_FILE
-    if create and not path.exists():
-        with contextlib.suppress(FileExistsError):
-            fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    if create and not path.exists():  # written whole beside it, then linked: never half a key
+        tmp = path.with_name(f"{_KEY_FILE}.{os.getpid()}.{os.urandom(8).hex()}")
+        try:
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
             with os.fdopen(fd, "wb") as f:
                 f.write(os.urandom(32))
+            with contextlib.suppress(FileExistsError):
+                os.link(tmp, path)
+        except OSError:
+            pass
+        finally:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
     try:
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
     except OSError:
