@@ -196,6 +196,7 @@ def test_a_live_commit_in_another_pid_namespace_is_not_finished_by_another_run(t
 
 
 def test_writers_started_together_share_one_whole_key(tmp_path, state):
+    state.mkdir()
     code = ("from granex.io.write import _registry; "
             "print(_registry.state_key(create=True).hex())")
     runs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
