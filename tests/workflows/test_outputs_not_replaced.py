@@ -80,3 +80,49 @@ def test_simulate_keeps_an_output_file_granex_did_not_write(tmp_path):
         first = out.read_bytes()
         assert _run(*SIM, out).exit_code == 0
         assert out.read_bytes() == first
+
+
+_KILLED_MID_COMMIT = """
+import json, os, sys
+from granex.io import write
+replace = os.replace
+def dying(src, dst):
+    replace(src, dst)
+    if str(dst).endswith("a.png"):
+        os._exit(9)          # killed after the figure, before summary.json
+with write.output_directory(sys.argv[1]) as stage:
+    (stage / "a.png").write_bytes(b"new figure")
+    (stage / "summary.json").write_text(json.dumps(
+        {"paper": {"upsilon0_displacement_nm": 22.5}}))
+    os.replace = dying
+"""
+
+
+def test_report_finishes_an_interrupted_commit_before_reading(tmp_path, monkeypatch):
+    """One run's numbers with another's figures is never a page: the journaled commit is
+    finished first (issue 29, item 7)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    state = tmp_path / "_state"
+    monkeypatch.setenv("GRANEX_STATE_DIR", str(state))
+    out = tmp_path / "res"
+    with io.output_directory(out) as stage:
+        (stage / "a.png").write_bytes(b"old figure")
+        (stage / "summary.json").write_text(json.dumps(
+            {"paper": {"upsilon0_displacement_nm": 18.769}}))
+    src = str(Path(__file__).resolve().parents[2] / "src")
+    done = subprocess.run([sys.executable, "-c", _KILLED_MID_COMMIT, str(out)],
+                          env={**os.environ, "PYTHONPATH": src}, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 9, done.stderr
+    assert (out / ".granex-commit").exists()
+    assert json.loads((out / "summary.json").read_text())["paper"][
+        "upsilon0_displacement_nm"] == 18.769  # the mixed folder the kill left
+    res = _run("report", out)
+    assert res.exit_code == 0, res.output
+    page = (out / "report.html").read_text()
+    assert "<td>22.5</td>" in page and "18.77" not in page
+    assert not (out / ".granex-commit").exists()
