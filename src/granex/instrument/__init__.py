@@ -7,7 +7,8 @@ FDT effective temperature, the loss-peak fit, and the calibration ``1/|theta(f)|
 
 - :class:`TorsionOscillator` (``.susceptibility``, ``.loss_factor``, ``.loss_peak``,
   ``.simulate``), :func:`zener_loss_factor`
-- :func:`simulate` / :class:`Drive`: exact Langevin records (``langevin``)
+- :func:`simulate` / :class:`Drive`: exact Langevin records (``langevin``; the shared types
+  in ``statespace``)
 - :func:`lock_in` -> :class:`LockInResult`
 - :func:`effective_temperature` -> :class:`EffectiveTemperature`
 - :func:`fit_loss_peak` -> :class:`LossPeakFit`
