@@ -127,10 +127,13 @@ def test_a_users_file_is_never_replaced_even_with_force(tmp_path, command):
 def test_rerun_into_a_granex_folder_says_what_it_replaced(tmp_path):
     out = tmp_path / "out"
     assert _run(_cmd("analyze", out)).exit_code == 0
+    # every result file of the first run (not its .granex-output marker) is replaced by the second
+    written = len([n for n in _listing(out) if not n.startswith(".")])
+    assert written == 9  # analysis.json/.nc, report.html, series, spectrum, S(tau) png/svg
     (out / "notes.txt").write_text("added by the user")
     res = _run(_cmd("analyze", out))
     assert res.exit_code == 0, res.output
-    assert "replaced 7 file(s) of the previous granex output" in res.stdout
+    assert f"replaced {written} file(s) of the previous granex output" in res.stdout
     assert "analysis.json" in res.stdout
     assert (out / "notes.txt").read_text() == "added by the user"
     assert _listing(tmp_path) == ["out"]
