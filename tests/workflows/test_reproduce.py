@@ -121,8 +121,11 @@ def test_report_tables_hold_the_json_numbers(results):
     pts = summary["synthetic"]["points"]
     body = rows("synthetic-points")
     assert len(body) == len(pts)
+    # a frequency the paper record's Gamma = 1 rows mark unstated is flagged "assumed"
+    stated = {r["f_s"]: r.get("stated") for r in summary["paper"].get("gamma1", [])}
     for row, pt in zip(body, pts, strict=True):
-        assert row[0] == fmt(pt["f_s"]) and row[7] == fmt(pt["tau_true"])
+        f_s = fmt(pt["f_s"]) + (" assumed" if stated.get(pt["f_s"]) is False else "")
+        assert row[0] == f_s and row[7] == fmt(pt["tau_true"])
         assert row[8] == fmt(pt["tau_noise"]) and row[9] == fmt(pt["sigma_ln_tau"])
     # the law fits: value, error, truth for every parameter, in order
     def label(law, name):  # the parameter's symbol and unit, as the page names it
