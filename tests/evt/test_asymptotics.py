@@ -234,3 +234,12 @@ def test_property_asymptotic_forms_are_probabilities_and_ordered(parent, x, n):
     diag = evt.asymptotic_diagnostic(x, n, parent, kind)
     assert diag.regime in ("bulk", "asymptotic", "far_tail")
     assert np.isfinite(diag.log_exact)
+
+
+def test_penultimate_at_n_two_for_a_cusped_parent_is_a_probability():
+    # n = 2 puts the quantile constant c_n at the median 0, where a stretched exponential of
+    # beta < 1 has a cusp: d ln f/dx was sign(0) * inf = NaN there (found by hypothesis)
+    parent = evt.StretchedExponential(0.5)
+    assert parent.dlogpdf(np.array([0.0]))[0] == 0.0
+    value = evt.log_penultimate_exceedance(0.0, 2.0, parent)
+    assert value <= 0.0 and not np.isnan(value)

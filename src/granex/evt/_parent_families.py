@@ -204,7 +204,9 @@ class StretchedExponential(Parent):
         u = np.abs(x) / self._s
         with np.errstate(divide="ignore"):
             mag = self.beta / self._s * u ** (self.beta - 1.0)
-        return -np.sign(x) * mag
+        # at the cusp x = 0 (beta <= 1: |d ln f/dx| -> inf or 1 on either side) the symmetric
+        # value 0, not sign(0) * inf = NaN (n = 2 puts the quantile constant c_n there)
+        return np.where(x == 0.0, 0.0, -np.sign(x) * np.where(x == 0.0, 1.0, mag))
 
     def _rvs(self, size, rng):
         g = rng.gamma(self._a, 1.0, size)
