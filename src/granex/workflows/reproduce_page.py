@@ -87,15 +87,16 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
     rows = [["A [s]", p.get("A")], ["B [(m^1/2)^p]", p.get("B")], ["p", p.get("p")],
             ["Υ₀ [m^1/2]", p.get("upsilon0")],
             ["a0 = Υ₀² [nm]", paper.get("upsilon0_displacement_nm")]]
-    body.append(html_table(["parameter", "paper"], rows, "paper-parameters"))
+    body.append(details_html("The paper's parameters", html_table(
+        ["parameter", "paper"], rows, "paper-parameters")))
     g1 = paper.get("gamma1", [])
     if g1:
         body.append("<p>The model holds for Γ ≤ 1 (above it the medium is fluid-like). The "
                     "Γ = 1 limit for each forcing frequency:</p>")
-        body.append(html_table(["f_s [Hz]", "a_s at Γ = 1 [µm]", "Υ at Γ = 1 [m^1/2]"],
-                           [[_f_cell(r["f_s"], r.get("stated")), r["a_s_um"], r["upsilon"]]
-                            for r in g1], "gamma1",
-                           name_columns=0))
+        body.append(details_html("The Γ = 1 amplitudes", html_table(
+            ["f_s [Hz]", "a_s at Γ = 1 [µm]", "Υ at Γ = 1 [m^1/2]"],
+            [[_f_cell(r["f_s"], r.get("stated")), r["a_s_um"], r["upsilon"]] for r in g1],
+            "gamma1", name_columns=0)))
     pf = paper.get("law_fits", [])
     rng = get(paper, "upsilon_range", default=[None, None])
     if pf:
@@ -108,13 +109,14 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
             "the paper's curve (rms and largest deviation in ln τ). A form closer to it than "
             "the scatter of a data set cannot be told apart from it on that data set; the "
             "next table says how much data that takes.</p>")
-        body.append(html_table(
+        body.append(details_html("Each form's parameters and deviation", html_table(
             ["law", "fitted parameters", "rms deviation from the paper's curve (ln τ)",
              "largest deviation (ln τ)"],
             [[f["law"], Cell(params_text(f["law"], f.get("params", {}))), f.get("rms"),
-              f.get("max_deviation")] for f in pf], "paper-competitors", text_columns=(1,)))
-        body.append(upsilon0_note(p.get("upsilon0"), model_y0,
-                                   [f for f in pf if f["law"] != "vft_p"]))
+              f.get("max_deviation")] for f in pf], "paper-competitors", text_columns=(1,)),
+))
+        body.append(details_html("Which Υ₀?", upsilon0_note(
+            p.get("upsilon0"), model_y0, [f for f in pf if f["law"] != "vft_p"])))
     disc = paper.get("discrimination")
     if disc:
         body.append(_discrimination_html(disc))
@@ -132,9 +134,8 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
     # 2. the synthetic experiment
     body = []
     if mat:
-        body.append("<p>Material (granex.model.default_material):</p>")
-        body.append(html_table(["parameter", "value", "unit"], named_rows(mat, MATERIAL),
-                           "material"))
+        body.append(details_html("Material (granex.model.default_material)", html_table(
+            ["parameter", "value", "unit"], named_rows(mat, MATERIAL), "material")))
     truth = synth.get("truth", {})
     if truth:
         body.append("<p>" + esc(truth.get("description", "")) + "</p>")
@@ -168,15 +169,16 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
             "parameter at a bound of its fit is flagged: its error, and the distances of that "
             "law, are not meaningful.</p>")
         body.append(ranking_table(sf, "synthetic-ranking", joint=True))
-        body.append(upsilon0_note(p.get("upsilon0"), model_y0, sf))
+        body.append(details_html("Which Υ₀?", upsilon0_note(p.get("upsilon0"), model_y0, sf)))
         a_rows = [[f["law"], f["params"]["A"].get("value"), f["params"]["A"].get("stderr"),
                    f["params"]["A"].get("stderr_with_calibration")]
                   for f in sf if "stderr_with_calibration" in f.get("params", {}).get("A", {})]
         if a_rows:
             body.append("<p>Every τ_x shares the calibration C, so C's error moves every law's "
                         "A by the same factor; the fits cannot see it. A's error with it:</p>"
-                        + html_table(["law", "A [s]", "s.e. (fit)", "s.e. with C's error"],
-                                 a_rows, "synthetic-A-calibration"))
+                        + details_html("A of each law with C's error", html_table(
+                            ["law", "A [s]", "s.e. (fit)", "s.e. with C's error"],
+                            a_rows, "synthetic-A-calibration")))
         body.append(details_html("Parameters of each law with errors and ground truth",
                              param_table(sf, "synthetic-law-params", reference="truth",
                                           reference_label="ground truth")))
@@ -200,8 +202,9 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
                     f"(granex.model.paper_material, {esc(fr.get('parent', ''))} parent, n = "
                     f"{esc(fmt(fr.get('n', mat.get('n'))))} fluctuations per cycle) the three "
                     "differ by the amounts below (log10 of the probability per cycle).</p>")
-        body.append(html_table(["Υ [m^1/2]", "log10 exact", "log10 Gumbel", "log10 exp. tail"],
-                           rows, "fracture-samples", name_columns=0))
+        body.append(details_html("The three at sample amplitudes", html_table(
+            ["Υ [m^1/2]", "log10 exact", "log10 Gumbel", "log10 exp. tail"],
+            rows, "fracture-samples", name_columns=0)))
     body.append(figures_html(fig("fracture_probability")))
     sections.append(Section("fracture", "Exact vs asymptotic fracture probability",
                             "".join(body)))
@@ -218,12 +221,13 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
                     "only sets the scale of g's argument).</p>")
         rows = [[SYMBOL.get(k, k), v.get("value"), param_cell(v), v.get("truth"),
                  v.get("z")] for k, v in col.get("params", {}).items()]
-        body.append(html_table(["parameter", "fitted", "std. error", "ground truth",
-                            "|fitted − truth| / s.e."], rows, "collapse-params"))
+        inner = html_table(["parameter", "fitted", "std. error", "ground truth",
+                            "|fitted − truth| / s.e."], rows, "collapse-params")
         q = col.get("quality", {})
         if q:
-            body.append(html_table(["collapse variable", "residual spread (ln τ)"],
-                               [[greek(k), v] for k, v in q.items()], "collapse-quality"))
+            inner += html_table(["collapse variable", "residual spread (ln τ)"],
+                                [[greek(k), v] for k, v in q.items()], "collapse-quality")
+        body.append(details_html("The collapse's parameters and residual spreads", inner))
     body.append(figures_html(fig("collapse_upsilon"), fig("collapse_gamma")))
     sections.append(Section("collapse", "The control parameter: amplitude, not acceleration",
                             "".join(body)))
@@ -395,9 +399,10 @@ def _facts_html(facts: Mapping[str, Any]) -> str:
            "whatever a_s and f_s; its Fig. 1b fits one curve to all frequencies. Each material "
            "set against that one curve at each frequency, over Υ = "
            f"{esc(fmt(rng[0]))} .. {esc(fmt(rng[1]))} m^1/2 (points with Γ ≤ 1):</p>",
-           html_table(["material", "parent, attempt time", "f_s [Hz]",
-                   "rms deviation from the paper's curve (ln τ)", "largest deviation (ln τ)",
-                   "points"], rows, "facts-materials", name_columns=2)]
+           details_html("Each material at each frequency", html_table(
+               ["material", "parent, attempt time", "f_s [Hz]",
+                "rms deviation from the paper's curve (ln τ)", "largest deviation (ln τ)",
+                "points"], rows, "facts-materials", name_columns=2))]
     d = facts.get("attempt_discrimination")
     if d:
         out.append(
@@ -475,13 +480,13 @@ def _criterion_html(facts: Mapping[str, Any]) -> str:
                        "paper's law by this criterion.</p>")
         out.append(_frequency_note(facts.get("frequencies", []), first.get("frequencies", []),
                                    stated))
-        out.append(html_table(
+        out.append(details_html("The criterion, material by material", html_table(
             ["material"] + [f"rms ln τ, {h}" for h in heads]
             + ["largest |Δ ln τ|", "threshold", "follows the paper's law"],
             [[_MATERIAL_NAMES.get(n, n), *r.get("rms_ln_tau", []),
               max(r.get("max_abs_ln_tau") or [None]), r.get("threshold"),
               "yes" if r.get("follows") else "no"] for n, r in crit.items()],
-            "facts-criterion"))
+            "facts-criterion")))
     if pre.get("materials"):
         lo, hi = pre.get("published", [None, None])
         out.append(
@@ -489,13 +494,13 @@ def _criterion_html(facts: Mapping[str, Any]) -> str:
             "collapses each material's τ on Γ<sup>n</sup>/(2π f_s) at "
             + esc(", ".join(_f_label(pre.get("frequencies", []), stated)))
             + f", beside the published n = {esc(fmt(lo))}–{esc(fmt(hi))}:</p>")
-        out.append(html_table(
+        out.append(details_html("PRE 64's exponent, material by material", html_table(
             ["material", "n", "collapse rms (ln τ) at n", f"rms at n = {fmt(lo)}",
              f"rms at n = {fmt(hi)}", f"inside {fmt(lo)}–{fmt(hi)}"],
             [[_MATERIAL_NAMES.get(n, n), r.get("n"), r.get("rms_ln_tau"),
               *r.get("rms_at_published", [None, None]),
               "yes" if r.get("inside_published") else "no"]
-             for n, r in pre["materials"].items()], "facts-pre64"))
+             for n, r in pre["materials"].items()], "facts-pre64")))
     out.append('<p class="note">Not recomputed here: how little the fit pins down the '
                "default's constants (profiles of a0, n and β, about twenty refits): "
                "<code>python scripts/calibrate_default_material.py</code> prints them, and the "
@@ -528,14 +533,15 @@ def _discrimination_html(disc: Mapping[str, Any]) -> str:
         "of each competitor against the true law; &gt; 10 is decisive).</p>",
         '<p class="verdict"><b>Verdict</b> (10 % errors on τ): '
         + esc("; ".join(verdict)) + ".</p>",
-        html_table(["competitor", "ΔAIC, paper's range", "ΔAIC, down to τ_max",
-                "decisive from Υ ≤ [m^1/2]", "τ there [s]",
-                "error of ln τ for a decisive full range"],
-               [[r["law"], r["delta_aic_paper_range"], r["delta_aic_full_range"],
-                 r["decisive_below_upsilon"] if r["decisive_below_upsilon"] is not None
-                 else "never", r["tau_at_decisive_end"] if r["tau_at_decisive_end"] is not None
-                 else "-", r["noise_for_decisive_full_range"]] for r in rows],
-               "paper-discrimination"),
+        details_html("Each competitor's ΔAIC", html_table(
+            ["competitor", "ΔAIC, paper's range", "ΔAIC, down to τ_max",
+             "decisive from Υ ≤ [m^1/2]", "τ there [s]",
+             "error of ln τ for a decisive full range"],
+            [[r["law"], r["delta_aic_paper_range"], r["delta_aic_full_range"],
+              r["decisive_below_upsilon"] if r["decisive_below_upsilon"] is not None
+              else "never", r["tau_at_decisive_end"] if r["tau_at_decisive_end"] is not None
+              else "-", r["noise_for_decisive_full_range"]] for r in rows],
+            "paper-discrimination")),
     ]
     return "".join(out)
 
