@@ -45,7 +45,7 @@ p, figcaption, ul { max-width: 52em; }
 .figures { display: grid; grid-template-columns: repeat(auto-fill, minmax(min(100%, 31em), 1fr));
            gap: 0 1.5em; align-items: start; }
 figure { margin: 1.2em 0; min-width: 0; }
-figure img { max-width: 100%; max-height: 21em; width: auto; height: auto; border: 1px solid #eee; }
+figure img { max-width: 100%; max-height: 20em; width: auto; height: auto; border: 1px solid #eee; }
 figcaption { font-size: 0.92em; color: #444; max-width: 50em; }
 details { margin: 0.8em 0; } summary { cursor: pointer; color: #0b57a0; }
 .verdict { background: #eef6ee; border-left: 4px solid #1a7f37; padding: 0.4em 0.8em; }

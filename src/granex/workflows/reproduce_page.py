@@ -109,12 +109,11 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
             "the paper's curve (rms and largest deviation in ln τ). A form closer to it than "
             "the scatter of a data set cannot be told apart from it on that data set; the "
             "next table says how much data that takes.</p>")
-        body.append(details_html("Each form's parameters and deviation", html_table(
+        body.append(html_table(
             ["law", "fitted parameters", "rms deviation from the paper's curve (ln τ)",
              "largest deviation (ln τ)"],
             [[f["law"], Cell(params_text(f["law"], f.get("params", {}))), f.get("rms"),
-              f.get("max_deviation")] for f in pf], "paper-competitors", text_columns=(1,)),
-))
+              f.get("max_deviation")] for f in pf], "paper-competitors", text_columns=(1,)))
         body.append(details_html("Which Υ₀?", upsilon0_note(
             p.get("upsilon0"), model_y0, [f for f in pf if f["law"] != "vft_p"])))
     disc = paper.get("discrimination")
