@@ -53,8 +53,8 @@ class BedState:
 
     Attributes
     ----------
-    xy : ndarray, shape (n_atoms, 2)
-        Centres [m].
+    xy : ndarray, shape (n_atoms, dimensions)
+        Centres [m]: (x, y) of disks, (x, y, z) of spheres.
     radius, mass : ndarray, shape (n_atoms,)
         [m], [kg].
     kind : ndarray of int, shape (n_atoms,)
@@ -87,6 +87,9 @@ class Bed:
         Mean grain diameter d [m].
     seed : int or SeedSequence, optional
         Seeds the diameters and the initial positions.
+    dimensions : {2, 3}
+        2: this quasi-2-D bed of disks (the default, the cheap option); 3: spheres around a
+        vertical cylinder, :class:`granex.dem.bed3d.Bed3D` (its own geometry arguments).
     polydispersity : float
         Diameters uniform in ``d (1 +/- polydispersity)``, in [0, 0.5).
     density : float
@@ -114,36 +117,34 @@ class Bed:
         Grain layers required above the ring (planned from ``n_grains``), >= 1.
     """
 
+    #: 2: disks in a plane (this class); 3: spheres (:class:`granex.dem.bed3d.Bed3D`).
+    dimensions = 2
+    #: The vertical axis (LAMMPS name and index), gravity's direction.
+    vertical, vertical_index, down_vector = "y", 1, "0 -1 0"
+
+    def __new__(cls, *args: Any, dimensions: int = 2, **kwargs: Any) -> Bed:
+        if dimensions not in (2, 3):
+            raise ValueError(f"dimensions must be 2 (disks) or 3 (spheres), got {dimensions!r}")
+        if cls is Bed and dimensions == 3:
+            from granex.dem.bed3d import Bed3D  # the 3-D bed subclasses this one
+            cls = Bed3D
+        return super().__new__(cls)
+
     def __init__(self, n_grains: int, grain_diameter: float = 1e-3, seed: Any = None, *,
-                 polydispersity: float = 0.2, density: float = 2500.0,
+                 dimensions: int = 2, polydispersity: float = 0.2, density: float = 2500.0,
                  youngs_modulus: float = 63e9, poisson_ratio: float = 0.23,
                  normal_stiffness: float | None = None, friction: float = 0.5,
                  restitution: float = 0.7, width: float = 16.0, probe_radius: float = 2.5,
                  probe_height: float | None = None, probe_disks: int | None = None,
                  g: float = 9.81, steps_per_contact: int = 30, min_depth: float = 3.0):
-        self.n_grains = check_int("n_grains", n_grains, 20)
-        self.grain_diameter = check_scalar("grain_diameter", grain_diameter, positive=True)
-        self.polydispersity = check_scalar("polydispersity", polydispersity, minimum=0.0)
-        if self.polydispersity >= 0.5:
-            raise ValueError(f"polydispersity must be < 0.5, got {polydispersity!r}")
-        self.density = check_scalar("density", density, positive=True)
-        self.youngs_modulus = check_scalar("youngs_modulus", youngs_modulus, positive=True)
-        self.poisson_ratio = check_scalar("poisson_ratio", poisson_ratio, minimum=-1.0,
-                                          exclusive=True)
-        if self.poisson_ratio >= 0.5:
-            raise ValueError(f"poisson_ratio must be < 0.5, got {poisson_ratio!r}")
-        self.friction = check_scalar("friction", friction, minimum=0.0)
-        self.restitution = check_scalar("restitution", restitution, positive=True)
-        if self.restitution > 1:
-            raise ValueError(f"restitution must be in (0, 1], got {restitution!r}")
+        self._set_material(n_grains, grain_diameter, polydispersity, density, youngs_modulus,
+                           poisson_ratio, friction, restitution, g, steps_per_contact)
         self.width = check_scalar("width", width, positive=True)
         self.probe_radius = check_scalar("probe_radius", probe_radius, positive=True)
         if self.probe_radius < 1.0:
             raise ValueError(f"probe_radius must be >= 1 grain diameter, got {probe_radius!r}")
         self.probe_height = (self.probe_radius + 2.5 if probe_height is None
                              else check_scalar("probe_height", probe_height, positive=True))
-        self.g = check_scalar("g", g, positive=True)
-        self.steps_per_contact = check_int("steps_per_contact", steps_per_contact, 10)
         self.min_depth = check_scalar("min_depth", min_depth, minimum=1.0)
         fit = int(math.floor(math.pi / math.asin(min(1.0, 0.5 / self.probe_radius))))
         self.probe_disks = fit if probe_disks is None else check_int("probe_disks",
@@ -160,9 +161,7 @@ class Bed:
         if self.probe_height < self.probe_radius + 1.5:
             raise ValueError(f"probe_height={self.probe_height!r} d puts the ring into the floor;"
                              f" it must be >= probe_radius + 1.5 = {self.probe_radius + 1.5:g}")
-        self.seed = seed
-        self._ss = seed if isinstance(seed, np.random.SeedSequence) else \
-            np.random.SeedSequence(seed)
+        self._set_seed(seed)
         depth = self.planned_depth
         if depth < self.min_depth:
             need = self._grains_for_depth(self.min_depth)
@@ -178,6 +177,48 @@ class Bed:
         self._state: BedState | None = None
         self._contacts: Contacts | None = None
         self._lmp: Any = None        # a LAMMPS instance holding exactly the settled state
+        self._torsion: Any = None    # the measured torsional stiffness (TorsionalStiffness)
+
+    def _set_material(self, n_grains: Any, grain_diameter: Any, polydispersity: Any,
+                      density: Any, youngs_modulus: Any, poisson_ratio: Any, friction: Any,
+                      restitution: Any, g: Any, steps_per_contact: Any) -> None:
+        """Check and store the grains' material and the contact law's inputs."""
+        self.n_grains = check_int("n_grains", n_grains, 20)
+        self.grain_diameter = check_scalar("grain_diameter", grain_diameter, positive=True)
+        self.polydispersity = check_scalar("polydispersity", polydispersity, minimum=0.0)
+        if self.polydispersity >= 0.5:
+            raise ValueError(f"polydispersity must be < 0.5, got {polydispersity!r}")
+        self.density = check_scalar("density", density, positive=True)
+        self.youngs_modulus = check_scalar("youngs_modulus", youngs_modulus, positive=True)
+        self.poisson_ratio = check_scalar("poisson_ratio", poisson_ratio, minimum=-1.0,
+                                          exclusive=True)
+        if self.poisson_ratio >= 0.5:
+            raise ValueError(f"poisson_ratio must be < 0.5, got {poisson_ratio!r}")
+        self.friction = check_scalar("friction", friction, minimum=0.0)
+        self.restitution = check_scalar("restitution", restitution, positive=True)
+        if self.restitution > 1:
+            raise ValueError(f"restitution must be in (0, 1], got {restitution!r}")
+        self.g = check_scalar("g", g, positive=True)
+        self.steps_per_contact = check_int("steps_per_contact", steps_per_contact, 10)
+
+    def _set_seed(self, seed: Any) -> None:
+        self.seed = seed
+        self._ss = seed if isinstance(seed, np.random.SeedSequence) else \
+            np.random.SeedSequence(seed)
+
+    # ----- what the shaking and the probe need to know of the geometry --------------------
+    def plane_commands(self) -> list[str]:
+        """LAMMPS commands keeping the motion in the plane (re-issued after other fixes)."""
+        return ["fix e2d all enforce2d"]
+
+    def unplane_commands(self) -> list[str]:
+        """The commands undoing :meth:`plane_commands`."""
+        return ["unfix e2d"]
+
+    def find_contacts(self, positions: NDArray, radius: NDArray) -> Contacts:
+        """Contacts of atoms at ``positions`` (shape (n, 3), LAMMPS's x) in this bed's box."""
+        return find_contacts(np.asarray(positions)[:, :self.dimensions], radius,
+                             self.width * self.grain_diameter)
 
     # ----- planning (no simulation) -------------------------------------------------------
     @property
@@ -303,12 +344,10 @@ class Bed:
         return (f"pair_style gran/hooke/history {kn!r} {kt!r} {gn!r} {0.5 * gn!r} "
                 f"{self.friction!r} 1")
 
-    def _build(self, lmp: Any) -> float:
-        """Create the box, atoms, contact law and groups in ``lmp``; the top grain height [m]."""
-        xy, dia, kind = self._initial_layout()
+    def _box_commands(self, xy: NDArray) -> list[str]:
+        """LAMMPS commands up to ``create_box``: units, dimension, boundaries, the box."""
         d = self.grain_diameter
         box = self.width * d
-        n = len(kind)
         ytop = float(xy[:, 1].max()) + 2.0 * d
         cmds = ["units si", "dimension 2", "atom_style sphere", "boundary p fm p",
                 "newton off", "comm_modify vel yes", "atom_modify map array"]
@@ -317,13 +356,18 @@ class Bed:
             px, py = processor_grid(n_ranks, self.width, self._planned_surface(self.n_grains)
                                     + 1.0)
             cmds.append(f"processors {px} {py} 1")
-        lmp.commands_list([
-            *cmds,
-            f"region box block 0 {box!r} {-d!r} {ytop!r} {-0.5 * d!r} {0.5 * d!r}",
-            "create_box 3 box",
-        ])
+        return [*cmds,
+                f"region box block 0 {box!r} {-d!r} {ytop!r} {-0.5 * d!r} {0.5 * d!r}",
+                "create_box 3 box"]
+
+    def _build(self, lmp: Any) -> float:
+        """Create the box, atoms, contact law and groups in ``lmp``; the top grain height [m]."""
+        xy, dia, kind = self._initial_layout()
+        d = self.grain_diameter
+        n = len(kind)
+        lmp.commands_list(self._box_commands(xy))
         ids = list(range(1, n + 1))
-        pos = np.column_stack([xy, np.zeros(n)]).ravel().tolist()
+        pos = np.column_stack([xy, np.zeros((n, 3 - xy.shape[1]))]).ravel().tolist()
         lmp.create_atoms(n, ids, kind.tolist(), pos)  # each rank keeps the atoms it owns
         lmp.command("run 0 post no")  # map and arrays ready before writing radii and masses
         nlocal = lmp.extract_global("nlocal")
@@ -339,15 +383,16 @@ class Bed:
             "exclude type 2 3",
             f"group grains type {GRAIN}", f"group floor type {FLOOR}",
             f"group probe type {PROBE}",
-            f"fix grav grains gravity {self.g!r} vector 0 -1 0",
+            f"fix grav grains gravity {self.g!r} vector {self.down_vector}",
             "fix nve grains nve/sphere",
-            "fix e2d all enforce2d",
+            *self.plane_commands(),
             f"timestep {self.timestep!r}",
-            "variable speed atom sqrt(vx*vx+vy*vy)",
+            "variable speed atom sqrt(vx*vx+vy*vy)" if self.dimensions == 2 else
+            "variable speed atom sqrt(vx*vx+vy*vy+vz*vz)",
             "compute vmax grains reduce max v_speed",
             "thermo_modify lost error",
         ])
-        return float(xy[:, 1].max())
+        return float(xy[:, -1].max())
 
     def _settle(self, lmp: Any) -> BedState:
         """Pour and settle: the grains fall from the lattice and relax until the fastest is
@@ -376,7 +421,8 @@ class Bed:
         lmp.commands_list(["velocity grains set 0.0 0.0 0.0",
                            "set group grains omega 0.0 0.0 0.0", "reset_timestep 0",
                            "run 0 post no"])
-        return BedState(*_read_atoms(lmp), settle_time=steps * self.timestep, settled=settled)
+        return BedState(*_read_atoms(lmp, self.dimensions), settle_time=steps * self.timestep,
+                        settled=settled)
 
     def _ensure(self) -> BedState:
         if self._state is None:
@@ -432,7 +478,7 @@ class Bed:
         """Contacts of the settled configuration (all atom kinds)."""
         if self._contacts is None:
             s = self.state
-            self._contacts = find_contacts(s.xy, s.radius, self.width * self.grain_diameter)
+            self._contacts = self.find_contacts(s.xy, s.radius)
         return self._contacts
 
     @property
@@ -455,7 +501,7 @@ class Bed:
         """Height of the top of the floor disks [m]."""
         s = self.state
         f = s.kind == FLOOR
-        return float(np.max(s.xy[f, 1] + s.radius[f]))
+        return float(np.max(s.xy[f, -1] + s.radius[f]))
 
     @property
     def depth(self) -> float:
@@ -486,7 +532,7 @@ class Bed:
         s = self.state
         counts = self.contacts.count(len(s.kind))
         lo, hi = self._bulk_band()
-        sel = (s.kind == GRAIN) & (s.xy[:, 1] > lo) & (s.xy[:, 1] < hi)
+        sel = (s.kind == GRAIN) & (s.xy[:, -1] > lo) & (s.xy[:, -1] < hi)
         return counts, sel
 
     @property
@@ -517,7 +563,7 @@ class Bed:
         s, c = self.state, self.contacts
         cy = self.probe_center[1]
         gg = (s.kind[c.i] == GRAIN) & (s.kind[c.j] == GRAIN)
-        band = np.abs(c.midpoint_y - cy) < self.probe_radius * self.grain_diameter
+        band = np.abs(c.midpoint_height - cy) < self.probe_radius * self.grain_diameter
         sel = gg & band
         return float(c.overlap[sel].mean()) if sel.any() else float("nan")
 
@@ -529,6 +575,23 @@ class Bed:
         cx, cy = self.probe_center
         r2 = (s.xy[p, 0] - cx) ** 2 + (s.xy[p, 1] - cy) ** 2
         return float(np.sum(s.mass[p] * (r2 + 0.4 * s.radius[p] ** 2)))
+
+    @property
+    def torsion(self) -> Any:
+        """The measured torsional stiffness with its protocol's numbers
+        (:class:`granex.dem.torsion.TorsionalStiffness`; measured on first use, in a LAMMPS
+        instance of its own: the bed's next run re-settles it)."""
+        if self._torsion is None:
+            from granex.dem.torsion import torsional_stiffness  # torsion imports this module
+            self._torsion = torsional_stiffness(self)
+        return self._torsion
+
+    @property
+    def torsional_stiffness(self) -> float:
+        """The bed's torsional stiffness about the probe's axis, k_bed [N m/rad], measured by
+        turning the held probe by a small angle (:func:`granex.dem.torsion.torsional_stiffness`).
+        """
+        return float(self.torsion.stiffness)
 
     def diagnostics(self) -> dict[str, Any]:
         """Inputs and settled-bed diagnostics as plain numbers (for attrs)."""
@@ -558,7 +621,7 @@ class Bed:
                 f"seed={self.seed!r})")
 
 
-def _read_atoms(lmp: Any) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-    """(xy, radius, mass, kind) of every atom, ordered by id, on every rank."""
-    return (gather(lmp, "x", 3)[:, :2], gather(lmp, "radius"), gather(lmp, "rmass"),
+def _read_atoms(lmp: Any, dimensions: int = 2) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """(positions, radius, mass, kind) of every atom, ordered by id, on every rank."""
+    return (gather(lmp, "x", 3)[:, :dimensions], gather(lmp, "radius"), gather(lmp, "rmass"),
             gather(lmp, "type", integer=True))

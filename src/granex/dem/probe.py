@@ -1,6 +1,7 @@
-"""The probe: the bed's ring of disks as one rigid body on a torsion spring.
+"""The probe: the bed's ring of disks (2-D) or cylinder of spheres (3-D) as one rigid body on a
+torsion spring about the z axis (perpendicular to the 2-D plane; vertical in 3-D).
 
-The ring is a LAMMPS ``fix rigid single`` body with its centre of mass held (``force * off off
+The probe is a LAMMPS ``fix rigid single`` body with its centre of mass held (``force * off off
 off``) and only the rotation about z free (``torque * off off on``). The torsion spring and
 its damper act on the ring's atoms through native per-atom fixes (:func:`probe_commands`):
 ``T = -k sin(theta) - c dtheta/dt``, all inside LAMMPS, no Python per step.
@@ -18,7 +19,8 @@ from granex._validation import check_int, check_scalar
 from granex.dem.bed import PROBE, Bed
 from granex.dem.lammps_env import new_instance
 
-__all__ = ["TorsionProbe", "torsion_probe", "probe_commands", "ringdown"]
+__all__ = ["TorsionProbe", "torsion_probe", "probe_with_stiffness", "probe_commands",
+           "ringdown"]
 
 
 @dataclass(frozen=True)
@@ -73,6 +75,15 @@ def torsion_probe(bed: Bed, frequency: float, damping_ratio: float = 0.5) -> Tor
     return TorsionProbe(inertia=inertia, stiffness=k, damping=2.0 * z * math.sqrt(k * inertia))
 
 
+def probe_with_stiffness(bed: Bed, stiffness: float, damping_ratio: float = 0.5
+                         ) -> TorsionProbe:
+    """The bed's probe on a spring of the given stiffness [N m/rad] and damping ratio."""
+    k = check_scalar("probe_stiffness", stiffness, positive=True)
+    z = check_scalar("probe_damping_ratio", damping_ratio, minimum=0.0)
+    inertia = bed.probe_inertia
+    return TorsionProbe(inertia=inertia, stiffness=k, damping=2.0 * z * math.sqrt(k * inertia))
+
+
 def probe_commands(bed: Bed, probe: TorsionProbe) -> list[str]:
     """LAMMPS commands making the ring a rigid body on its spring; defines ``v_theta`` [rad].
 
@@ -87,10 +98,12 @@ def probe_commands(bed: Bed, probe: TorsionProbe) -> list[str]:
     """
     s = bed.state
     ring = np.flatnonzero(s.kind == PROBE)
-    ref = int(ring[0]) + 1  # LAMMPS ids are 1 + index in id order
     cx, cy = bed.probe_center
-    x0, y0 = float(s.xy[ring[0], 0] - cx), float(s.xy[ring[0], 1] - cy)
-    r2 = float(np.sum((s.xy[ring, 0] - cx) ** 2 + (s.xy[ring, 1] - cy) ** 2))
+    rr = (s.xy[ring, 0] - cx) ** 2 + (s.xy[ring, 1] - cy) ** 2
+    first = int(ring[int(np.argmax(rr))])     # the first atom farthest from the axis
+    ref = first + 1  # LAMMPS ids are 1 + index in id order
+    x0, y0 = float(s.xy[first, 0] - cx), float(s.xy[first, 1] - cy)
+    r2 = float(np.sum(rr))
     dx, dy = f"(x[{ref}]-{cx!r})", f"(y[{ref}]-{cy!r})"
     cmds = ["fix prb probe rigid single force * off off off torque * off off on",
             f"fix spr probe spring/self {probe.stiffness / r2!r} xy"]
@@ -130,9 +143,8 @@ def ringdown(bed: Bed, probe: TorsionProbe, omega0: float, duration: float,
         bed._build(lmp)
         # compress no: keep the ring's ids (v_theta names one); compressing renumbers the
         # atoms rank by rank under MPI
-        cmds = ["delete_atoms group grains compress no", "unfix e2d",
-                *probe_commands(bed, probe),
-                "fix e2d all enforce2d"]
+        cmds = ["delete_atoms group grains compress no", *bed.unplane_commands(),
+                *probe_commands(bed, probe), *bed.plane_commands()]
         lmp.commands_list(cmds)
         nlocal = lmp.extract_global("nlocal")  # each rank spins the ring atoms it owns
         types = np.asarray(lmp.numpy.extract_atom("type")[:nlocal])

@@ -34,9 +34,8 @@ import xarray as xr
 from granex import __version__, units
 from granex._validation import check_choice, check_int, check_scalar
 from granex.dem.bed import FLOOR, GRAIN, PROBE, Bed
-from granex.dem.contacts import find_contacts
 from granex.dem.lammps_env import lammps_version
-from granex.dem.probe import TorsionProbe, probe_commands, torsion_probe
+from granex.dem.probe import TorsionProbe, probe_commands, probe_with_stiffness, torsion_probe
 from granex.dem.ranks import from_root, gather, local_ids, sum_over_ranks
 from granex.errors import DEMWarning
 
@@ -114,22 +113,36 @@ def _envelope(knots: list[tuple[float, float]]) -> tuple[str, str]:
 
 
 def _energies(lmp: Any, bed: Bed, probe: TorsionProbe) -> dict[str, float]:
-    x = gather(lmp, "x", 3)[:, :2]
-    v = gather(lmp, "v", 3)[:, :2]
-    w = gather(lmp, "omega", 3)[:, 2]
+    x = gather(lmp, "x", 3)
+    v = gather(lmp, "v", 3)
+    w = gather(lmp, "omega", 3)
     r = gather(lmp, "radius")
     m = gather(lmp, "rmass")
     kind = gather(lmp, "type", integer=True)
     mobile = (kind == GRAIN) | (kind == PROBE)
-    kin = 0.5 * np.sum((m * (v**2).sum(axis=1) + 0.4 * m * r * r * w * w)[mobile])
-    grav = float(np.sum((m * bed.g * x[:, 1])[kind == GRAIN]))
-    c = find_contacts(x, r, bed.width * bed.grain_diameter)
+    # in 2-D, v_z and the in-plane spins are zero (enforce2d): the same sums hold
+    kin = 0.5 * np.sum((m * (v**2).sum(axis=1) + 0.4 * m * r * r * (w**2).sum(axis=1))[mobile])
+    grav = float(np.sum((m * bed.g * x[:, bed.vertical_index])[kind == GRAIN]))
+    c = bed.find_contacts(x, r)
     counted = ~((kind[c.i] == FLOOR) & (kind[c.j] == FLOOR)) & \
         ~((kind[c.i] == PROBE) & (kind[c.j] == PROBE))
     elastic = 0.5 * bed.normal_stiffness * float(np.sum(c.overlap[counted] ** 2))
     theta = lmp.extract_variable("theta", None, 0)
     return {"kinetic": float(kin), "gravity": grav, "elastic": elastic,
             "spring": probe.stiffness * (1.0 - math.cos(theta))}
+
+
+def kick_grains(lmp: Any, bed: Bed, rng: np.random.Generator) -> None:
+    """Add tiny random velocities (1e-6 sqrt(g d), normal) to the grains: one realisation
+    per seed. The kick of the k-th grain in id order is row k, whichever rank owns it."""
+    grain = bed.state.kind == GRAIN
+    noise = rng.standard_normal((int(grain.sum()), bed.dimensions))
+    row = np.cumsum(grain) - 1
+    own = local_ids(lmp) - 1
+    g_sel = grain[own]
+    v = lmp.numpy.extract_atom("v")
+    kick = 1e-6 * math.sqrt(bed.g * bed.grain_diameter)
+    v[: own.size][g_sel, :bed.dimensions] = kick * noise[row[own[g_sel]]]
 
 
 def _plan_steps(bed: Bed, f_s: float, samples_per_cycle: int) -> tuple[int, float]:
@@ -141,7 +154,8 @@ def _plan_steps(bed: Bed, f_s: float, samples_per_cycle: int) -> tuple[int, floa
 
 def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "lab",
               samples_per_cycle: int = 32, seed: Any = None, *,
-              probe_frequency: float | None = None, probe_damping_ratio: float = 0.5,
+              probe_frequency: float | None = None, probe_delta: float | None = None,
+              probe_damping_ratio: float = 0.5,
               precondition_gamma: float | None = 0.9,
               precondition_amplitude: float | None = None, n_precondition: int = 5,
               n_ramp: int = 5, n_relax: int = 2, allow_fluid: bool = False,
@@ -171,6 +185,12 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
         drive, so the drive does not excite the probe's resonance, and a weak spring (its
         torque at 1 mrad is a few grain weights times the ring radius for 1 mm glass), so the
         grains, not the spring, hold the probe.
+    probe_delta : float, optional
+        ``Delta = k_bed / K`` (:class:`granex.instrument.TorsionOscillator`'s ratio of the
+        medium's stiffness to the spring's): the spring is set to
+        ``bed.torsional_stiffness / probe_delta`` (measured on this bed). Not with
+        ``probe_frequency``. Default: ``probe_frequency``'s default in 2-D; ``Delta = 1`` in
+        3-D (the experiment's regime, where a loss peak is measurable).
     probe_damping_ratio : float
         Damping ratio of the probe's own damper.
     precondition_gamma : float or None
@@ -232,8 +252,17 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
             f"f_s={f_s:.4g} Hz is not far below the bed's own vertical frequency (about "
             f"{f_bed:.4g} Hz): the bed does not follow the floor quasi-statically; lower f_s "
             "(and a_s with it at the same A) or use a shallower bed", DEMWarning, stacklevel=2)
-    fp = f_s / 16.0 if probe_frequency is None else probe_frequency
-    probe = torsion_probe(bed, fp, probe_damping_ratio)
+    if probe_frequency is not None and probe_delta is not None:
+        raise ValueError("give probe_frequency or probe_delta, not both")
+    if probe_delta is None and probe_frequency is None and bed.dimensions == 3:
+        probe_delta = 1.0
+    if probe_delta is not None:
+        ratio = check_scalar("probe_delta", probe_delta, positive=True)
+        probe = probe_with_stiffness(bed, bed.torsional_stiffness / ratio,
+                                     probe_damping_ratio)
+    else:
+        fp = f_s / 16.0 if probe_frequency is None else probe_frequency
+        probe = torsion_probe(bed, fp, probe_damping_ratio)
     ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     rng = np.random.default_rng(ss)
 
@@ -255,16 +284,9 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
 
     lmp = bed.settled_instance()
     try:
-        # the kick of the k-th grain in id order is row k, whichever rank owns the grain
-        grain = bed.state.kind == GRAIN
-        noise = rng.standard_normal((int(grain.sum()), 2))
-        row = np.cumsum(grain) - 1
-        own = local_ids(lmp) - 1
-        g_sel = grain[own]
-        v = lmp.numpy.extract_atom("v")
-        kick = 1e-6 * math.sqrt(bed.g * bed.grain_diameter)
-        v[: own.size][g_sel, :2] = kick * noise[row[own[g_sel]]]
-        cmds = [f"timestep {dt!r}", "reset_timestep 0 time 0.0", "unfix e2d",
+        kick_grains(lmp, bed, rng)
+        up = bed.vertical
+        cmds = [f"timestep {dt!r}", "reset_timestep 0 time 0.0", *bed.unplane_commands(),
                 f"variable w equal {w!r}", f"variable env equal {env}",
                 f"variable denv equal {denv}",
                 "variable sn equal sin(v_w*time)", "variable cs equal cos(v_w*time)",
@@ -273,15 +295,17 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
                 "variable vf equal v_env*v_w*v_cs+v_denv*v_sn",
                 "variable af equal -v_env*v_w*v_w*v_sn+2.0*v_denv*v_w*v_cs",
                 *probe_commands(bed, probe),
-                "compute ffloor floor reduce sum fy",
+                f"compute ffloor floor reduce sum f{up}",
                 "variable nforce equal -c_ffloor"]
-        if frame == "lab":
+        if frame == "lab" and bed.dimensions == 2:
             cmds += ["fix drive floor move variable v_zero v_yf NULL v_zero v_vf NULL"]
+        elif frame == "lab":
+            cmds += ["fix drive floor move variable v_zero v_zero v_yf v_zero v_zero v_vf"]
         else:
             cmds += ["unfix grav",
                      f"variable geff equal {bed.g!r}+v_af",
-                     "fix grav grains gravity v_geff vector 0 -1 0"]
-        cmds += ["fix e2d all enforce2d"]
+                     f"fix grav grains gravity v_geff vector {bed.down_vector}"]
+        cmds += bed.plane_commands()
         lmp.commands_list(cmds)
         n_prep = n_before * steps_cycle
         t0 = _time.perf_counter()
@@ -292,11 +316,12 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
             # at a_s omega_s, exactly where a wiggle started now begins
             lmp.command("unfix drive")
             if a_s > 0:
-                lmp.command(f"fix drive floor move wiggle 0.0 {a_s!r} NULL {period!r}")
+                amp = f"0.0 {a_s!r} NULL" if bed.dimensions == 2 else f"0.0 0.0 {a_s!r}"
+                lmp.command(f"fix drive floor move wiggle {amp} {period!r}")
             power = (f"variable power equal -c_ffloor*{a_s * w!r}"
                      f"*cos({w!r}*(time-{n_prep * dt!r}))")
         else:
-            power = "variable power equal -v_af*mass(grains)*vcm(grains,y)"
+            power = f"variable power equal -v_af*mass(grains)*vcm(grains,{up})"
         e0 = _energies(lmp, bed, probe)
         n_meas = n_cycles * steps_cycle
         cmds = [f"fix rec all vector {per_sample} v_theta v_nforce"]
@@ -348,6 +373,9 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
         "probe_frequency": probe.frequency, "probe_damping_ratio": probe.damping_ratio,
         "probe_stiffness": probe.stiffness, "probe_damping": probe.damping,
         "probe_inertia": probe.inertia,
+        **({"probe_delta": bed.torsional_stiffness / probe.stiffness,
+            "bed_torsional_stiffness": bed.torsional_stiffness} if bed._torsion is not None
+           else {}),
         "timestep": dt, "steps_per_cycle": steps_cycle, "n_steps": steps_total,
         "n_atoms": n_atoms, "lammps_version": lammps_version(),
         "wall_time": wall_prep + wall_meas, "steps_per_second": n_meas / wall_meas,
