@@ -60,3 +60,26 @@ def test_dem_point_in_its_own_process_and_cli_file(tmp_path):
     ds = xr.load_dataset(path)
     assert ds["theta"].sizes["time"] == 32 and "floor_force" in ds
     assert ds.attrs["a_s"] == 1e-7 and "lammps_version" in ds.attrs
+
+
+SMALL3D = {"n_grains": 250, "dimensions": 3, "width": 7.0, "min_depth": 2.0, "bed_seed": 2,
+           "normal_stiffness": 200.0}
+
+
+def test_workflow_refuses_a_wait_longer_than_the_record():
+    with pytest.raises(ValueError, match="wait_cycles=9 must leave at least 4"):
+        wf.dem_summary({**SMALL3D, "a_s": 1e-5, "f_s": 50.0, "n_cycles": 10, "wait_cycles": 9})
+
+
+@needs_lammps
+@pytest.mark.slow
+def test_3d_point_through_the_sweep_kind():
+    params = {**SMALL3D, "a_s": 1e-5, "f_s": 60.0, "n_cycles": 8, "samples_per_cycle": 8,
+              "n_precondition": 1, "n_ramp": 1, "n_relax": 0, "wait_cycles": 2}
+    out = get_point_kind("dem").function(params, np.random.SeedSequence(3))
+    assert out["dimensions"] == 3 and out["probe_delta"] == pytest.approx(1.0)
+    assert 0.536 < out["packing_fraction"] < 0.64
+    assert out["n_cycles_recorded"] == 5 and out["wait_cycles"] == 2
+    assert out["jumps_first_half"] + out["jumps_second_half"] <= out["n_jumps"]
+    assert np.isfinite(out["stationarity_z"]) and out["stationary"] in (0, 1)
+    assert out["floor_force_min"] > 0

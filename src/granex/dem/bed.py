@@ -596,7 +596,7 @@ class Bed:
     def diagnostics(self) -> dict[str, Any]:
         """Inputs and settled-bed diagnostics as plain numbers (for attrs)."""
         return {
-            "n_grains": self.n_grains, "grain_diameter": self.grain_diameter,
+            "dimensions": 2, "n_grains": self.n_grains, "grain_diameter": self.grain_diameter,
             "bed_seed": str(self.seed) if self.seed is not None else "none",
             "polydispersity": self.polydispersity, "density": self.density,
             "youngs_modulus": self.youngs_modulus, "poisson_ratio": self.poisson_ratio,

@@ -19,20 +19,23 @@ import numpy as np
 from granex import dem, io
 from granex.dem import records
 from granex.dem.ranks import world_rank
+from granex.dem.stationarity import stationarity
 
 __all__ = ["BED_PARAMETERS", "RUN_PARAMETERS", "RECORD_PARAMETERS", "bed_from", "dem_summary",
            "dem_point", "dem_file"]
 
 #: :class:`granex.dem.Bed` arguments (``bed_seed`` is its ``seed``).
-BED_PARAMETERS = ("n_grains", "grain_diameter", "bed_seed", "polydispersity", "density",
-                  "youngs_modulus", "poisson_ratio", "normal_stiffness", "friction",
-                  "restitution", "width", "probe_radius", "probe_height", "min_depth")
+BED_PARAMETERS = ("n_grains", "grain_diameter", "bed_seed", "dimensions", "polydispersity",
+                  "density", "youngs_modulus", "poisson_ratio", "normal_stiffness", "friction",
+                  "restitution", "width", "probe_radius", "probe_height", "probe_bottom",
+                  "min_depth")
 #: :func:`granex.dem.shake_run` arguments (a_s [m], f_s [Hz]).
 RUN_PARAMETERS = ("a_s", "f_s", "n_cycles", "frame", "samples_per_cycle", "probe_frequency",
-                  "probe_damping_ratio", "precondition_gamma", "precondition_amplitude",
-                  "n_precondition", "n_ramp", "n_relax", "allow_fluid")
-#: :func:`granex.dem.records.cycle_records` arguments.
-RECORD_PARAMETERS = ("threshold", "jump_angle")
+                  "probe_delta", "probe_damping_ratio", "precondition_gamma",
+                  "precondition_amplitude", "n_precondition", "n_ramp", "n_relax", "allow_fluid")
+#: :func:`granex.dem.records.cycle_records` arguments, and ``wait_cycles``: cycles after the
+#: ramp recorded but left out of the analysis (the waiting time).
+RECORD_PARAMETERS = ("threshold", "jump_angle", "wait_cycles")
 
 
 def bed_from(params: Mapping[str, Any]) -> dem.Bed:
@@ -41,6 +44,8 @@ def bed_from(params: Mapping[str, Any]) -> dem.Bed:
     if "n_grains" not in kw:
         raise ValueError("a DEM run needs n_grains")
     kw["n_grains"] = int(kw["n_grains"])
+    if "dimensions" in kw:
+        kw["dimensions"] = int(kw["dimensions"])
     return dem.Bed(seed=int(params.get("bed_seed", 1)), **kw)
 
 
@@ -54,10 +59,16 @@ def _run(params: Mapping[str, Any], seed: Any) -> tuple[Any, dict[str, Any]]:
     for k in ("samples_per_cycle", "n_precondition", "n_ramp", "n_relax"):
         if k in kw:
             kw[k] = int(kw[k])
+    wait = int(params.get("wait_cycles", 0))
+    if wait < 0 or (wait > 0 and wait > kw["n_cycles"] - 4):
+        raise ValueError(f"wait_cycles={wait} must leave at least 4 of the n_cycles="
+                         f"{kw['n_cycles']} recorded cycles to analyse")
     run = dem.shake_run(bed, seed=seed, **kw)
-    rk = {k: params[k] for k in RECORD_PARAMETERS if k in params}
-    rec = records.cycle_records(run.theta, **rk)
+    rk = {k: params[k] for k in RECORD_PARAMETERS if k in params and k != "wait_cycles"}
     th = run.theta
+    rec = records.cycle_records(th.isel(time=slice(wait * int(th.attrs["samples_per_cycle"]),
+                                                   None)), **rk)
+    stat = stationarity(rec)        # a DEMWarning when the halves' jump rates differ
     change = rec["change"].values
     summary = {
         "gamma": float(th.attrs["gamma"]), "upsilon": float(th.attrs["upsilon"]),
@@ -73,6 +84,12 @@ def _run(params: Mapping[str, Any], seed: Any) -> tuple[Any, dict[str, Any]]:
         "n_jumps": int(rec.attrs["n_jumps"]),
         "jump_threshold": float(rec.attrs["jump_threshold"]),
         "jump_rate": float(rec.attrs["n_jumps"] * th.attrs["f_s"] / rec.sizes["cycle"]),
+        "wait_cycles": wait, "jumps_first_half": stat.n_first,
+        "jumps_second_half": stat.n_second, "jump_dispersion": stat.dispersion,
+        "stationarity_z": stat.z, "stationary": int(stat.stationary),
+        "dimensions": int(th.attrs.get("bed_dimensions", 2)),
+        **({"probe_delta": float(th.attrs["probe_delta"])} if "probe_delta" in th.attrs
+           else {}),
         "floor_force_min": float(th.attrs["floor_force_min"]),
         "atom_steps_per_second": float(th.attrs["atom_steps_per_second"]),
         "lammps_version": str(th.attrs["lammps_version"]),
@@ -97,7 +114,11 @@ def dem_summary(params: Mapping[str, Any], seed: Any = None) -> dict[str, Any]:
         ``gamma``, ``upsilon``, ``amplitude_over_deflection``, the bed's ``packing_fraction``,
         ``coordination``, ``contact_deflection`` [m], ``depth`` [d]; ``sigma`` [rad] (mean
         intra-cycle spread), ``activity`` [rad] (rms change per cycle), ``drift`` [rad],
-        ``n_jumps``, ``jump_threshold`` [rad], ``jump_rate`` [1/s], ``floor_force_min`` [N],
+        ``n_jumps``, ``jump_threshold`` [rad], ``jump_rate`` [1/s] (all after ``wait_cycles``),
+        the halves test (:func:`granex.dem.stationarity.stationarity`: ``jumps_first_half``,
+        ``jumps_second_half``, ``jump_dispersion``, ``stationarity_z``, ``stationary``),
+        ``dimensions``, ``probe_delta`` (when the spring was set from the measured k_bed),
+        ``floor_force_min`` [N],
         ``atom_steps_per_second``, ``lammps_version``.
     """
     return _run(params, seed)[1]
