@@ -83,3 +83,26 @@ def test_3d_point_through_the_sweep_kind():
     assert out["jumps_first_half"] + out["jumps_second_half"] <= out["n_jumps"]
     assert np.isfinite(out["stationarity_z"]) and out["stationary"] in (0, 1)
     assert out["floor_force_min"] > 0
+
+
+def _point_in_daemon(queue):
+    try:
+        wf.dem_point({"a_s": 1e-4, "f_s": 400.0, "n_grains": 150, "n_cycles": 3},
+                     np.random.SeedSequence(1))
+    except Exception as exc:  # noqa: BLE001 - the type is the result
+        queue.put(f"{type(exc).__name__}: {exc}")
+
+
+def test_dem_point_runs_inside_a_daemonic_worker():
+    # Dask's workers are daemonic processes: a point must still get its own process (a
+    # multiprocessing child was refused there: "daemonic processes are not allowed to have
+    # children"); the child's error comes back as itself
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("fork")   # the target needs no import
+    queue = ctx.Queue()
+    proc = ctx.Process(target=_point_in_daemon, args=(queue,), daemon=True)
+    proc.start()
+    got = queue.get(timeout=120)
+    proc.join(30)
+    assert got.startswith("ValueError") and "Gamma = 64.4 >= 1" in got

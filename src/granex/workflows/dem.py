@@ -7,10 +7,12 @@ heavy, hold global MPI state, and a settled bed is re-made from its seed rather 
 
 from __future__ import annotations
 
-import multiprocessing
 import os
+import pickle
+import subprocess
+import sys
+import warnings
 from collections.abc import Mapping
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -124,15 +126,40 @@ def dem_summary(params: Mapping[str, Any], seed: Any = None) -> dict[str, Any]:
     return _run(params, seed)[1]
 
 
-def _spawn_context() -> multiprocessing.context.BaseContext:
-    # a fresh interpreter: no LAMMPS (nor MPI) state inherited from the parent
-    return multiprocessing.get_context("spawn")
+#: The child of :func:`dem_point`: a fresh interpreter that runs one point and pickles back
+#: its summary (or its exception) and the warnings it raised.
+_CHILD = """\
+import pickle, sys, warnings
+from granex.workflows.dem import dem_summary
+params, seed = pickle.load(sys.stdin.buffer)
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    try:
+        out = (True, dem_summary(params, seed))
+    except Exception as exc:  # re-raised in the parent
+        out = (False, exc)
+sys.stdout.buffer.write(pickle.dumps((out, [(w.category, str(w.message)) for w in caught])))
+"""
 
 
 def dem_point(params: Mapping[str, Any], seed: np.random.SeedSequence) -> dict[str, Any]:
-    """:func:`dem_summary` in a fresh process (one LAMMPS run per point, its own process)."""
-    with ProcessPoolExecutor(max_workers=1, mp_context=_spawn_context()) as pool:
-        return pool.submit(dem_summary, dict(params), seed).result()
+    """:func:`dem_summary` in a fresh interpreter (one LAMMPS run per point, its own process).
+
+    A subprocess rather than :mod:`multiprocessing`: Dask's workers are daemonic processes,
+    which may not have multiprocessing children. The child's warnings are re-issued here.
+    """
+    res = subprocess.run([sys.executable, "-c", _CHILD], input=pickle.dumps((dict(params), seed)),
+                         capture_output=True, check=False)
+    if res.returncode != 0 or not res.stdout:
+        tail = res.stderr.decode(errors="replace").strip().splitlines()[-5:]
+        raise RuntimeError(f"the DEM point's process failed (exit status {res.returncode}): "
+                           + " | ".join(tail))
+    (ok, value), caught = pickle.loads(res.stdout)
+    for category, message in caught:
+        warnings.warn(message, category, stacklevel=2)
+    if not ok:
+        raise value
+    return value
 
 
 def dem_file(output: str | os.PathLike, params: Mapping[str, Any], seed: int | None = None
