@@ -13,7 +13,10 @@ busy-wait, so this falls as K grows even at full speed-up).
 
 Run ``python benchmarks/bench_dem_mpi.py`` (about 5 minutes on 2 free cores: three settlings of
 2e9 atom-steps and 12 cycles of 2e7 each); ``--ranks 1 2 4`` on a larger machine, ``--grains``
-and ``--width`` for another bed; ``--repeats`` takes the best of several runs (round-robin).
+and ``--width`` for another bed; ``--repeats`` takes the best of several runs (round-robin);
+``--dimensions 3 --soften 100`` the 3-D bed (contacts 100x softer: 10x fewer settling steps,
+the same cost per atom-step). It ends with the model ``t(K) = a N / K + c`` fitted to K = 1
+and the largest K, extrapolated to more ranks and atoms (refused when the fit is degenerate).
 Domain decomposition pays when every rank holds a few thousand atoms: a rank's ghost layer is
 about 2 grain diameters deep on each cut, and every step has collective reductions (the rigid
 probe's force and torque; the angle and the floor's force when sampled), which cost the same
@@ -35,19 +38,25 @@ from pathlib import Path
 _SRC = str(Path(__file__).resolve().parents[1] / "src")
 
 
-def worker(out: str, n_grains: int, width: float, n_cycles: int) -> None:
+def worker(out: str, n_grains: int, width: float, n_cycles: int, dimensions: int = 2,
+           soften: float = 1.0) -> None:
     """One run (in a process of its own, possibly one MPI rank of K): rank 0 writes ``out``."""
     from granex import dem, units
     from granex.dem import ranks
 
     t0 = time.perf_counter()
-    bed = dem.Bed(n_grains=n_grains, width=width, seed=1)
+    kw = {}
+    if soften != 1.0:
+        hertz = dem.Bed(n_grains=n_grains, width=width, dimensions=dimensions).normal_stiffness
+        kw["normal_stiffness"] = hertz / soften
+    bed = dem.Bed(n_grains=n_grains, width=width, seed=1, dimensions=dimensions, **kw)
     state = bed.state
     settle_wall = ranks.from_root(time.perf_counter() - t0)
     a_s = 30.0 * bed.contact_deflection
     f_s = min(float(units.frequency(0.5, a_s, g=bed.g)), 0.25 * bed.resonance_frequency)
+    # the probe's spring by frequency (f_s/16): no torsional-stiffness measurement (a settling)
     th = dem.shake(bed, a_s=a_s, f_s=f_s, n_cycles=n_cycles, samples_per_cycle=16, seed=1,
-                   n_precondition=1, n_ramp=1, n_relax=0)
+                   n_precondition=1, n_ramp=1, n_relax=0, probe_frequency=f_s / 16.0)
     if ranks.world_rank() == 0:
         keys = ("n_atoms", "mpi_ranks", "mpi_grid", "steps_per_cycle", "gamma",
                 "atom_steps_per_second", "atom_steps_per_cpu_second", "lammps_version")
@@ -60,7 +69,8 @@ def _run(launcher: list[str], args: argparse.Namespace, out: Path) -> dict:
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([_SRC, env.get("PYTHONPATH", "")])
     cmd = [*launcher, sys.executable, __file__, "--worker", str(out), "--grains",
-           str(args.grains), "--width", str(args.width), "--cycles", str(args.cycles)]
+           str(args.grains), "--width", str(args.width), "--cycles", str(args.cycles),
+           "--dimensions", str(args.dimensions), "--soften", str(args.soften)]
     subprocess.run(cmd, env=env, check=True)
     return json.loads(out.read_text())
 
@@ -72,10 +82,15 @@ def main() -> None:
     p.add_argument("--cycles", type=int, default=10)
     p.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
     p.add_argument("--repeats", type=int, default=1)
+    p.add_argument("--dimensions", type=int, default=2, choices=(2, 3))
+    p.add_argument("--soften", type=float, default=1.0,
+                   help="contacts this many times softer than the Hertz secant stiffness "
+                        "(fewer settling steps; the cost per atom-step is the same)")
     p.add_argument("--worker", help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.worker:
-        worker(args.worker, args.grains, args.width, args.cycles)
+        worker(args.worker, args.grains, args.width, args.cycles, args.dimensions,
+               args.soften)
         return
     mpiexec = shutil.which("mpiexec", path=os.pathsep.join([os.path.dirname(sys.executable),
                                                            os.environ.get("PATH", "")]))
@@ -103,6 +118,30 @@ def main() -> None:
         print(f"{name:24s} {r['mpi_grid']:>6s} {r['n_atoms'] / k:10.0f} "
               f"{r['settle_wall']:10.1f} {r['atom_steps_per_second']:13.3e} {speed_up:8.2f} "
               f"{speed_up / k:10.2f} {r['atom_steps_per_cpu_second']:10.3e}")
+    # the model: a step costs t(K) = a N / K + c (c: the per-step exchange and collectives
+    # of a decomposed run, the same however few atoms a rank holds), fitted to mpiexec -n 1
+    # and the largest K; it extrapolates the speed-up S(K) = t(1) / t(K). Wall-clock
+    # numbers: meaningful only on otherwise idle cores (the load is printed)
+    print(f"load average during the runs: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    n_atoms = base["n_atoms"]
+    kmax = configs[-1][2]
+    if kmax > 1:
+        t1 = n_atoms / best[1]["atom_steps_per_second"]
+        tk = n_atoms / best[-1]["atom_steps_per_second"]
+        a = (t1 - tk) / (n_atoms * (1.0 - 1.0 / kmax))
+        c = t1 - a * n_atoms
+        if a <= 0 or c < 0:
+            print(f"model t(K) = a N/K + c: degenerate fit (a = {a:.3e}, c = {c:.3e}): K = "
+                  f"{kmax} was not faster per step than K = 1 beyond the model's reach "
+                  "(a loaded machine?); no extrapolation")
+        else:
+            print(f"model t(K) = a N/K + c: a = {a:.3e} s per atom-step, c = {c:.3e} s per "
+                  f"step (from K = 1 and {kmax})")
+            for k in (4, 8, 16, 64):
+                for n in (n_atoms, 20000):
+                    s_k = (a * n + c) / (a * n / k + c)
+                    print(f"  K = {k:3d}, N = {n:6d}: speed-up {s_k:6.2f}, efficiency "
+                          f"{s_k / k:5.2f}")
     cores = os.cpu_count() or 1
     if max(args.ranks) > cores:
         print(f"note: more ranks than the {cores} cores: the efficiency is not meaningful")

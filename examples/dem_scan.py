@@ -3,9 +3,11 @@
 Run ``python examples/dem_scan.py run OUT [WORKERS]`` (one LAMMPS run per point, each in its
 own process, WORKERS at a time; a point already in OUT is skipped, so an interrupted scan
 resumes), then ``python examples/dem_scan.py report OUT`` for the figure (OUT/dem_scan.png)
-and the numbers (OUT/dem_scan.md), as in docs/dem.md. Every run settles its bed from its seed,
-shakes it through the preparation (preconditioning, ramp down), records 3.5 s after the ramp
-and analyses the last 3 s. Sized for about one core-hour (24 runs of ~150 CPU seconds).
+and the numbers (OUT/dem_scan.md), as in docs/dem.md. ``report3d STORE...`` tabulates the
+reduced 3-D scan run as ``granex sweep`` stores (docs/dem.md, "A reduced 3-D scan"). Every
+run settles its bed from its seed, shakes it through the preparation (preconditioning, ramp
+down), records 3.5 s after the ramp and analyses the last 3 s. Sized for about one core-hour
+(24 runs of ~150 CPU seconds).
 """
 
 from __future__ import annotations
@@ -318,9 +320,51 @@ def report(thetas: list[xr.DataArray], out: Path) -> str:
     return body
 
 
+def report3d(stores: list[Path]) -> str:
+    """The reduced 3-D scan (docs/dem.md): sweep stores of kind ``dem`` with ``bed_seed`` an
+    axis; per point, means over the beds with the standard error of their scatter
+    (:func:`granex.dem.stationarity.between_beds`), and the runs that fail the halves test."""
+    from granex.dem.stationarity import between_beds
+    from granex.sweep import open_results
+
+    rows = ["| a_s [m] | f_s [Hz] | Gamma | A = a_s/delta | beds | jumps per cycle | rms change "
+            "per cycle [rad] | sigma [rad] | non-stationary runs | atom-steps/s |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
+    for store in stores:
+        ds = open_results(store).load()
+        for a_s in ds["a_s"].values:
+            for f_s in ds["f_s"].values:
+                pt = ds.sel(a_s=a_s, f_s=f_s).isel(replicate=0)
+                done = pt["status"].values == "done"
+                if not done.any():
+                    continue
+                pick = {k: pt[k].values[done] for k in ("n_jumps", "n_cycles_recorded",
+                                                        "activity", "sigma", "stationary",
+                                                        "amplitude_over_deflection", "gamma",
+                                                        "atom_steps_per_second")}
+                with warnings.catch_warnings(record=True) as few:
+                    warnings.simplefilter("always", DEMWarning)
+                    rate = between_beds(pick["n_jumps"] / pick["n_cycles_recorded"])
+                    act = between_beds(pick["activity"])
+                    sig = between_beds(pick["sigma"])
+                flag = " (under 6 beds)" if few else ""
+                rows.append(
+                    f"| {a_s:.2g} | {f_s:g} | {np.mean(pick['gamma']):.3f} | "
+                    f"{np.mean(pick['amplitude_over_deflection']):.3g} | {done.sum()}{flag} | "
+                    f"{rate.mean:.3f} +/- {rate.stderr:.3f} | {act.mean:.3g} +/- "
+                    f"{act.stderr:.2g} | {sig.mean:.3g} +/- {sig.stderr:.2g} | "
+                    f"{int(np.sum(pick['stationary'] == 0))} | "
+                    f"{np.mean(pick['atom_steps_per_second']):.3g} |")
+    return "\n".join(rows)
+
+
 if __name__ == "__main__":
+    if len(sys.argv) >= 3 and sys.argv[1] == "report3d":
+        print(report3d([Path(a) for a in sys.argv[2:]]))
+        sys.exit(0)
     if len(sys.argv) not in (3, 4) or sys.argv[1] not in ("run", "report"):
-        sys.exit("usage: python examples/dem_scan.py run OUT [WORKERS] | report OUT")
+        sys.exit("usage: python examples/dem_scan.py run OUT [WORKERS] | report OUT | "
+                 "report3d STORE...")
     if sys.argv[1] == "run":
         run(Path(sys.argv[2]), int(sys.argv[3]) if len(sys.argv) == 4 else 1)
     else:
