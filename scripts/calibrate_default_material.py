@@ -9,10 +9,11 @@ Fig. 1a) and 50, 200 Hz (an assumption: PRE 64's range, for Fig. 1b's "various f
 
 For each attempt mechanism (one attempt per cycle with n = 3 fluctuations, a fixed attempt time
 with n = 3, one attempt per cycle with fluctuations at a fixed rate) and parent (Gaussian,
-stretched exponential) the exact model is refitted (least squares in ln tau, several starts;
-the fixed-attempt rows by granex.fit.fit_model) to all frequencies at once and to 113 Hz alone.
-Then the degeneracy: the rms of the best fixed-attempt stretched-exponential fit with a0, n or
-beta held on a grid; then PRE 64's collapse exponent of each named material.
+stretched exponential) the exact model is refitted (scipy least squares in ln tau, several
+starts) to all frequencies at once and to 113 Hz alone.
+Then the degeneracy (granex.workflows.facts.degeneracy_profiles, as in granex reproduce's
+report): the rms of the best fixed-attempt stretched-exponential fit with a0, n or beta held on
+a grid; then PRE 64's collapse exponent of each named material.
 
 Run: python scripts/calibrate_default_material.py   (about two minutes)
 """
@@ -24,7 +25,7 @@ import warnings
 import numpy as np
 from scipy.optimize import least_squares
 
-from granex import evt, fit, laws, model
+from granex import evt, laws, model
 from granex.workflows import facts
 
 N = 3.0
@@ -83,13 +84,6 @@ def describe(q: np.ndarray, mechanism: str, stretched: bool) -> str:
     return out
 
 
-def profile_rms(u, y, **kw) -> float:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        r = fit.fit_model(u, np.exp(y), parent="stretched", profile=False, **kw)
-    return float(np.sqrt(r.chisqr / u.size))
-
-
 def main() -> None:
     freqs = facts.CRITERION_FREQUENCIES
     u = facts.criterion_domain(freqs)
@@ -112,23 +106,16 @@ def main() -> None:
             print(f"{name:50s} {' / '.join(f'{r:.2g}' for r in rms):28s} {alone[0]:<13.2g} "
                   f"{'yes' if max(rms) <= facts.CRITERION_RMS else 'no ':8s} "
                   + describe(q, mechanism, stretched))
+    deg = facts.degeneracy_profiles()  # the same function granex reproduce reports
     print("\nDegeneracy (fixed attempt time, stretched exponential, every other parameter "
           "refitted): rms of ln tau")
-    print("  a0 [nm] held: " + ", ".join(
-        f"{a0:g}: {profile_rms(u, y, n=N, fixed={'upsilon0': np.sqrt(a0 * 1e-9)}):.2g}"
-        for a0 in (1, 10, 20, 50, 80, 120, 150, 200)))
-    print("  n held:       " + ", ".join(f"{n:g}: {profile_rms(u, y, n=n):.2g}"
-                                         for n in (1.5, 2, 3, 10, 30, 100)))
-    print("  beta held:    " + ", ".join(f"{b:g}: {profile_rms(u, y, n=N, fixed={'beta': b}):.2g}"
-                                         for b in (0.8, 1.0, 1.2, 1.4, 1.6, 2.0)))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        best = fit.fit_model(u, np.exp(y), parent="stretched", n=N, profile=False)
-    sd = np.sqrt(np.diag(best.covariance))
-    corr = best.covariance / np.outer(sd, sd)
-    print("  correlations of the free fit (" + ", ".join(best.free) + "): "
-          + "; ".join(f"{a}-{b} {corr[i, j]:+.3f}" for i, a in enumerate(best.free)
-                      for j, b in enumerate(best.free) if j > i))
+    for name, p in deg["profiles"].items():
+        print(f"  {name + (' [' + p['unit'] + ']' if p['unit'] else '') + ' held:':15s}"
+              + ", ".join(f"{v:g}: {r:.2g}" for v, r in zip(p["values"], p["rms_ln_tau"],
+                                                             strict=True)))
+    print("  correlations of the free fit: "
+          + "; ".join(f"{k} {r:+.3f}" for k, r in deg["free"]["correlations"].items()))
+    print("  " + facts.degeneracy_sentence(deg))
     pre = facts.pre64_exponents()
     print(f"\nPRE 64's collapse exponent n (tau = h(Gamma^n/(2 pi f_s)), published "
           f"{pre['published'][0]:g}-{pre['published'][1]:g}):")

@@ -15,6 +15,10 @@ against the paper's law <= :data:`CRITERION_RMS` at :data:`CRITERION_FREQUENCIES
 :func:`criterion_domain`); :func:`pre64_exponents` gives each named material's exponent of
 D'Anna & Gremaud's collapse ``tau = h(Gamma^n / (2 pi f_s))`` beside the published 0.5-0.6.
 
+:func:`degeneracy_profiles` shows how little the paper's curve pins down the default's
+constants: a0, n and beta each held on a grid, the others refitted, and the rms of ``ln tau``
+against the paper's curve on the criterion's domain (:func:`degeneracy_sentence` in words).
+
 :func:`attempt_discrimination` is a power calculation: which data would tell the two attempt
 times apart. With a per-cycle attempt ``tau`` scales as ``f_s^-kappa`` with ``kappa = 1`` at
 fixed Upsilon; with a fixed attempt time ``kappa = 0``. Take ``N`` points at each of two
@@ -37,10 +41,13 @@ from typing import Any
 import numpy as np
 
 from granex import fit, laws, model, plots, units
+from granex.workflows._support import quiet
 
 __all__ = ["ATTEMPT_NOISE", "ATTEMPT_POINTS", "CRITERION_FREQUENCIES", "CRITERION_STATED",
            "CRITERION_CYCLES", "CRITERION_RMS", "criterion_domain", "material_criterion",
-           "pre64_exponents", "criterion_sentences", "frequency_facts", "attempt_discrimination",
+           "pre64_exponents", "criterion_sentences", "DEGENERACY_GRIDS",
+           "DEGENERACY_GRIDS_QUICK", "degeneracy_profiles", "degeneracy_sentence",
+           "frequency_facts", "attempt_discrimination",
            "facts_figures", "FACTS_FIGURES", "FACTS_CAPTIONS"]
 
 #: error of ln tau assumed when asking which data reject the per-cycle attempt (10 % on tau)
@@ -246,6 +253,165 @@ def criterion_sentences(criterion: Mapping[str, Mapping[str, Any]],
                    f"{plo:g}-{phi:g}, {pre64['source']}): " + ", ".join(parts)
                    + f"; {verdict}.")
     return out
+
+
+#: the degeneracy profiles' grids: a0 [nm], n (fluctuations per cycle) and beta (2: the
+#: Gaussian's shape; the fit's bounds are a0 < 250 nm, the domain's smallest Upsilon^2, and
+#: 0.3 <= beta <= 6)
+DEGENERACY_GRIDS: dict[str, tuple[float, ...]] = {
+    "a0": (0.1, 1.0, 10.0, 20.0, 50.0, 80.0, 120.0, 150.0, 200.0),
+    "n": (1.1, 1.5, 2.0, 3.0, 10.0, 30.0, 100.0, 1000.0),
+    "beta": (0.3, 0.5, 0.8, 1.0, 1.2, 1.4, 1.6, 2.0, 2.5)}
+#: the coarser grids of ``granex reproduce --quick`` (10 refits instead of 26)
+DEGENERACY_GRIDS_QUICK: dict[str, tuple[float, ...]] = {
+    "a0": (1.0, 50.0, 150.0, 200.0), "n": (1.5, 1000.0), "beta": (0.5, 1.2, 2.0, 2.5)}
+_DEGENERACY_UNITS = {"a0": "nm", "n": "", "beta": ""}
+
+
+def _model_rms(u: np.ndarray, tau: np.ndarray, n: float,
+               fixed: Mapping[str, float] | None = None) -> tuple[float, Any, list[str]]:
+    """rms of ln tau of the fixed-attempt stretched-exponential model fitted to (u, tau), the
+    fit, and its granex warnings."""
+    res, warn = quiet(fit.fit_model, u, tau, parent="stretched", n=n, fixed=fixed,
+                      profile=False)
+    return float(math.sqrt(res.chisqr / u.size)), res, warn
+
+
+def _within(values: Sequence[float], rms: Sequence[float], threshold: float) -> dict[str, Any]:
+    """The run of grid values around the profile's minimum whose rms is at most ``threshold``,
+    and the grid values just outside it (None: the run reaches the grid's end)."""
+    i = j = int(np.argmin(rms))
+    if rms[i] > threshold:
+        return {"range": None, "outside": [None, None]}
+    while i > 0 and rms[i - 1] <= threshold:
+        i -= 1
+    while j < len(rms) - 1 and rms[j + 1] <= threshold:
+        j += 1
+    return {"range": [values[i], values[j]],
+            "outside": [values[i - 1] if i > 0 else None,
+                        values[j + 1] if j < len(rms) - 1 else None]}
+
+
+def degeneracy_profiles(grids: Mapping[str, Sequence[float]] = DEGENERACY_GRIDS,
+                        frequencies: Sequence[float] = CRITERION_FREQUENCIES,
+                        n_points: int = 100, threshold: float = CRITERION_RMS
+                        ) -> dict[str, Any]:
+    """How little the paper's curve pins down the default material's constants.
+
+    The model of :func:`granex.model.default_material` (fixed attempt time, stretched-
+    exponential parent, n = :data:`granex.laws.MODEL_N`) fitted by :func:`granex.fit.fit_model`
+    to the paper's Fig. 1b curve on :func:`criterion_domain` (with a fixed attempt time tau
+    does not depend on f_s: one curve serves every frequency). Each of ``a0`` [nm], ``n`` and
+    ``beta`` held at each value of its grid, the others refitted: the rms of ``ln tau`` against
+    the paper's curve (its profile).
+
+    Parameters
+    ----------
+    grids : mapping
+        Parameter (``"a0"``, ``"n"``, ``"beta"``) -> increasing values
+        (default :data:`DEGENERACY_GRIDS`; :data:`DEGENERACY_GRIDS_QUICK` is coarser).
+    frequencies, n_points
+        The domain, as :func:`criterion_domain`.
+    threshold : float
+        rms of ``ln tau`` that counts as following the paper's law (default the criterion's).
+
+    Returns
+    -------
+    dict
+        ``frequencies``, ``upsilon_range``, ``n_points``, ``threshold``, ``n_fits``; ``free``:
+        the free fit (``n``, ``params``, ``rms_ln_tau``, ``material`` with a0 in nm,
+        ``correlations`` "p-q" -> r, ``abs_r_range``); ``profiles``: per parameter ``unit``,
+        ``values``, ``rms_ln_tau``, ``range`` (the run of grid values around the minimum within
+        ``threshold``, None if none) and ``outside`` (the grid values just beyond it, None at
+        the grid's end); ``warnings``: each fit's granex warnings, "a0 = 1: Category: ...".
+    """
+    unknown = sorted(set(grids) - set(_DEGENERACY_UNITS))
+    if unknown:
+        raise ValueError(f"grids: unknown parameter(s) {unknown}; choose from "
+                         f"{sorted(_DEGENERACY_UNITS)}")
+    if not threshold > 0.0:
+        raise ValueError(f"threshold must be > 0, got {threshold!r}")
+    u = criterion_domain(frequencies, n_points)
+    tau = np.exp(np.asarray(laws.vft_p(u, **laws.PAPER_FIG1B), dtype=float))
+    n0 = float(laws.MODEL_N)
+    rms0, best, warn = _model_rms(u, tau, n0)
+    warnings = [f"free fit: {w}" for w in warn]
+    sd = np.sqrt(np.diag(best.covariance))
+    corr = best.covariance / np.outer(sd, sd)
+    pairs = {f"{a}-{b}": float(corr[i, j]) for i, a in enumerate(best.free)
+             for j, b in enumerate(best.free) if j > i}
+    profiles: dict[str, Any] = {}
+    for name, values in grids.items():
+        vals = [float(v) for v in values]
+        if not vals or any(b <= a for a, b in zip(vals[:-1], vals[1:], strict=True)):
+            raise ValueError(f"grids[{name!r}] must be non-empty and increasing, got {vals!r}")
+        rms = []
+        for v in vals:
+            if name == "a0":
+                r, _, warn = _model_rms(u, tau, n0, {"upsilon0": math.sqrt(v * 1e-9)})
+            elif name == "n":
+                r, _, warn = _model_rms(u, tau, v)
+            else:
+                r, _, warn = _model_rms(u, tau, n0, {"beta": v})
+            rms.append(r)
+            warnings += [f"{name} = {v:g}: {w}" for w in warn]
+        profiles[name] = {"unit": _DEGENERACY_UNITS[name], "values": vals, "rms_ln_tau": rms,
+                          **_within(vals, rms, threshold)}
+    return {"frequencies": sorted(float(f) for f in frequencies),
+            "upsilon_range": [float(u[0]), float(u[-1])], "n_points": int(u.size),
+            "threshold": float(threshold),
+            "n_fits": 1 + sum(len(v) for v in grids.values()),
+            "free": {"n": n0, "free": list(best.free),
+                     "params": {k: float(v) for k, v in best.params.items()},
+                     "rms_ln_tau": rms0,
+                     "material": {"a0_nm": best.material["a0"] * 1e9,
+                                  "theta_ratio": best.material["theta_ratio"],
+                                  "tau0": best.material["tau0"]},
+                     "correlations": pairs,
+                     "abs_r_range": ([min(abs(r) for r in pairs.values()),
+                                      max(abs(r) for r in pairs.values())] if pairs else None)},
+            "profiles": profiles, "warnings": warnings}
+
+
+def degeneracy_sentence(rec: Mapping[str, Any]) -> str:
+    """:func:`degeneracy_profiles`' record in words: every bound is a grid value it computed,
+    and a side is called bounded only where a grid value there exceeds the threshold."""
+    def val(v: float, unit: str) -> str:
+        return f"{v:g}" + (f" {unit}" if unit else "")
+
+    parts, bounds = [], []
+    for name, p in rec["profiles"].items():
+        unit = p["unit"]
+        rms = dict(zip(p["values"], p["rms_ln_tau"], strict=True))
+        if p["range"] is None:
+            parts.append(f"{name}: no grid value (best rms {min(p['rms_ln_tau']):.2g})")
+            continue
+        (lo, hi), (below, above) = p["range"], p["outside"]
+        parts.append(
+            f"{name} anywhere on the grid from {val(lo, unit)} "
+            + ("(its lowest value)" if below is None else f"(at {val(below, unit)}: "
+               f"{rms[below]:.2g})") + f" to {val(hi, unit)} "
+            + ("(its highest value)" if above is None else f"(at {val(above, unit)}: "
+               f"{rms[above]:.2g})"))
+        if below is None and above is None:
+            bounds.append(f"{name} not at all")
+        elif below is None:
+            bounds.append(f"{name} only from above (below {val(above, unit)})")
+        elif above is None:
+            bounds.append(f"{name} only from below (above {val(below, unit)})")
+        else:
+            bounds.append(f"{name} between {val(below, unit)} and {val(above, unit)}")
+    free = rec["free"]
+    r_lo_hi = free.get("abs_r_range")
+    corr = (f", its parameters ({', '.join(free['free'])}) correlated at |r| = "
+            f"{r_lo_hi[0]:.3g} to {r_lo_hi[1]:.3g}" if r_lo_hi else "")
+    lo, hi = rec["upsilon_range"]
+    return (f"One constant held on a grid, the others refitted (fixed attempt time, stretched "
+            f"exponential; {rec['n_fits']} fits of the paper's curve on Upsilon = {lo:.3g} .. "
+            f"{hi:.3g} m^1/2), the model follows the paper's law within the criterion's "
+            f"{rec['threshold']:g} in ln tau with " + "; ".join(parts)
+            + f". The free fit (n = {free['n']:g}) leaves an rms of {free['rms_ln_tau']:.2g}"
+            + corr + ". On these grids the paper's curve bounds " + ", ".join(bounds) + ".")
 
 
 def frequency_facts(frequencies: Sequence[float], n_points: int = 200

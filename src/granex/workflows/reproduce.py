@@ -65,7 +65,16 @@ from granex.workflows._support import (
 )
 from granex.workflows.calibration import instrument_calibration
 from granex.workflows.compaction import compaction_record, compaction_section
-from granex.workflows.facts import FACTS_CAPTIONS, FACTS_FIGURES, facts_figures, frequency_facts
+from granex.workflows.facts import (
+    DEGENERACY_GRIDS,
+    DEGENERACY_GRIDS_QUICK,
+    FACTS_CAPTIONS,
+    FACTS_FIGURES,
+    degeneracy_profiles,
+    degeneracy_sentence,
+    facts_figures,
+    frequency_facts,
+)
 from granex.workflows.figures import FIGURES as SERIES_FIGURES
 from granex.workflows.figures import figure_captions, figures
 from granex.workflows.fracture import fracture_side
@@ -121,6 +130,7 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
     (name -> xarray.Dataset) and ``figures`` (stem -> matplotlib figure).
     """
     t0 = time.perf_counter()
+    quick = pl != Plan()
     m = model.default_material()
     n_series = sum(int(pl.n_amplitudes[f]) for f in pl.frequencies)
     bar = progress_bar(n_series + 4, progress)
@@ -128,12 +138,16 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
         bar.set_description("paper's Fig. 1b")
         paper, paper_curve = paper_side(pl.paper_points, pl.frequencies)
         facts, facts_curve = frequency_facts(pl.frequencies, pl.paper_points)
+        # how little the paper's curve pins down the default's constants (--quick: coarser)
+        deg = degeneracy_profiles(DEGENERACY_GRIDS_QUICK if quick else DEGENERACY_GRIDS)
+        facts["degeneracy"] = {**deg, "grid": "quick" if quick else "full",
+                               "sentence": degeneracy_sentence(deg)}
         bar.update(1)
         bar.set_description("calibration (loss-peak scan)")
         # C as the paper measured it: a simulated susceptibility scan of the same material
         calibration = instrument_calibration(m, pl.law_frequency,
                                              np.random.SeedSequence([seed, 1]),
-                                             quick=pl != Plan())
+                                             quick=quick)
         # (a scan whose peak lies outside it is not used: the series' jump calibration is)
         used = calibration["used"]
         synth = synthetic_experiment(
@@ -175,7 +189,7 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
             "effective_p": eff.p, "effective_rms": eff.rms,
         }
         summary: dict[str, Any] = {
-            "meta": {"granex_version": __version__, "seed": seed, "quick": pl != Plan(),
+            "meta": {"granex_version": __version__, "seed": seed, "quick": quick,
                      "plan": {"frequencies": list(pl.frequencies),
                               "law_frequency": pl.law_frequency,
                               "n_amplitudes": {f"{k:g}": v for k, v in pl.n_amplitudes.items()},
@@ -192,7 +206,8 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
         }
         summary["synthetic"]["truth"] = truth
         # every part's warnings in one list: the page's, summary.json's and the CLI's
-        summary["warnings"] = sorted({w for part in (paper, synth, calibration, compaction)
+        summary["warnings"] = sorted({w for part in (paper, synth, calibration, compaction,
+                                                     facts["degeneracy"])
                                       for w in (part or {}).get("warnings", [])})
         summary["alerts"] = alerts(summary)
         curves = {"paper": paper_curve, "fracture": fracture_curve}
@@ -350,6 +365,8 @@ def summary_text(summary: Mapping[str, Any]) -> str:
             f"{r['f_s']:g} Hz{'' if r.get('stated', True) else ' (assumed)'} "
             f"{r['rms_ln_tau']:.2g}" for r in rec["per_frequency"]))
     lines += facts.get("criterion_sentences", [])
+    if facts.get("degeneracy"):
+        lines.append(facts["degeneracy"]["sentence"])
     cal = summary.get("calibration")
     if cal:
         lines.append(f"calibration from a simulated loss-peak scan: C = {cal['C']:.4g} +- "

@@ -456,7 +456,7 @@ def _criterion_html(facts: Mapping[str, Any]) -> str:
     """The default-material criterion and PRE 64's collapse exponents, from their records."""
     crit, pre = facts.get("criterion") or {}, facts.get("pre64") or {}
     if not crit and not pre:
-        return ""
+        return _degeneracy_html(facts.get("degeneracy") or {})
     stated = next(iter(crit.values()), {}).get("stated")
     out = ["<h3>Which material, by what criterion, and PRE 64's exponent</h3>"]
     out += [f'<p class="verdict">{esc(t)}</p>' for t in facts.get("criterion_sentences", [])]
@@ -500,11 +500,31 @@ def _criterion_html(facts: Mapping[str, Any]) -> str:
               *r.get("rms_at_published", [None, None]),
               "yes" if r.get("inside_published") else "no"]
              for n, r in pre["materials"].items()], "facts-pre64")))
-    out.append('<p class="note">Not recomputed here: how little the fit pins down the '
-               "default's constants (profiles of a0, n and β, about twenty refits): "
-               "<code>python scripts/calibrate_default_material.py</code> prints them, and the "
-               "README's “What the model predicts” tabulates them.</p>")
+    out.append(_degeneracy_html(facts.get("degeneracy") or {}))
     return "".join(out)
+
+
+def _degeneracy_html(deg: Mapping[str, Any]) -> str:
+    """The profiles of a0, n and β (:func:`granex.workflows.facts.degeneracy_profiles`)."""
+    if not deg.get("profiles"):
+        return ""
+    quick = deg.get("grid") == "quick"
+    rows = [[name, Cell(f"{fmt(v)} {p.get('unit', '')}".strip()), r,
+             "yes" if r <= deg.get("threshold", 0) else "no"]
+            for name, p in deg["profiles"].items()
+            for v, r in zip(p.get("values", []), p.get("rms_ln_tau", []),
+                            strict=True)]
+    corr = deg.get("free", {}).get("correlations", {})
+    note = ("Computed on the quick run's coarser grids (granex reproduce without --quick uses "
+            "finer ones). " if quick else "") + "The free fit's correlations: " + "; ".join(
+        f"{k} {v:+.3f}" for k, v in corr.items()) + "."
+    return ("<h3>What the fit does not pin down</h3>"
+            f'<p class="verdict">{esc(deg.get("sentence", ""))}</p>'
+            + details_html(
+                f"Each profile ({deg.get('n_fits')} fits, {'quick' if quick else 'full'} grids)",
+                html_table(["held", "value", "rms of ln τ, the others refitted",
+                            f"within {fmt(deg.get('threshold'))}"], rows, "facts-degeneracy")
+                + f'<p class="note">{esc(note)}</p>'))
 
 
 def _discrimination_html(disc: Mapping[str, Any]) -> str:
