@@ -358,8 +358,10 @@ def test_warnings_are_one_list_in_the_json_and_on_stderr(results):
     # the one warning channel: summary.json's list is every part's, each printed on stderr as
     # 'granex: warning: ...', none on stdout as 'WARNING:'
     out, summary, output = results
-    parts = sorted({w for key in ("paper", "synthetic", "calibration", "compaction")
-                    for w in (summary.get(key) or {}).get("warnings", [])})
+    parts = sorted({w for part in (*(summary.get(k) for k in ("paper", "synthetic",
+                                                               "calibration", "compaction")),
+                                   summary["facts"]["degeneracy"])
+                    for w in (part or {}).get("warnings", [])})
     assert summary["warnings"] == parts
     for w in parts:
         assert f"granex: warning: {' '.join(w.split())}" in output

@@ -14,6 +14,9 @@ from html.parser import HTMLParser
 import numpy as np
 import pytest
 
+from granex.workflows import facts as facts_mod
+from granex.workflows.figures import flag_assumed
+from granex.workflows.plan import Plan, plan
 from granex.workflows.reproduce_page import build_html
 
 FREQS = [50.0, 113.0, 200.0]
@@ -150,7 +153,8 @@ def test_every_frequency_the_paper_does_not_state_is_flagged_assumed():
     text = html.unescape(page)
     assert "at 50 Hz (assumed), 113 Hz, 200 Hz (assumed)" in text
     assert ("use 30 Hz (assumed), 60 Hz (assumed), 113 Hz, the criterion 50 Hz (assumed), "
-            "113 Hz, 200 Hz (assumed). The EPL states 113 Hz;") in text
+            "113 Hz, 200 Hz (assumed). The EPL states 113 Hz; every other frequency is an "
+            "assumption") in text
 
 
 @pytest.mark.slow
@@ -166,4 +170,68 @@ def test_reproduce_reports_the_criterion_and_pre64_records(quick_results):
         assert row[-1] == ("yes" if rec["follows"] else "no")
     for s in facts["criterion_sentences"]:
         assert s in output
-    assert "30 Hz (assumed)" in output
+    assert "50 Hz (assumed)" in output and "200 Hz (assumed)" in output
+    assert "30 Hz" not in output and "60 Hz" not in output
+    # the plan's frequencies are the criterion's: no note on different frequencies
+    assert summary["meta"]["plan"]["frequencies"] == list(facts_mod.CRITERION_FREQUENCIES)
+    assert "The table above and the synthetic experiment use" not in html.unescape(
+        (out / "report.html").read_text())
+
+
+def test_the_plan_shakes_at_the_stated_113_hz_and_pre64s_assumed_range():
+    # the EPL states 113 Hz; 50 and 200 Hz are PRE 64's range (D'Anna & Gremaud 2001)
+    for pl in (Plan(), plan(quick=True)):
+        assert pl.frequencies == facts_mod.CRITERION_FREQUENCIES == (50.0, 113.0, 200.0)
+        assert sorted(pl.n_amplitudes) == list(pl.frequencies)
+        assert pl.law_frequency in facts_mod.CRITERION_STATED
+
+
+def test_legends_flag_each_unstated_frequency_once():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots()
+    for label in ("50 Hz", "model, exact (200 Hz)", "113 Hz", "150 Hz", "1.5 Hz",
+                  "200 Hz (assumed)"):
+        ax.plot([1.0], [1.0], label=label)
+    ax.legend()
+    flag_assumed(fig, [50.0, 200.0])
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == [
+        "50 Hz (assumed)", "model, exact (200 Hz (assumed))", "113 Hz", "150 Hz", "1.5 Hz",
+        "200 Hz (assumed)"]
+    plt.close(fig)
+
+
+@pytest.mark.parametrize("spreads, words", [
+    ((0.0, 0.0, 0.6, 0.0), ("its curves at these frequencies coincide (largest spread 0",
+                            "the curves fan out (spread up to 0.6", "τ f_s coincide")),
+    ((0.3, 0.0, 0.6, 0.5), ("its curves at these frequencies fan out (spread up to 0.3",
+                            "the curves fan out (spread up to 0.6",
+                            "τ f_s fan out (spread up to 0.5")),
+])
+def test_the_facts_captions_follow_the_spreads_of_their_curves(spreads, words):
+    d, df, p, pf = spreads
+    summary = {"frequencies": FREQS, "materials": {
+        "default_material": {"spread_ln_tau": d, "spread_ln_tau_f_s": df,
+                             "per_frequency": [{"rms_ln_tau": 0.004}] * 3},
+        "paper_material": {"spread_ln_tau": p, "spread_ln_tau_f_s": pf}}}
+    caps = facts_mod.facts_captions(summary)
+    text = caps["fig1b_frequencies"][1] + " " + caps["collapse_attempt"][1]
+    for w in words:
+        assert w in text, w
+    assert "at 50 Hz (assumed), 113 Hz, 200 Hz (assumed)" in text
+    assert "follows it within an rms of 0.004 in ln τ at every frequency" in text
+
+
+def test_the_facts_records_spreads_are_those_of_their_curves():
+    summary, curves = facts_mod.frequency_facts(FREQS, n_points=60)
+    for name, rec in summary["materials"].items():
+        both = np.array([curves[f"ln_tau_{name}_{f:g}"] for f in FREQS])
+        ok = np.all(np.isfinite(both), axis=0)
+        assert rec["spread_ln_tau"] == pytest.approx(
+            np.max(both[:, ok].max(0) - both[:, ok].min(0)))
+    # a fixed attempt time: one curve; one attempt per cycle: ln tau spreads by ln(200/50)
+    assert summary["materials"]["default_material"]["spread_ln_tau"] < 1e-9
+    assert summary["materials"]["paper_material"]["spread_ln_tau"] == pytest.approx(
+        np.log(4.0), rel=1e-6)
+    assert summary["materials"]["paper_material"]["spread_ln_tau_f_s"] < 1e-9

@@ -48,7 +48,7 @@ __all__ = ["ATTEMPT_NOISE", "ATTEMPT_POINTS", "CRITERION_FREQUENCIES", "CRITERIO
            "pre64_exponents", "criterion_sentences", "DEGENERACY_GRIDS",
            "DEGENERACY_GRIDS_QUICK", "degeneracy_profiles", "degeneracy_sentence",
            "frequency_facts", "attempt_discrimination",
-           "facts_figures", "FACTS_FIGURES", "FACTS_CAPTIONS"]
+           "facts_figures", "FACTS_FIGURES", "facts_captions", "COINCIDE"]
 
 #: error of ln tau assumed when asking which data reject the per-cycle attempt (10 % on tau)
 ATTEMPT_NOISE = 0.1
@@ -67,21 +67,52 @@ CRITERION_RMS = ATTEMPT_NOISE
 ATTEMPT_POINTS = 10
 #: the figure stems :func:`facts_figures` draws
 FACTS_FIGURES: tuple[str, ...] = ("fig1b_frequencies", "collapse_attempt")
-#: their titles and captions for the report
-FACTS_CAPTIONS: dict[str, tuple[str, str]] = {
-    "fig1b_frequencies": (
-        "The paper's law at every frequency",
-        "The paper's Fig. 1b law (one curve for all frequencies) against the exact model at "
-        "30 and 60 Hz (assumed frequencies: the paper states only 113 Hz) and 113 Hz: the "
-        "default material (fixed attempt time, stretched-exponential "
-        "fluctuations) follows it at every frequency, its three curves on top of each other; "
-        "the paper's own Gaussian reading with one attempt per cycle fans out as 1/f_s."),
-    "collapse_attempt": (
-        "What a per-cycle attempt collapses",
-        "For the per-cycle (paper) material, tau f_s, not tau, is the same at every "
-        "frequency: one curve of tau over several frequencies rejects it, at one frequency "
-        "nothing does (the paper states one, 113 Hz)."),
-}
+#: the largest spread of ln tau across frequencies that counts as "one curve" in a caption
+#: (a tenth of the criterion's threshold)
+COINCIDE = CRITERION_RMS / 10.0
+
+
+def facts_captions(summary: Mapping[str, Any]) -> dict[str, tuple[str, str]]:
+    """The titles and captions of :data:`FACTS_FIGURES`, each claim read off ``summary`` (the
+    record of :func:`frequency_facts`): the spreads across frequencies its figures draw."""
+    freqs = summary.get("frequencies", [])
+    hz = ", ".join(f"{f:g} Hz" + ("" if f in CRITERION_STATED else " (assumed)") for f in freqs)
+    mats = summary.get("materials", {})
+
+    def spread(name: str, key: str) -> float:
+        return float(mats.get(name, {}).get(key, math.nan))
+
+    def shape(name: str, key: str, what: str) -> str:
+        s = spread(name, key)
+        return (f"{what} coincide (largest spread {s:.2g} in ln τ)" if s <= COINCIDE
+                else f"{what} fan out (spread up to {s:.2g} in ln τ)")
+
+    d = mats.get("default_material", {})
+    rms = [r["rms_ln_tau"] for r in d.get("per_frequency", [])]
+    follows = (f"follows it within an rms of {max(rms):.2g} in ln τ at every frequency"
+               if rms and max(rms) <= CRITERION_RMS else
+               f"departs from it (rms up to {max(rms):.2g} in ln τ)" if rms else "")
+    ln_ratio = math.log(max(freqs) / min(freqs)) if len(freqs) > 1 else 0.0
+    return {
+        "fig1b_frequencies": (
+            "The paper's law at every frequency",
+            f"The paper's Fig. 1b law (one curve for all frequencies) against the exact model at "
+            f"{hz} (the paper states only 113 Hz): the default material (fixed attempt time, "
+            f"stretched-exponential fluctuations) {follows}, and "
+            + shape("default_material", "spread_ln_tau", "its curves at these frequencies")
+            + "; for the paper's own Gaussian reading with one attempt per cycle "
+            + shape("paper_material", "spread_ln_tau", "the curves")
+            + f" (ln of the frequency ratio: {ln_ratio:.2g})."),
+        "collapse_attempt": (
+            "What a per-cycle attempt collapses",
+            "For the per-cycle (paper) material, "
+            + shape("paper_material", "spread_ln_tau_f_s", "the curves of τ f_s")
+            + f" at {hz}, while those of τ spread by up to "
+            f"{spread('paper_material', 'spread_ln_tau'):.2g}: one curve of τ over several "
+            "frequencies rejects it. At one frequency a per-cycle attempt is a fixed attempt "
+            "time of 1/f_s, and τ there cannot tell the two apart (the paper states one, "
+            "113 Hz)."),
+    }
 
 
 def attempt_discrimination(ratio: float, noise: float = ATTEMPT_NOISE,
@@ -424,7 +455,9 @@ def frequency_facts(frequencies: Sequence[float], n_points: int = 200
         ``summary``: per material, the rms and largest deviation of ``ln tau`` from the paper's
         curve at each frequency over the paper's Upsilon range (points with Gamma <= 1), and
         the attempt-time discrimination for the extreme frequencies (a power calculation);
-        each row says whether the paper states its frequency (``stated``: only 113 Hz);
+        each row says whether the paper states its frequency (``stated``: only 113 Hz); per
+        material ``spread_ln_tau`` and ``spread_ln_tau_f_s``, the largest spread across the
+        frequencies of ``ln tau`` and of ``ln(tau f_s)`` (where every frequency has Gamma <= 1);
         ``criterion`` (:func:`material_criterion` of each named material), ``pre64``
         (:func:`pre64_exponents`) and ``criterion_sentences`` (both in words,
         :func:`criterion_sentences`); ``curves``: the grid and ``ln tau`` per material and
@@ -451,7 +484,12 @@ def frequency_facts(frequencies: Sequence[float], n_points: int = 200
                          "max_abs_ln_tau": float(np.max(np.abs(dev)))})
             curves[f"ln_tau_{name}_{f:g}"] = np.where(ok, np.asarray(
                 m.log_tau(u**2, f), dtype=float), np.nan)
+        both = np.array([curves[f"ln_tau_{name}_{f:g}"] for f in freqs])
+        ok = np.all(np.isfinite(both), axis=0)  # where every frequency has Gamma <= 1
+        scaled = both[:, ok] + np.log(freqs)[:, None]
         summary["materials"][name] = {
+            "spread_ln_tau": float(np.ptp(both[:, ok], axis=0).max()) if ok.any() else None,
+            "spread_ln_tau_f_s": float(np.ptp(scaled, axis=0).max()) if ok.any() else None,
             "attempt": m.attempt if isinstance(m.attempt, str) else float(m.attempt),
             "parent": m.parent.name,
             "kappa": 1.0 if m.attempt == "cycle" else 0.0,

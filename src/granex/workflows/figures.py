@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import numpy as np
@@ -10,6 +11,7 @@ import xarray as xr
 from granex import plots
 from granex.model import ExtremeEventModel
 from granex.workflows._support import ln_tau_of
+from granex.workflows.facts import CRITERION_STATED
 
 __all__ = ["FIGURES", "figure_checks", "figure_captions", "figures"]
 
@@ -123,7 +125,23 @@ def figures(summary: dict[str, Any], curves: dict[str, Any], synth: dict[str, An
     for var in ("upsilon", "gamma"):
         fig, ax = plots.plot_collapse(ap, fp, tp, variable=var, sigma=sp)
         figs[f"collapse_{var}"] = fig
+    assumed = sorted({float(f) for f in fp} - set(CRITERION_STATED))
+    for fig in figs.values():
+        flag_assumed(fig, assumed)
     return figs
+
+
+def flag_assumed(fig: Any, frequencies: Any) -> None:
+    """Write "(assumed)" after each of ``frequencies`` [Hz] (shaking frequencies the paper does
+    not state) in ``fig``'s legends: "50 Hz" -> "50 Hz (assumed)"."""
+    if not len(frequencies):
+        return
+    pattern = re.compile(r"(?<![\d.])(" + "|".join(re.escape(f"{f:g}") for f in frequencies)
+                         + r") Hz(?! \(assumed\))")
+    for ax in fig.axes:
+        leg = ax.get_legend()
+        for text in (leg.get_texts() if leg is not None else []):
+            text.set_text(pattern.sub(r"\1 Hz (assumed)", text.get_text()))
 
 
 

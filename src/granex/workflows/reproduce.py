@@ -7,7 +7,8 @@
    (:func:`granex.fit.compare_laws`); Upsilon0 as a displacement (a0 = Upsilon0^2, about 19 nm);
    the Gamma = 1 limit of the amplitude for each forcing frequency.
 2. **A synthetic experiment with known ground truth.** The default material
-   (:func:`granex.model.default_material`), shaken at 30, 60 and 113 Hz at amplitudes with
+   (:func:`granex.model.default_material`), shaken at 50, 113 and 200 Hz (113 Hz the paper's,
+   50 and 200 Hz an assumption: PRE 64's range) at amplitudes with
    Gamma < 1 whose relaxation times span the figure's range; each series theta(t) is simulated
    (:func:`granex.simulate.vibration`) and analysed as a measurement (spectrum, Whittle fit of
    the 1/f^2 law, noise level, tau_x = 1/(C |theta(f)|^2), structure factor, diffusion
@@ -68,10 +69,10 @@ from granex.workflows.compaction import compaction_record, compaction_section
 from granex.workflows.facts import (
     DEGENERACY_GRIDS,
     DEGENERACY_GRIDS_QUICK,
-    FACTS_CAPTIONS,
     FACTS_FIGURES,
     degeneracy_profiles,
     degeneracy_sentence,
+    facts_captions,
     facts_figures,
     frequency_facts,
 )
@@ -214,7 +215,7 @@ def compute(pl: Plan, seed: int, progress: bool = False) -> dict[str, Any]:
         plots.use_file_backend()
         figs = figures(summary, curves, synth, m, fig1a)
         figs.update(facts_figures(facts_curve, pl.frequencies))
-        captions = {**figure_captions(summary["figure_checks"]), **FACTS_CAPTIONS}
+        captions = {**figure_captions(summary["figure_checks"]), **facts_captions(facts)}
         summary["figures"] = [{"stem": s, "title": captions[s][0], "caption": captions[s][1]}
                               for s in FIGURES]
         bar.update(1)

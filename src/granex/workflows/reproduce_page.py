@@ -91,8 +91,9 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
         ["parameter", "paper"], rows, "paper-parameters")))
     g1 = paper.get("gamma1", [])
     if g1:
-        body.append("<p>The model holds for Γ ≤ 1 (above it the medium is fluid-like). The "
-                    "Γ = 1 limit for each forcing frequency:</p>")
+        body.append("<p>The paper's facts are stated for Γ &lt; 1; granex's materials stop at "
+                    f"their fluid limit Γ_f = {esc(fmt(mat.get('gamma_f', 1.0)))} (an "
+                    "assumption of the model). The Γ = 1 limit for each forcing frequency:</p>")
         body.append(details_html("The Γ = 1 amplitudes", html_table(
             ["f_s [Hz]", "a_s at Γ = 1 [µm]", "Υ at Γ = 1 [m^1/2]"],
             [[_f_cell(r["f_s"], r.get("stated")), r["a_s_um"], r["upsilon"]] for r in g1],
@@ -106,9 +107,9 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
             f"points over Υ = {esc(fmt(rng[0]))} .. {esc(fmt(rng[1]))} m^1/2. The curve "
             "has no noise, so there are no standard errors, χ² or information criteria to "
             "report: what matters is the fitted parameters and how far each form stays from "
-            "the paper's curve (rms and largest deviation in ln τ). A form closer to it than "
-            "the scatter of a data set cannot be told apart from it on that data set; the "
-            "next table says how much data that takes.</p>")
+            "the paper's curve (rms and largest deviation in ln τ). Whether a form this close "
+            "can be told apart depends on the data's errors and range: the next paragraph "
+            "computes it.</p>")
         body.append(html_table(
             ["law", "fitted parameters", "rms deviation from the paper's curve (ln τ)",
              "largest deviation (ln τ)"],
@@ -154,7 +155,9 @@ def build_html(summary: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
             "<h3>The laws fitted to the recovered τ<sub>x</sub></h3><p>The laws fitted to the "
             f"recovered τ_x at {esc(fmt(synth.get('law_frequency')))} Hz, weighted by their "
             "standard errors.</p><p class=\"verdict\">Verdict of the comparison: "
-            f"<b>{esc(synth.get('verdict', ''))}</b> (best: {esc(synth.get('best', ''))}; "
+            f"<b>{esc(synth.get('verdict', ''))}</b> (best: {esc(synth.get('best', ''))}"
+            + (f", runner-up {esc(sf[1].get('law', ''))} at ΔAICc = "
+               f"{esc(fmt(sf[1].get('delta_aicc'), 3))}" if len(sf) > 1 else "") + "; "
             f"{esc(verdict_legend())}).{_nested_note(synth.get('verdict'), sf)}</p>"
             + _caveats_html(synth.get("verdict_caveats", [])) + "<p>The ground "
             "truth of each parameter is the same law fitted to the model's exact τ_x at the "
@@ -263,7 +266,8 @@ def _calibration_html(cal: Mapping[str, Any]) -> str:
     text = (
         "<p>The paper calibrates 1/|θ(f)|² = C τ_x where the loss peak of the susceptibility "
         "lies in the window (ω_p τ_x = 1). Here the same experiment runs on the simulated "
-        f"material: a torsion oscillator (K = {esc(fmt(osc.get('stiffness')))} N m/rad, "
+        "material: a torsion oscillator of assumed constants (the paper gives none: K = "
+        f"{esc(fmt(osc.get('stiffness')))} N m/rad, "
         f"resonance {esc(fmt(osc.get('natural_frequency')))} Hz, medium stiffness k_g = "
         f"{esc(fmt(osc.get('medium_stiffness')))} N m/rad, Δ = k_g/K = "
         f"{esc(fmt(cal.get('delta')))}) immersed in the simulated material shaken at "
@@ -279,7 +283,7 @@ def _calibration_html(cal: Mapping[str, Any]) -> str:
     rows = [["measured (loss-peak scan)", cal.get("C"), cal.get("C_stderr")],
             ["predicted by the oscillator model", cal.get("C_predicted"), None],
             ["from the observed jump, 2π² f_ref² / J²", cal.get("C_jump"), None],
-            ["the paper's", cal.get("C_paper"), None]]
+            ["the paper's, 2π × 1500", cal.get("C_paper"), None]]
     text += html_table(["C [mrad⁻² s, at 1 Hz]", "value", "std. error"], rows, "calibration")
     text += ("<p>Peak: τ = " + esc(fmt(cal.get("tau_peak"))) + " ± "
              + esc(fmt(cal.get("tau_peak_stderr"))) + " s at a_s = "
@@ -447,9 +451,8 @@ def _frequency_note(plan: Sequence[float], criterion: Sequence[float],
             f"{esc(', '.join(_f_label(plan, stated)))}, the criterion "
             f"{esc(', '.join(_f_label(criterion, stated)))}. The EPL states "
             f"{esc(', '.join(fmt(f) for f in stated) or 'none')} Hz; every other frequency "
-            "is an assumption. PRE 64's 50–200 Hz (the group's own susceptibility measurements) "
-            "is the sourced choice; the synthetic experiment keeps its frequencies for now "
-            "(changing them changes every number it reports).</p>")
+            "is an assumption (PRE 64's 50–200 Hz, the group's own susceptibility "
+            "measurements, where a range must be assumed).</p>")
 
 
 def _criterion_html(facts: Mapping[str, Any]) -> str:

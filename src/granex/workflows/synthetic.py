@@ -273,7 +273,9 @@ def synthetic_experiment(m: ExtremeEventModel, pl: Plan, seed: int, bar: Any,
         "truth_fits": truth_fits, "collapse": collapse, "warnings": sorted(set(warn)),
         "analysis": ("blind: granex.analysis.summarize with its defaults (every band and "
                      "window from the data); calibration: "
-                     + (f"given (C = {calibration:.6g} rad^-2 s)" if calibration is not None
+                     + (f"given, C = {calibration * 1e-6:.4g} +- "
+                        f"{calibration_rel_err * calibration * 1e-6:.2g} mrad^-2 s"
+                        if calibration is not None
                         else calibration_source)),
         "_example": example, "_comparison": comparison,
         "_seed_fig1a": seeds[-1],
