@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike
 from granex import io
 
 __all__ = [
+    "DPI",
     "use_file_backend",
     "figure_bytes",
     "save_figure",
@@ -43,6 +44,12 @@ __all__ = [
     "plot_model_curves",
     "plot_compaction",
     "plot_diffusion",
+    "plot_analysis",
+    "plot_analysis_spectrum",
+    "plot_analysis_structure",
+    "plot_fit",
+    "plot_comparison",
+    "fit_curves",
     "upsilon_axis",
     "UPSILON_LABEL",
 ]
@@ -79,7 +86,11 @@ def _axes(ax: Any, figsize: tuple[float, float] = (5.0, 3.6)):
     return fig, ax
 
 
-def figure_bytes(fig: Any, fmt: Literal["png", "svg", "pdf"] = "png", dpi: int = 120) -> bytes:
+#: PNG resolution: a default 5 x 3.6 in figure is 800 x 576 px, read at full size on a laptop
+DPI = 160
+
+
+def figure_bytes(fig: Any, fmt: Literal["png", "svg", "pdf"] = "png", dpi: int = DPI) -> bytes:
     """Render ``fig`` to bytes in ``fmt``."""
     buf = _io.BytesIO()
     import matplotlib
@@ -95,7 +106,7 @@ def figure_bytes(fig: Any, fmt: Literal["png", "svg", "pdf"] = "png", dpi: int =
 
 
 def save_figure(fig: Any, stem: str | Path, formats: Sequence[str] = ("png", "svg"),
-                dpi: int = 120) -> list[Path]:
+                dpi: int = DPI) -> list[Path]:
     """Write ``fig`` as ``stem.png``, ``stem.svg``, ... atomically, then close it.
 
     Returns the written paths.
@@ -499,3 +510,83 @@ def plot_diffusion(upsilon: ArrayLike, D: ArrayLike, ax: Any = None, *,
     ax.set_ylabel(r"$D$ [rad$^2$/s]")
     ax.legend(loc="best", fontsize="small")
     return fig, ax
+
+
+# ------------------------------------------------------------------- results (their .plot())
+
+
+def plot_analysis_spectrum(summary: Any, ax: Any = None):
+    """An :class:`~granex.analysis.AnalysisSummary`'s spectrum: the free fit K f^-alpha over
+    the band alpha was fitted on, and (circle) the level that gives tau_x."""
+    return plot_spectrum(summary.spectrum.f, summary.spectrum.psd, ax,
+                         fit={"level": summary.fit.K, "slope": summary.fit.alpha},
+                         band=summary.fit.band,
+                         read_at=(summary.noise.frequency, summary.noise.value))
+
+
+def plot_analysis_structure(summary: Any, ax: Any = None):
+    """An :class:`~granex.analysis.AnalysisSummary`'s S(tau) with offset + 2 D tau."""
+    d = summary.diffusion
+    return plot_structure_factor(summary.lags, summary.structure, ax, D=d.D, offset=d.offset,
+                                 window=d.lag_range)
+
+
+def plot_analysis(summary: Any, ax: Any = None):
+    """``AnalysisSummary.plot()``: the spectrum and S(tau) side by side (``ax``: two axes)."""
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(1, 2, figsize=(10.0, 3.6), layout="constrained")
+    plot_analysis_spectrum(summary, ax[0])
+    plot_analysis_structure(summary, ax[1])
+    return ax[0].figure, ax
+
+
+def fit_curves(res: Any, label: str | None = None, **style: Any) -> list[tuple[Any, ...]]:
+    """A fit's law over its data's range, as ``curves`` of the figure of its data: (label,
+    x, tau [s] or D or rho[, style]); a collapse fit gives one curve per frequency, in that
+    frequency's colour (abscissa Upsilon = sqrt(a_s))."""
+    x = np.asarray(res.x, dtype=float)
+    if res.observable == "rho":
+        pos = x[x > 0]
+        grid = np.concatenate([[0.0], np.geomspace(pos.min() if pos.size else 1.0,
+                                                   max(float(x.max()), 1.0), 300)])
+        return [(label, grid, np.asarray(res.predict(grid), dtype=float))]
+    if x.ndim == 2:  # a collapse: (a_s, f_s)
+        out = []
+        for i, f in enumerate(np.unique(x[:, 1])):
+            a = x[x[:, 1] == f, 0]
+            grid = np.geomspace(a.min(), a.max(), 100)
+            ln = res.predict(np.column_stack([grid, np.full(grid.size, f)]))
+            out.append((label if i == 0 else None, np.sqrt(grid), np.exp(ln),
+                        {**style, "group": f}))
+        return out
+    grid = np.linspace(x.min(), x.max(), 200)
+    curve = (label, grid, np.exp(np.asarray(res.predict(grid), dtype=float)))
+    return [curve + (style,)] if style and res.observable == "ln tau" else [curve]
+
+
+def _plot_fits(fits: Mapping[str, Any], ax: Any, groups: ArrayLike | None, best: str | None):
+    curves = [c for name, res in fits.items()
+              for c in fit_curves(res, f"{name} fit", **({"highlight": True}
+                                                         if name == best else {}))]
+    first = next(iter(fits.values()))
+    x, y, s = np.asarray(first.x, dtype=float), np.asarray(first.ln_tau), first.sigma
+    if first.observable == "rho":
+        return plot_compaction(x, y, ax, sigma=s, curves=curves)
+    if first.observable == "ln D":
+        return plot_diffusion(x, np.exp(y), ax, sigma=s, curves=curves)
+    if x.ndim == 2:
+        return plot_collapse(x[:, 0], x[:, 1], np.exp(y), ax, sigma=s, curves=curves)
+    return plot_tau_upsilon(x, np.exp(y), ax, sigma=s, groups=groups, curves=curves)
+
+
+def plot_fit(res: Any, ax: Any = None, *, groups: ArrayLike | None = None):
+    """``FitResult.plot()``: the data with the fitted law (tau_x against Upsilon, a collapse
+    by frequency, rho(t) or D against 1/Upsilon, after what was fitted)."""
+    return _plot_fits({res.law: res}, ax, groups, None)
+
+
+def plot_comparison(comparison: Any, ax: Any = None, *, groups: ArrayLike | None = None):
+    """``Comparison.plot()``: the data with every fitted law (of tau: the best one thick)."""
+    return _plot_fits(dict(comparison.fits), ax, groups, comparison.best)

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from granex._repr import VALUE_HEADER, draw, result_html, value_rows
 from granex.analysis.bands import LineSet, Resonance
 from granex.analysis.corner import Corner
 from granex.analysis.jumps import JumpStatistics
@@ -119,6 +120,18 @@ class AnalysisSummary:
             f"alpha={self.fit.alpha:.3g}, n_jumps~{self._n_jumps():.3g}, "
             f"{len(self.warnings)} warning(s))"
         )
+
+    def _repr_html_(self) -> str:
+        """The scalars (:meth:`scalars`) with their errors and units, and the warnings."""
+        return result_html(
+            f"AnalysisSummary: {self.n_samples} samples at {self.sample_rate:g} Hz",
+            VALUE_HEADER, value_rows(self.scalars()),
+            [f"C: {self.calibration}"] + [f"warning: {w}" for w in self.warnings])
+
+    def plot(self, ax=None):
+        """The spectrum with its fitted law and S(tau) with its D
+        (:func:`granex.plots.plot_analysis`; ``ax``: two axes); returns (fig, axes)."""
+        return draw("plot_analysis", self, ax)
 
     def _n_jumps(self) -> float:
         return float("nan") if self.jumps is None else self.jumps.n_jumps

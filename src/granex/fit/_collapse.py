@@ -61,6 +61,13 @@ class CollapseResult(FitResult):
     fit_gamma: FitResult | None = None
     delta_aicc: float = 0.0
 
+    def _extra_rows(self) -> list:
+        return [("mu/lambda", self.mu_over_lambda, self.mu_over_lambda_stderr, "1"),
+                ("rms ln tau, free", self.spread, None, "1"),
+                ("rms ln tau, Upsilon", self.spread_upsilon, None, "1"),
+                ("rms ln tau, Gamma", self.spread_gamma, None, "1"),
+                ("AICc(Gamma) - AICc(Upsilon)", self.delta_aicc, None, "1")]
+
     def report(self) -> str:
         """The fit's report followed by the side-by-side collapse quality."""
         lines = [

@@ -132,6 +132,9 @@ class CompactionFit(FitResult):
         """The data rho, shape (N,)."""
         return self.ln_tau
 
+    def _extra_rows(self) -> list:
+        return [(k, v, self.derived_stderr[k], "") for k, v in self.derived.items()]
+
     def report(self) -> str:
         """The fit's report followed by the derived quantities."""
         lines = [FitResult.report(self), "[[Derived]]"]

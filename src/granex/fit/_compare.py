@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from granex import laws as _laws
-from granex._repr import short_repr
+from granex._repr import draw, result_html, short_repr
 from granex._validation import as_float_array, check_choice, check_int, check_positive
 from granex.errors import DegenerateFitWarning, FitError
 from granex.fit._checks import check_data, check_fixed, check_mapping, tau_law
@@ -145,6 +145,19 @@ class Comparison:
         """The headline numbers only, no arrays (``.report()``: the detail)."""
         return short_repr(self, best=self.best, verdict=self.verdict,
                           laws=tuple(r.law for r in self.table))
+
+    def _repr_html_(self) -> str:
+        """The ranked table, the verdict and its caveats."""
+        rows = [(r.law, r.nvarys, r.chisqr, r.aicc, r.delta_aicc, r.weight) if r.success
+                else (r.law, None, None, None, None, f"fit failed: {r.message}")
+                for r in self.table]
+        return result_html(f"Comparison: best {self.best}, {self.verdict}",
+                          ("law", "k", "chi-square", "AICc", "ΔAICc", "weight"), rows,
+                          [verdict_legend()] + [f"caveat: {c}" for c in self.caveats])
+
+    def plot(self, ax=None, *, groups=None):
+        """The data with every fitted law (:func:`granex.plots.plot_comparison`)."""
+        return draw("plot_comparison", self, ax, groups=groups)
 
     def delta_aicc(self, law: str) -> float:
         """AICc of ``law`` minus the best AICc."""

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from scipy import optimize, stats
 
 from granex import laws as _laws
-from granex._repr import short_repr
+from granex._repr import VALUE_HEADER, draw, result_html, short_repr
 from granex.errors import FitError
 from granex.fit._engine import (
     PENALTY,
@@ -132,6 +132,27 @@ class FitResult:
         """The headline numbers only, no arrays (``.report()``: the detail)."""
         return short_repr(self, law=self.law, params=dict(self.params), chisqr=self.chisqr,
                           ndata=self.ndata, at_bounds=self.at_bounds)
+
+    def _repr_html_(self) -> str:
+        """Parameters with errors and units, the fit's statistics and notes."""
+        law = _laws.LAWS.get(self.law)
+        unit = dict(law.units) if law is not None else {}
+        rows = [(k, v, "fixed" if k in self.fixed else self.stderr[k], unit.get(k, ""))
+                for k, v in self.params.items()]
+        notes = [self.formula,
+                 f"{self.ndata} points, {self.nvarys} free; chi-square {self.chisqr:.4g}, "
+                 f"reduced {self.redchi:.4g}; AICc {self.aicc:.4g}"]
+        notes += [f"{k} is at a bound of the fit" for k in self.at_bounds]
+        return result_html(f"{type(self).__name__}: {self.law}", VALUE_HEADER,
+                          rows + self._extra_rows(), notes + ([self.message] * bool(self.message)))
+
+    def _extra_rows(self) -> list:
+        """Rows a kind of fit adds to :meth:`_repr_html_` (derived quantities)."""
+        return []
+
+    def plot(self, ax=None, *, groups=None):
+        """The data with the fitted law (:func:`granex.plots.plot_fit`); returns (fig, ax)."""
+        return draw("plot_fit", self, ax, groups=groups)
 
     @property
     def neg2_loglik(self) -> float:

@@ -220,21 +220,11 @@ def analyze_file(file: str | os.PathLike, *, sample_rate: float | None = None,
     with io.output_directory(out_dir, force=force, command="analyze") as tmp:
         io.write_json(tmp / "analysis.json", record)
         io.write_netcdf(tmp / "analysis.nc", summary.to_dataset())
-        # the free fit K f^-alpha over the band alpha was fitted on; the circle: the level
-        # that gives tau_x (the 1/f^2 law's value at the reference frequency)
-        fig, _ = plots.plot_spectrum(summary.spectrum.f, summary.spectrum.psd,
-                                     fit={"level": summary.fit.K, "slope": summary.fit.alpha},
-                                     band=summary.fit.band,
-                                     read_at=(summary.noise.frequency, summary.noise.value))
-        plots.save_figure(fig, tmp / "spectrum")
-        fig, _ = plots.plot_series(theta)
-        plots.save_figure(fig, tmp / "series")
-        dif = summary.diffusion
-        fig, _ = plots.plot_structure_factor(summary.lags, summary.structure, D=dif.D,
-                                             offset=dif.offset, window=dif.lag_range)
-        plots.save_figure(fig, tmp / "structure_factor")
+        plots.save_figure(plots.plot_analysis_spectrum(summary)[0], tmp / "spectrum")
+        plots.save_figure(plots.plot_series(theta)[0], tmp / "series")
+        plots.save_figure(plots.plot_analysis_structure(summary)[0], tmp / "structure_factor")
         rep.write_page(tmp, rep.analysis_html(record, rep.read_images(
-            tmp, ("series", "spectrum", "structure_factor"))))
+            tmp, rep.ANALYSIS_FIGURES)))
     return AnalyzeResult(summary=summary, record=record, out=out_dir,
                          read_warnings=tuple(str(w.message) for w in notes),
                          replaced=tuple(tmp.replaced))

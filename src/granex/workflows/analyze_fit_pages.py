@@ -24,7 +24,12 @@ from granex.workflows.page import (
     warnings_html,
 )
 
-__all__ = ["analysis_html", "fit_html"]
+__all__ = ["ANALYSIS_FIGURES", "FIT_FIGURES", "analysis_html", "fit_html"]
+
+#: the figures of each page, by file stem (the pages show those that exist)
+ANALYSIS_FIGURES = ("series", "spectrum", "structure_factor")
+FIT_FIGURES = ("tau_upsilon", "fits_by_frequency", "collapse_upsilon", "collapse_gamma",
+               "compaction", "diffusion")
 
 
 # --------------------------------------------------------------------------- analyze and fit
@@ -152,9 +157,12 @@ def fit_html(record: Mapping[str, Any], images: Mapping[str, bytes],
     sections.append(Section("laws", heading, body + fig_html))
     by_f = record.get("comparison_by_frequency", [])
     if by_f:
-        body = "".join(details_html(f"f_s = {fmt(c['f_s'])} Hz: best {c.get('best')}, verdict "
-                                f"{c.get('verdict')}",
-                                _comparison_html(c, f"f{fmt(c['f_s'])}")) for c in by_f)
+        body = figures_html(figure_html(
+            "fits_by_frequency", "Each frequency's best law", "τ_x at each frequency with the "
+            "law that ranks first there, drawn in that frequency's colour.", images))
+        body += "".join(details_html(f"f_s = {fmt(c['f_s'])} Hz: best {c.get('best')}, "
+                                     f"verdict {c.get('verdict')}",
+                                     _comparison_html(c, f"f{fmt(c['f_s'])}")) for c in by_f)
         sections.append(Section("by-frequency", "Laws compared at each frequency", body))
     col = record.get("collapse")
     if col:
@@ -170,7 +178,8 @@ def fit_html(record: Mapping[str, Any], images: Mapping[str, bytes],
                           ["Υ (μ/λ = 0)", col.get("spread_upsilon")],
                           ["Γ (μ/λ = 2)", col.get("spread_gamma")]], "collapse-quality")
                 + figures_html(figure_html("collapse_upsilon", "Collapse against Υ", "τ_x of every "
-                                   "frequency against Υ = √a_s.", images),
+                                   "frequency against Υ = √a_s, with the free collapse's law "
+                                   "at each frequency.", images),
                            figure_html("collapse_gamma", "The same data against Γ", "τ_x of every "
                                    "frequency against Γ = a_s ω² / g.", images)))
         sections.append(Section("collapse", "Υ or Γ: the collapse test", body))

@@ -264,18 +264,21 @@ def fit_table(file: str | os.PathLike, law_names: Sequence[str] | None = None, *
     plots.use_file_backend()
     with io.output_directory(out_dir, force=force, command="fit") as tmp:
         io.write_json(tmp / "fit.json", record)
-        fig, _ = plots.plot_tau_upsilon(table.upsilon, table.tau, sigma=table.sigma,
-                                        groups=table.f_s,
-                                        curves=_law_curves(comparison, table.upsilon))
-        plots.save_figure(fig, tmp / "tau_upsilon")
-        if table.f_s is not None:
-            for var in ("upsilon", "gamma"):
-                fig, _ = plots.plot_collapse(table.a_s, table.f_s, table.tau, variable=var,
-                                             sigma=table.sigma)
-                plots.save_figure(fig, tmp / f"collapse_{var}")
-        rep.write_page(tmp, rep.fit_html(record, rep.read_images(
-            tmp, ("tau_upsilon", "collapse_upsilon", "collapse_gamma")),
-            laws.PAPER_FIG1B["upsilon0"]))
+        plots.save_figure(plots.plot_comparison(comparison, groups=table.f_s)[0],
+                          tmp / "tau_upsilon")
+        if by_frequency:  # each frequency's best law, in its colour
+            curves = [c for f, comp in by_frequency.items() for c in plots.fit_curves(
+                comp.fits[comp.best], f"{f:g} Hz: {comp.best}", group=f)]
+            fig, _ = plots.plot_tau_upsilon(table.upsilon, table.tau, sigma=table.sigma,
+                                            groups=table.f_s, curves=curves)
+            plots.save_figure(fig, tmp / "fits_by_frequency")
+        if several:
+            plots.save_figure(plots.plot_fit(coll)[0], tmp / "collapse_upsilon")
+            fig, _ = plots.plot_collapse(table.a_s, table.f_s, table.tau, variable="gamma",
+                                         sigma=table.sigma)
+            plots.save_figure(fig, tmp / "collapse_gamma")
+        rep.write_page(tmp, rep.fit_html(record, rep.read_images(tmp, rep.FIT_FIGURES),
+                                         laws.PAPER_FIG1B["upsilon0"]))
     return FitTableResult(comparison=comparison, by_frequency=by_frequency, record=record,
                           out=out_dir, kind="tau", fits=dict(comparison.fits),
                           replaced=tuple(tmp.replaced))
@@ -299,10 +302,7 @@ def _fit_compaction_table(file: str | os.PathLike, names: tuple[str, ...], out_d
                                      packing_fraction=frac)
             for name in (comparison.fits if comparison is not None else names)}
     record["fits"] = [_compaction_fit_record(f) for f in fits.values()]
-    grid = np.concatenate([[0.0], np.geomspace(max(float(table.t[table.t > 0].min()), 1e-300)
-                                               if (table.t > 0).any() else 1.0,
-                                               max(float(table.t.max()), 1.0), 300)])
-    curves = [(name, grid, f.predict(grid)) for name, f in fits.items()]
+    curves = [c for name, f in fits.items() for c in plots.fit_curves(f, name)]
     plots.use_file_backend()
     with io.output_directory(out_dir, force=force, command="fit") as tmp:
         io.write_json(tmp / "fit.json", record)
@@ -331,8 +331,7 @@ def _fit_diffusion_table(file: str | os.PathLike, names: tuple[str, ...], out_di
             for name in names}
     record: dict[str, Any] = {"source": str(file), "kind": "diffusion", "n_points": len(table),
                               "fits": [fit_record(f) for f in fits.values()]}
-    grid = np.linspace(float(table.upsilon.min()), float(table.upsilon.max()), 200)
-    curves = [(name, grid, np.exp(f.predict(grid))) for name, f in fits.items()]
+    curves = [c for name, f in fits.items() for c in plots.fit_curves(f, name)]
     plots.use_file_backend()
     with io.output_directory(out_dir, force=force, command="fit") as tmp:
         io.write_json(tmp / "fit.json", record)
@@ -341,11 +340,3 @@ def _fit_diffusion_table(file: str | os.PathLike, names: tuple[str, ...], out_di
         rep.write_page(tmp, rep.fit_html(record, rep.read_images(tmp, ("diffusion",))))
     return FitTableResult(comparison=None, by_frequency={}, record=record, out=out_dir,
                           kind="diffusion", fits=fits, replaced=tuple(tmp.replaced))
-
-
-def _law_curves(comparison: Any, upsilon: Any) -> list[tuple[str, np.ndarray, np.ndarray]]:
-    """(name, Upsilon grid [m^1/2], tau [s]) of each fitted law over the data's range."""
-    u = np.asarray(upsilon, dtype=float)
-    grid = np.linspace(u.min(), u.max(), 200)
-    return [(name, grid, np.exp(np.asarray(res.predict(grid), dtype=float)))
-            for name, res in comparison.fits.items()]

@@ -29,12 +29,17 @@ from pathlib import Path
 from typing import Any
 
 from granex.errors import InputFileError
-from granex.workflows.analyze_fit_pages import analysis_html, fit_html
+from granex.workflows.analyze_fit_pages import (
+    ANALYSIS_FIGURES,
+    FIT_FIGURES,
+    analysis_html,
+    fit_html,
+)
 from granex.workflows.page import REPORT_NAME, SUMMARY_NAME
 from granex.workflows.reproduce_page import build_html
 
 __all__ = ["build_html", "analysis_html", "fit_html", "write_report", "write_page",
-           "read_images"]
+           "read_images", "ANALYSIS_FIGURES", "FIT_FIGURES"]
 
 
 # --------------------------------------------------------------------------- files
@@ -102,11 +107,8 @@ def write_report(directory: str | os.PathLike) -> Path:
 def _page(d: Path) -> str:
     """The HTML of the results folder ``d`` (see :func:`write_report`)."""
     for name, build, stems in ((SUMMARY_NAME, None, None),
-                               ("analysis.json", analysis_html,
-                                ("series", "spectrum", "structure_factor")),
-                               ("fit.json", fit_html,
-                                ("tau_upsilon", "collapse_upsilon", "collapse_gamma",
-                                 "compaction", "diffusion"))):
+                               ("analysis.json", analysis_html, ANALYSIS_FIGURES),
+                               ("fit.json", fit_html, FIT_FIGURES)):
         path = d / name
         if not path.exists():
             continue
