@@ -18,9 +18,11 @@ SHAPE = (5, 3, 2)
 
 
 def _files(root):
-    """Every file under a group (relative path -> bytes), metadata excepted."""
+    """Every file under a group (relative path -> bytes), metadata and the batches' digests
+    (granex's, which zarr's own writes do not make: test_store_safety checks them) excepted."""
     return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*"))
-            if p.is_file() and p.name not in ("zarr.json",)}
+            if p.is_file() and p.name not in ("zarr.json",)
+            and p.relative_to(root).parts[0] != "chunk_digest"}
 
 
 def _batch_data(rng, block, kind):

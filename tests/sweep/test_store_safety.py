@@ -247,3 +247,45 @@ def test_a_damaged_chunk_is_found_by_the_rerun_and_named_with_the_remedy(made):
     assert result.exit_code == 0, result.output
     np.testing.assert_array_equal(open_results(store).log_tau.values, reference)
     assert chunk.read_bytes() == good
+
+
+@pytest.mark.parametrize("change", ["swap", "delete", "swap whole batches"])
+def test_a_swapped_or_deleted_chunk_is_found_by_the_rerun(made, change):
+    """Issue 29 item 9: chunk files exchanged between two batches, or one removed, decode
+    fine (their checksums hold): the rerun finds them by the digests each batch wrote, names
+    the chunk and the status chunks to remove; after the remedy the values are the first
+    run's again."""
+    spec, store, address = made
+    spec.write_text(SPEC.format(kind="model", num=11))
+    reference = open_results(store).log_tau.values
+    group = next(p for p in store.iterdir() if p.suffix == ".zarr")
+    chunks = sorted(p for p in (group / "log_tau" / "c").rglob("*") if p.is_file())
+    first, last = chunks[0], chunks[-1]
+    a, b = first.read_bytes(), last.read_bytes()
+    assert a != b
+    if change == "swap":
+        first.write_bytes(b)
+        last.write_bytes(a)
+    elif change == "delete":
+        last.unlink()
+    else:  # every array's chunk of the two batches, status and digests included
+        for array in group.iterdir():
+            x, y = (array / first.relative_to(group / "log_tau"),
+                    array / last.relative_to(group / "log_tau"))
+            if array.is_dir() and x.is_file() and y.is_file():
+                bx, by = x.read_bytes(), y.read_bytes()
+                x.write_bytes(by)
+                y.write_bytes(bx)
+    result = invoke(spec, "--scheduler", address, "--no-progress")
+    assert result.exit_code == 2, result.output
+    line = result.stderr.strip().splitlines()[-1]  # after the dashboard's address, say
+    assert line.startswith("Error: ") and "not the one its batch wrote" in line, line
+    named = first if change != "delete" else last
+    assert f"chunk {str(named)!r}" in line or (change != "delete" and str(last) in line), line
+    assert "rerun to compute" in line
+    statuses = line.split("remove ")[1].split(" and rerun")[0]
+    for status in statuses.split(", "):
+        Path(status.strip("'")).unlink()  # the remedy the message gives
+    result = invoke(spec, "--scheduler", address, "--no-progress")
+    assert result.exit_code == 0, result.output
+    np.testing.assert_array_equal(open_results(store).log_tau.values, reference)

@@ -11,11 +11,17 @@ holding only the fill value is not written (and removed if present). The result 
 zarr writes (tests/sweep/test_chunks.py compares them file by file). Where that path does
 not apply (a store other than a local directory, codecs without a synchronous encoder, an
 array with array-to-array codecs), the chunk goes through zarr's ``setitem``.
+
+Before its status chunk (the commit), a batch writes its chunk of :data:`DIGEST`: one
+64-bit digest per array of the bytes of that array's chunk file (or of its absence) and of
+the batch's position (:func:`chunk_digest`), so that a rerun finds a chunk changed, deleted
+or swapped with another batch's (``Store.verify``).
 """
 
 from __future__ import annotations
 
 import asyncio
+import hashlib
 import os
 import uuid
 from collections.abc import Mapping
@@ -25,7 +31,21 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["block_stored", "group_arrays", "read_block", "write_block"]
+__all__ = ["DIGEST", "block_stored", "chunk_digest", "group_arrays", "read_block",
+           "write_block"]
+
+#: The array of the batches' digests: one chunk per batch (its position in the grid of
+#: batches), holding one uint64 per array named in its ``arrays`` attribute.
+DIGEST = "chunk_digest"
+
+
+def chunk_digest(coords: tuple[int, ...], name: str, data: bytes | None) -> int:
+    """The digest of array ``name``'s chunk file of the batch at ``coords`` (its chunk
+    coordinates): ``data``, its bytes, or None for no file (a chunk of fill values only).
+    Never 0 (the digest array's fill value: no digest)."""
+    h = hashlib.blake2b(repr((tuple(int(c) for c in coords), name)).encode(), digest_size=8)
+    h.update(b"-" if data is None else b"+" + data)
+    return int.from_bytes(h.digest(), "little") or 1
 
 #: This process's open arrays of the group it last wrote: ``(path, inode and mtime of the
 #: group's zarr.json) -> {name: AsyncArray}``. Opening a group parses every array's metadata
@@ -196,33 +216,66 @@ def _is_whole_chunk(plan: _Direct, block: tuple[slice, ...]) -> bool:
     return all(plan.chunk_shape[d] >= plan.shape[d] for d in range(len(block), len(plan.shape)))
 
 
-def _write_direct(array: Any, block: tuple[slice, ...], value: np.ndarray) -> bool:
-    """Write ``block`` of ``array`` without zarr's pipeline; False where that does not apply."""
-    plan = _direct(array)
-    if plan is None or not _is_whole_chunk(plan, block):
-        return False
-    file, encoded = _encode_chunk(plan, block, value)
+def _put(file: Path, encoded: bytes | None) -> None:
     if encoded is None:
         file.unlink(missing_ok=True)
     else:
         _write_file(file, encoded)
-    return True
+
+
+def _file_bytes(array: Any, block: tuple[slice, ...]) -> bytes | None | bool:
+    """The bytes of ``array``'s chunk file of ``block`` (None: no file); False where the
+    array is not in a local directory."""
+    plan = _direct(array)
+    if plan is None:
+        return False
+    file = _chunk_file(plan, _coords(plan, block))
+    return file.read_bytes() if file.is_file() else None
 
 
 def write_block(path: Path, block: tuple[slice, ...], data: Mapping[str, np.ndarray],
                 status: np.ndarray) -> None:
-    """Write one batch's block of every array in ``data``, then its ``status_code`` (the
-    commit: once it is there, the rest is)."""
+    """Write one batch's block of every array in ``data``, then its digest (when the group
+    has :data:`DIGEST`), then its ``status_code`` (the commit: once it is there, the rest
+    is)."""
     from zarr.core.sync import sync
 
     arrays = group_arrays(path)
-    slow = {name: value for name, value in data.items()
-            if not _write_direct(arrays[name], block, value)}
+    written: dict[str, bytes | None | bool] = {}
+    slow = {}
+    for name, value in data.items():
+        plan = _direct(arrays[name])
+        if plan is None or not _is_whole_chunk(plan, block):
+            slow[name] = value
+            continue
+        file, written[name] = _encode_chunk(plan, block, value)
+        _put(file, written[name])
     if slow:
         async def write() -> None:
             await asyncio.gather(*(arrays[name].setitem(block, value)
                                    for name, value in slow.items()))
 
         sync(write())
-    if not _write_direct(arrays["status_code"], block, status):
-        sync(arrays["status_code"].setitem(block, status))
+        written.update({name: _file_bytes(arrays[name], block) for name in slow})
+    status_array = arrays["status_code"]
+    plan = _direct(status_array)
+    commit = _encode_chunk(plan, block, status) if plan is not None and \
+        _is_whole_chunk(plan, block) else None
+    digests = arrays.get(DIGEST)
+    if digests is not None and commit is not None:
+        written["status_code"] = commit[1]
+        names = digests.metadata.attributes["arrays"]
+        if all(written.get(n, False) is not False for n in names):
+            coords = _coords(plan, block)
+            values = np.array([[chunk_digest(coords, n, written[n]) for n in names]],
+                              dtype=np.uint64).reshape((1,) * len(coords) + (len(names),))
+            where = tuple(slice(c, c + 1) for c in coords)
+            dplan = _direct(digests)
+            if dplan is not None and _is_whole_chunk(dplan, where):
+                _put(*_encode_chunk(dplan, where, values))
+            else:
+                sync(digests.setitem(where, values))
+    if commit is not None:
+        _put(*commit)
+    else:
+        sync(status_array.setitem(block, status))

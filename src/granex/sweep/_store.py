@@ -18,8 +18,10 @@ a batch is one chunk of each array, written by the worker that computed it, ``st
 last. Zarr writes each chunk file atomically (temp + rename), so a batch whose status chunk
 exists is complete; one without is absent and is computed (again) by the next run. Equal
 results give identical chunk bytes (no timestamps), whatever the workers or the order. Each
-chunk ends in a crc32c checksum; a rerun reads every stored batch's chunks back first
-(:meth:`Store.verify`), so a damaged one is an error naming it, never silently wrong values.
+chunk ends in a crc32c checksum, and each batch writes, before its status chunk, its chunk of
+``chunk_digest`` (one digest per array of its chunk files' bytes and its position); a rerun
+reads every stored batch's chunks back first (:meth:`Store.verify`), so a damaged, deleted or
+swapped one is an error naming it, never silently wrong values.
 
 A changed grid gets a new group; points of earlier groups (same kind, root seed and granex
 version, same parameters) are copied into it instead of computed, and the earlier groups are
@@ -47,6 +49,7 @@ from typing import Any
 
 import numpy as np
 
+from granex.sweep._chunks import DIGEST, chunk_digest
 from granex.sweep._manifest import OLD_FORMATS, STORE_FORMAT, Manifest
 from granex.sweep._spec import canonical_json
 
@@ -351,6 +354,12 @@ class Store:
               {"flag_values": [0, 1, 2], "flag_meanings": " ".join(STATUS_NAMES)})
         for var in STRING_VARIABLES:
             array(var, dims, shape, tuple(chunks), str)
+        # each batch's digests of its chunk files (granex.sweep._chunks.write_block)
+        names = [var for var, _, _ in schema] + [*STRING_VARIABLES, "status_code"]
+        grid = [-(-n // c) for n, c in zip(shape, chunks, strict=True)]
+        array(DIGEST, (*(f"batch_{d}" for d in dims), f"{DIGEST}_array"),
+              (*grid, len(names)), (*(1 for _ in grid), len(names)), "uint64",
+              {"arrays": names})
         with warnings.catch_warnings():  # "not part of the Zarr v3 spec": xarray reads it
             warnings.simplefilter("ignore")
             zarr.consolidate_metadata(path)
@@ -362,26 +371,35 @@ class Store:
         return np.asarray(zarr.open_array(self.group_path(name) / "status_code", mode="r")[...])
 
     def verify(self, name: str) -> None:
-        """Check that every chunk stored in group ``name`` reads back (its checksum included).
+        """Check that every chunk stored in group ``name`` reads back (its checksum
+        included), and that each committed batch's chunk files are the ones it wrote (their
+        digests, :data:`granex.sweep._chunks.DIGEST`: a chunk deleted, or swapped with
+        another batch's, is found; groups written before the digests are not checked so).
 
         Raises
         ------
         ValueError
-            Naming the first chunk that does not decode, and the status chunk to remove so
-            that the next run computes its batch again.
+            Naming the first chunk that does not decode or is not its batch's, and the
+            status chunks to remove so that the next run computes those batches again.
         """
         import zarr
 
         root = self.group_path(name)
         group = zarr.open_group(root, mode="r")
         status = group["status_code"]
-        for var, array in sorted(group.arrays()):
-            batched = array.chunks[:status.ndim] == status.chunks  # one chunk per batch
+        arrays = dict(group.arrays())
+
+        def commit_of(coords: tuple[int, ...]) -> Path:
+            return root / "status_code" / status.metadata.encode_chunk_key(
+                coords[:status.ndim])
+
+        for var, array in sorted(arrays.items()):
+            # one chunk per batch (the digests: one chunk per batch, at the batch's position)
+            batched = var == DIGEST or array.chunks[:status.ndim] == status.chunks
             grid = [-(-n // c) for n, c in zip(array.shape, array.chunks, strict=True)]
             for coords in np.ndindex(*grid):
                 chunk = root / var / array.metadata.encode_chunk_key(coords)
-                commit = root / "status_code" / status.metadata.encode_chunk_key(
-                    coords[:status.ndim]) if batched else None
+                commit = commit_of(coords) if batched else None
                 if not chunk.is_file() or (commit is not None and not commit.is_file()):
                     continue  # not stored, or of a batch the next run computes again
                 try:
@@ -393,6 +411,44 @@ class Store:
                     raise ValueError(f"the store {str(self.path)!r} holds a damaged chunk "
                                      f"{str(chunk)!r} ({type(exc).__name__}: {exc}): "
                                      f"{remedy}") from None
+        digests = arrays.get(DIGEST)
+        if digests is not None:
+            self._check_digests(root, arrays, digests, commit_of)
+
+    def _check_digests(self, root: Path, arrays: Mapping[str, Any], digests: Any,
+                       commit_of) -> None:
+        """Every committed batch's chunk files against the digests it wrote (verify)."""
+        status = arrays["status_code"]
+        names = list(digests.attrs["arrays"])
+        wrong: list[tuple[Path, Path]] = []  # (the chunk, its batch's status chunk)
+        for coords in np.ndindex(*status.cdata_shape):
+            commit = commit_of(coords)
+            if not commit.is_file():
+                continue
+            at = (*coords, 0)
+            if not (root / DIGEST / digests.metadata.encode_chunk_key(at)).is_file():
+                wrong.append((root / DIGEST / digests.metadata.encode_chunk_key(at), commit))
+                continue
+            for var, want in zip(names, np.asarray(digests.blocks[at]).ravel(), strict=True):
+                array = arrays.get(var)
+                key = (*coords, *(0,) * (array.ndim - len(coords))) if array is not None \
+                    else coords
+                chunk = root / var / (array.metadata.encode_chunk_key(key)
+                                      if array is not None else "")
+                data = chunk.read_bytes() if array is not None and chunk.is_file() else None
+                if chunk_digest(coords, var, data) != int(want):
+                    wrong.append((chunk, commit))
+                    break
+        if wrong:
+            chunk, _ = wrong[0]
+            commits = [str(c) for _, c in wrong]
+            listed = ", ".join(repr(c) for c in commits[:4])
+            more = f" and {len(commits) - 4} more" if len(commits) > 4 else ""
+            raise ValueError(
+                f"the store {str(self.path)!r} holds chunk {str(chunk)!r}, which is not the "
+                f"one its batch wrote (changed, deleted, or swapped with another batch's; "
+                f"{len(wrong)} batch(es) in all): remove {listed}{more} and rerun to compute "
+                f"{'its batch' if len(wrong) == 1 else 'those batches'} again")
 
     def delete_group(self, name: str) -> None:
         shutil.rmtree(self.group_path(name), ignore_errors=True)
@@ -440,7 +496,7 @@ def open_results(path: str | os.PathLike):
                          "is damaged; rerun the sweep into a new directory")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", category=UserWarning)  # zarr's consolidated-v3 note
-        ds = xr.open_zarr(group, consolidated=True, chunks={})
+        ds = xr.open_zarr(group, consolidated=True, chunks={}, drop_variables=[DIGEST])
     codes = ds["status_code"]
     names = np.array(STATUS_NAMES)
     status = xr.apply_ufunc(lambda c: names[c], codes, dask="parallelized",
