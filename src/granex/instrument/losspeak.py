@@ -195,6 +195,66 @@ def fit_loss_peak(x: ArrayLike, tan_phi: ArrayLike, *, sigma: ArrayLike | None =
     variable = check_choice("variable", variable, SCAN_VARIABLES)
     tau_shape = check_choice("tau_shape", tau_shape, TAU_SHAPES)
     quad = variable == "amplitude" and tau_shape == "quadratic"
+    n_par = (2 if variable == "frequency" else 3) + int(quad) + int(offset)
+    xa, y, s, absolute = _scan(x, tan_phi, sigma, n_par)
+    fp = None
+    if variable == "amplitude":
+        if drive_frequency is None:
+            raise ValueError("an amplitude scan needs drive_frequency (Hz) to give tau")
+        fp = check_scalar("drive_frequency", drive_frequency, positive=True)
+    lx = np.log(xa)
+    model = _zener_model(lx, variable, quad, offset, inertial=False)
+    best = _fit_zener(xa, lx, y, s, model, variable, quad, offset)
+    inertial = False  # the frequency scan's inertia term b X^2 (where the Zener form misfits)
+    if variable == "frequency" and _misfit(best, model, y, xa.size - n_par, absolute):
+        model4 = _zener_model(lx, variable, quad, offset, inertial=True)
+        better = _fit_inertial(xa, y, s, model4, best)
+        if better is not None:
+            best, model, inertial = better, model4, True
+            n_par += 2
+    p = best.x
+    dof = xa.size - n_par
+    chisqr = float(2.0 * best.cost)
+    redchi = chisqr / dof if dof > 0 else math.nan
+    try:
+        cov = np.linalg.inv(best.jac.T @ best.jac)
+    except np.linalg.LinAlgError:
+        raise FitError("fit_loss_peak: singular Jacobian (the scan does not constrain the "
+                       "peak; extend it across the peak)") from None
+    if dof > 0 and (not absolute or redchi > 1):
+        # absolute sigma: still scaled when the points scatter more than their errors
+        cov = cov * redchi
+    err = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    d = math.exp(p[1])
+    params, stderr, peak = _peak(p, err, cov, variable, quad, offset, inertial, fp)
+    tau, tau_err, f_pk, f_pk_err, a_pk, a_pk_err = peak
+    rms = math.sqrt(float(np.mean((model(p) - y) ** 2)))
+    height = d / (2.0 * math.sqrt(1.0 + d))
+    if _misfit(best, model, y, dof, absolute):
+        warnings.warn(
+            f"the Zener form does not describe this scan (chi2/dof = {redchi:.3g}, rms "
+            f"residual {rms:.3g} against a peak height {height:.3g}): tau and Delta are "
+            "not to be trusted; restrict the scan to below the resonance, fit an offset, "
+            "or check the errors", LossPeakFitWarning, stacklevel=2)
+    if not xa[0] <= (f_pk if variable == "frequency" else a_pk) <= xa[-1]:
+        where = f"{f_pk:.4g} Hz" if variable == "frequency" else f"{a_pk:.4g} m"
+        warnings.warn(
+            f"the fitted loss peak ({where}) lies outside the scanned range "
+            f"[{xa[0]:.4g}, {xa[-1]:.4g}]: its position and Delta are extrapolations; extend "
+            "the scan across the peak", LossPeakRangeWarning, stacklevel=2)
+    return LossPeakFit(
+        variable=variable, params=params, stderr=stderr, tau=tau, tau_stderr=tau_err,
+        delta=d, delta_stderr=d * err[1], peak_frequency=f_pk, peak_frequency_stderr=f_pk_err,
+        peak_amplitude=a_pk, peak_amplitude_stderr=a_pk_err,
+        height=height + params.get("offset", 0.0), correction=1.0 / math.sqrt(1.0 + d),
+        chisqr=chisqr, redchi=redchi, n_points=int(xa.size), dof=int(dof), covariance=cov,
+        drive_frequency=fp, weighted=absolute, rms=rms, inertia=inertial)
+
+
+def _scan(x: ArrayLike, tan_phi: ArrayLike, sigma: ArrayLike | None, n_par: int
+          ) -> tuple[NDArray, NDArray, NDArray, bool]:
+    """The checked scan sorted by x: ``(x, tan_phi, sigma, absolute)`` (sigma 1 when not
+    given, ``absolute`` whether it was)."""
     xa = as_float_array("x", x).ravel()
     y = as_float_array("tan_phi", tan_phi).ravel()
     if xa.shape != y.shape:
@@ -205,32 +265,21 @@ def fit_loss_peak(x: ArrayLike, tan_phi: ArrayLike, *, sigma: ArrayLike | None =
         raise ValueError("tan_phi has no loss (no positive value): there is no loss peak to fit")
     if sigma is None:
         s = np.ones_like(y)
-        absolute = False
     else:
         s = as_float_array("sigma", sigma).ravel()
         if s.shape != y.shape:
             raise ValueError(f"sigma must have the length of tan_phi ({y.size}), got {s.size}")
         if (s <= 0).any():
             raise ValueError("sigma must be > 0")
-        absolute = True
-    fp = None
-    if variable == "amplitude":
-        if drive_frequency is None:
-            raise ValueError("an amplitude scan needs drive_frequency (Hz) to give tau")
-        fp = check_scalar("drive_frequency", drive_frequency, positive=True)
-    n_par = (2 if variable == "frequency" else 3) + int(quad) + int(offset)
     if xa.size < n_par + 1:
         raise ValueError(f"fit_loss_peak needs at least {n_par + 1} points for {n_par} "
                          f"parameters, got {xa.size}")
     order = np.argsort(xa)
-    xa, y, s = xa[order], y[order], s[order]
-    lx = np.log(xa)
-    i_max = int(np.argmax(y))
-    h0 = max(float(y[i_max]), 1e-6)
-    ld0 = math.log(_delta_from_height(h0))
+    return xa[order], y[order], s[order], sigma is not None
 
-    inertial = False  # the frequency scan's inertia term b X^2 (set below where needed)
 
+def _zener_model(lx: NDArray, variable: str, quad: bool, offset: bool, inertial: bool):
+    """tan(phi) at ``ln x = lx`` from the fitted (log-) parameters ``p``."""
     def model(p: NDArray) -> NDArray:
         d = math.exp(p[1])
         if variable == "frequency":
@@ -247,9 +296,14 @@ def fit_loss_peak(x: ArrayLike, tan_phi: ArrayLike, *, sigma: ArrayLike | None =
         out = _zener(X, d)
         return out + p[-1] if offset else out
 
-    def resid(p: NDArray) -> NDArray:
-        return (model(p) - y) / s
+    return model
 
+
+def _fit_zener(xa: NDArray, lx: NDArray, y: NDArray, s: NDArray, model, variable: str,
+               quad: bool, offset: bool):
+    """The best of the Zener fits from starts about the highest point."""
+    i_max = int(np.argmax(y))
+    ld0 = math.log(_delta_from_height(max(float(y[i_max]), 1e-6)))
     starts = []
     if variable == "frequency":
         lt0 = -math.log(2.0 * math.pi * xa[i_max]) - 0.5 * math.log1p(math.exp(ld0))
@@ -263,7 +317,8 @@ def fit_loss_peak(x: ArrayLike, tan_phi: ArrayLike, *, sigma: ArrayLike | None =
     best = None
     for p0 in starts:
         try:
-            res = scipy.optimize.least_squares(resid, np.asarray(p0, dtype=float),
+            res = scipy.optimize.least_squares(lambda p: (model(p) - y) / s,
+                                               np.asarray(p0, dtype=float),
                                                method="lm", x_scale="jac")
         except (ValueError, FloatingPointError):
             continue
@@ -273,69 +328,63 @@ def fit_loss_peak(x: ArrayLike, tan_phi: ArrayLike, *, sigma: ArrayLike | None =
             best = res
     if best is None or not np.all(np.isfinite(best.x)):
         raise FitError("fit_loss_peak: the Zener fit did not converge from any start")
-    if variable == "frequency" and _misfit(best, model, y, xa.size - n_par, absolute):
-        # the probe's inertia: chi^-1 = K (1 - (omega/omega_0)^2) + medium, so
-        # tan(phi) = Delta X / ((1 - b X^2)(1 + X^2) + Delta X^2), b = 1/(omega_0 tau)^2:
-        # a scan that reaches the resonance is fitted with it (b from the resonance's rise)
-        inertial = True
-        tries = []
-        # starts: at fixed tau, y ((1 - b X^2)(1 + X^2) + Delta X^2) = Delta X + g X (1 + X^2)
-        # is linear in (Delta, b, g) (the equation error; a fit of tan(phi) itself meets the
-        # pole at the resonance); tau profiled on a grid, the best starts polished
-        def equation_error(lt: float) -> tuple[float, NDArray]:
-            X = 2.0 * math.pi * xa * math.exp(lt)
-            X2 = X * X
-            A = np.column_stack([X - y * X2, y * X2 * (1.0 + X2), X * (1.0 + X2)]) / s[:, None]
-            coef = np.linalg.lstsq(A, y * (1.0 + X2) / s, rcond=None)[0]
-            if not np.all(np.isfinite(coef)) or coef[0] <= 0:
-                return math.inf, np.zeros(0)
-            pk = np.r_[lt, np.log(np.maximum(coef, 1e-12 * coef[0])), best.x[2:]]
-            with np.errstate(all="ignore"):
-                cost = float(np.sum(resid(pk) ** 2))
-            return (cost if np.isfinite(cost) else math.inf), pk
+    return best
 
-        grid = best.x[0] + np.linspace(-1.5, 1.5, 61)
-        costs = [equation_error(lt)[0] for lt in grid]
-        starts4 = []
-        for i in np.argsort(costs)[:3]:
-            if not np.isfinite(costs[i]):
-                continue
-            # tau refined between the grid's neighbours (the profile is smooth there)
-            lt = scipy.optimize.minimize_scalar(
-                lambda v: equation_error(v)[0], bounds=(grid[i] - 0.05, grid[i] + 0.05),
-                method="bounded", options={"xatol": 1e-10}).x
-            starts4.append(equation_error(float(lt)))
-        for _, p0 in starts4[:3]:
-            try:
-                tries.append(scipy.optimize.least_squares(resid, p0, method="lm",
-                                                          x_scale="jac", ftol=1e-14,
-                                                          xtol=1e-14, gtol=1e-14))
-            except (ValueError, FloatingPointError):
-                continue
-        tries = [t for t in tries if np.all(np.isfinite(t.x))]
-        better = min(tries, key=lambda t: t.cost) if tries else None
-        well_posed = better is not None and np.linalg.matrix_rank(better.jac) == better.x.size
-        if well_posed and better.cost < 0.25 * best.cost:
-            best = better
-            n_par += 2
-        else:
-            inertial = False
-    p = best.x
-    J = best.jac
-    dof = xa.size - n_par
-    chisqr = float(2.0 * best.cost)
-    redchi = chisqr / dof if dof > 0 else math.nan
-    try:
-        cov = np.linalg.inv(J.T @ J)
-    except np.linalg.LinAlgError:
-        raise FitError("fit_loss_peak: singular Jacobian (the scan does not constrain the "
-                       "peak; extend it across the peak)") from None
-    if dof > 0 and (not absolute or redchi > 1):
-        # absolute sigma: still scaled when the points scatter more than their errors
-        cov = cov * redchi
-    err = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+
+def _fit_inertial(xa: NDArray, y: NDArray, s: NDArray, model, best):
+    """The fit with the probe's inertia, or None where it does not lower the cost fourfold.
+
+    The probe's inertia: chi^-1 = K (1 - (omega/omega_0)^2) + medium, so tan(phi) = Delta X /
+    ((1 - b X^2)(1 + X^2) + Delta X^2), b = 1/(omega_0 tau)^2: a scan that reaches the
+    resonance is fitted with it (b from the resonance's rise). Starts: at fixed tau,
+    y ((1 - b X^2)(1 + X^2) + Delta X^2) = Delta X + g X (1 + X^2) is linear in (Delta, b, g)
+    (the equation error; a fit of tan(phi) itself meets the pole at the resonance); tau
+    profiled on a grid, the best starts polished.
+    """
+    def resid(p: NDArray) -> NDArray:
+        return (model(p) - y) / s
+
+    def equation_error(lt: float) -> tuple[float, NDArray]:
+        X = 2.0 * math.pi * xa * math.exp(lt)
+        X2 = X * X
+        A = np.column_stack([X - y * X2, y * X2 * (1.0 + X2), X * (1.0 + X2)]) / s[:, None]
+        coef = np.linalg.lstsq(A, y * (1.0 + X2) / s, rcond=None)[0]
+        if not np.all(np.isfinite(coef)) or coef[0] <= 0:
+            return math.inf, np.zeros(0)
+        pk = np.r_[lt, np.log(np.maximum(coef, 1e-12 * coef[0])), best.x[2:]]
+        with np.errstate(all="ignore"):
+            cost = float(np.sum(resid(pk) ** 2))
+        return (cost if np.isfinite(cost) else math.inf), pk
+
+    grid = best.x[0] + np.linspace(-1.5, 1.5, 61)
+    costs = [equation_error(lt)[0] for lt in grid]
+    starts4 = []
+    for i in np.argsort(costs)[:3]:
+        if not np.isfinite(costs[i]):
+            continue
+        # tau refined between the grid's neighbours (the profile is smooth there)
+        lt = scipy.optimize.minimize_scalar(
+            lambda v: equation_error(v)[0], bounds=(grid[i] - 0.05, grid[i] + 0.05),
+            method="bounded", options={"xatol": 1e-10}).x
+        starts4.append(equation_error(float(lt)))
+    tries = []
+    for _, p0 in starts4[:3]:
+        try:
+            tries.append(scipy.optimize.least_squares(resid, p0, method="lm", x_scale="jac",
+                                                      ftol=1e-14, xtol=1e-14, gtol=1e-14))
+        except (ValueError, FloatingPointError):
+            continue
+    tries = [t for t in tries if np.all(np.isfinite(t.x))]
+    better = min(tries, key=lambda t: t.cost) if tries else None
+    well_posed = better is not None and np.linalg.matrix_rank(better.jac) == better.x.size
+    return better if well_posed and better.cost < 0.25 * best.cost else None
+
+
+def _peak(p: NDArray, err: NDArray, cov: NDArray, variable: str, quad: bool, offset: bool,
+          inertial: bool, fp: float | None):
+    """``params, stderr`` and ``(tau, its error, f_peak, its error, a_peak, its error)``."""
+    n_par = p.size
     d = math.exp(p[1])
-    d_err = d * err[1]
     corr = 1.0 / math.sqrt(1.0 + d)
     dcorr_dlnd = -0.5 * d / (1.0 + d)  # d ln(corr) / d ln(delta)
     params: dict[str, float] = {}
@@ -348,7 +397,7 @@ def fit_loss_peak(x: ArrayLike, tan_phi: ArrayLike, *, sigma: ArrayLike | None =
         f_pk = corr / (2.0 * math.pi * tau)
         f_pk_err = f_pk * math.sqrt(max(float(g @ cov @ g), 0.0))
         params.update(tau=tau, delta=d)
-        stderr.update(tau=tau * err[0], delta=d_err)
+        stderr.update(tau=tau * err[0], delta=d * err[1])
         if inertial:
             # f_0 = 1 / (2 pi tau sqrt(b)): the bare spring's resonance, sqrt(K / I) / 2 pi
             f0 = 1.0 / (2.0 * math.pi * tau * math.exp(0.5 * p[2]))
@@ -359,47 +408,20 @@ def fit_loss_peak(x: ArrayLike, tan_phi: ArrayLike, *, sigma: ArrayLike | None =
             # the probe's own loss omega gamma0 / K = g X
             params["damping_term"] = float(np.exp(p[3]))
             stderr["damping_term"] = float(np.exp(p[3]) * err[3])
-        tau_err = tau * err[0]
-        a_pk = a_pk_err = None
-        inside = xa[0] <= f_pk <= xa[-1]
+        peak = (tau, tau * err[0], f_pk, f_pk_err, None, None)
     else:
         a_pk = math.exp(p[0])
-        a_pk_err = a_pk * err[0]
         tau = corr / (2.0 * math.pi * fp)
-        tau_err = tau * abs(dcorr_dlnd) * err[1]
-        f_pk, f_pk_err = fp, 0.0
         params.update(amplitude_peak=a_pk, slope=float(p[2]), delta=d)
-        stderr.update(amplitude_peak=a_pk_err, slope=float(err[2]), delta=d_err)
+        stderr.update(amplitude_peak=a_pk * err[0], slope=float(err[2]), delta=d * err[1])
         if quad:
             params["curvature"] = float(p[3])
             stderr["curvature"] = float(err[3])
-        inside = xa[0] <= a_pk <= xa[-1]
+        peak = (tau, tau * abs(dcorr_dlnd) * err[1], fp, 0.0, a_pk, a_pk * err[0])
     if offset:
         params["offset"] = float(p[-1])
         stderr["offset"] = float(err[-1])
-    rms = math.sqrt(float(np.mean((model(p) - y) ** 2)))
-    if dof > 0:
-        height = d / (2.0 * math.sqrt(1.0 + d))
-        p_value = float(scipy.stats.chi2.sf(chisqr, dof)) if absolute else 1.0
-        if p_value < 1e-6 or rms > _MAX_RMS * height:
-            warnings.warn(
-                f"the Zener form does not describe this scan (chi2/dof = {redchi:.3g}, rms "
-                f"residual {rms:.3g} against a peak height {height:.3g}): tau and Delta are "
-                "not to be trusted; restrict the scan to below the resonance, fit an offset, "
-                "or check the errors", LossPeakFitWarning, stacklevel=2)
-    if not inside:
-        where = f"{f_pk:.4g} Hz" if variable == "frequency" else f"{a_pk:.4g} m"
-        warnings.warn(
-            f"the fitted loss peak ({where}) lies outside the scanned range "
-            f"[{xa[0]:.4g}, {xa[-1]:.4g}]: its position and Delta are extrapolations; extend "
-            "the scan across the peak", LossPeakRangeWarning, stacklevel=2)
-    return LossPeakFit(
-        variable=variable, params=params, stderr=stderr, tau=tau, tau_stderr=tau_err,
-        delta=d, delta_stderr=d_err, peak_frequency=f_pk, peak_frequency_stderr=f_pk_err,
-        peak_amplitude=a_pk, peak_amplitude_stderr=a_pk_err,
-        height=d / (2.0 * math.sqrt(1.0 + d)) + params.get("offset", 0.0), correction=corr,
-        chisqr=chisqr, redchi=redchi, n_points=int(xa.size), dof=int(dof), covariance=cov,
-        drive_frequency=fp, weighted=absolute, rms=rms, inertia=inertial)
+    return params, stderr, peak
 
 
 def _misfit(res, model, y: NDArray, dof: int, absolute: bool) -> bool:
