@@ -357,46 +357,83 @@ def iter_engine(engine: Engine, n_samples: int, seed: SeedLike = None, *, theta0
     return _generate(engine, n_samples, seed, theta0, ou_state, chunk_size)
 
 
-def _generate(engine: Engine, n_samples: int, seed: SeedLike, theta0: float,
-              ou_state: float | None, chunk_size: int) -> Iterator[EngineChunk]:
-    rng_events, rng_jumps, rng_ou, rng_noise = _spawn_streams(seed)
+class _Clock:
+    """Attempts completed by sample k: floor(k q), q attempts per sample.
 
-    # Attempts completed by sample k: floor(k q), q attempts per sample. A whole number of
-    # attempts per sample (stroboscopic) or of samples per attempt is handled in integers, so
-    # that a ratio like 0.01 s / 0.05 s = 0.19999999999999998 does not shift a fracture by one
-    # sample; otherwise an attempt ending within 1e-12 (relative) of a sample time counts as
-    # seen by that sample.
-    q = engine.attempts_per_sample
-    q_int = round(q)
-    integer_q = q_int >= 1 and abs(q - q_int) <= 1e-9 * q
-    r_int = round(1.0 / q)
-    integer_r = not integer_q and r_int >= 2 and abs(1.0 / q - r_int) <= 1e-9 / q
+    A whole number of attempts per sample (stroboscopic) or of samples per attempt is handled
+    in integers, so that a ratio like 0.01 s / 0.05 s = 0.19999999999999998 does not shift a
+    fracture by one sample; otherwise an attempt ending within 1e-12 (relative) of a sample
+    time counts as seen by that sample.
+    """
 
-    def attempts_seen(k: NDArray[np.float64] | float):
+    def __init__(self, q: float):
+        self.q = q
+        self.q_int = round(q)
+        self.integer_q = self.q_int >= 1 and abs(q - self.q_int) <= 1e-9 * q
+        self.r_int = round(1.0 / q)
+        self.integer_r = (not self.integer_q and self.r_int >= 2
+                          and abs(1.0 / q - self.r_int) <= 1e-9 / q)
+
+    def attempts_seen(self, k: NDArray[np.float64] | float):
         kf = np.asarray(k, dtype=np.float64)
-        if integer_q:
-            return kf * q_int
-        if integer_r:
-            return np.floor_divide(kf, r_int)
-        x = kf * q
+        if self.integer_q:
+            return kf * self.q_int
+        if self.integer_r:
+            return np.floor_divide(kf, self.r_int)
+        x = kf * self.q
         return np.floor(x * (1.0 + 1e-12) + 1e-12)
 
-    def first_seen(attempts: NDArray[np.int64], k0: int, k1: int) -> NDArray[np.int64]:
+    def first_seen(self, attempts: NDArray[np.int64], k0: int, k1: int) -> NDArray[np.int64]:
         """The first sample in [k0, k1) that has seen each attempt: the least k with
-        attempts_seen(k) >= a, from the inverse of k q, moved by whole samples until exact
-        (attempts_seen is monotone), O(attempts) rather than a pass over the samples."""
+        attempts_seen(k) >= a, in integers where the clock is, else from the inverse of k q,
+        moved by whole samples until exact (attempts_seen is monotone), O(attempts) rather
+        than a pass over the samples."""
+        if not attempts.size:
+            return np.empty(0, dtype=np.int64)
+        if self.integer_q:
+            return attempts if self.q_int == 1 else -(-attempts // self.q_int)
+        if self.integer_r:
+            return attempts * self.r_int
         a = attempts.astype(np.float64)
-        k = np.ceil((a - 1e-12) / (q * (1.0 + 1e-12)))
+        k = np.ceil((a - 1e-12) / (self.q * (1.0 + 1e-12)))
         for _ in range(4):
-            back = attempts_seen(k - 1.0) >= a
-            fwd = attempts_seen(k) < a
+            back = self.attempts_seen(k - 1.0) >= a
+            fwd = self.attempts_seen(k) < a
             if not (back.any() or fwd.any()):
                 return np.clip(k, k0, k1).astype(np.int64)
             k = k - back + fwd
-        seen = attempts_seen(np.arange(k0, k1, dtype=np.float64))  # never needed so far
+        seen = self.attempts_seen(np.arange(k0, k1, dtype=np.float64))  # never needed so far
         return k0 + np.searchsorted(seen, attempts, side="left")
 
-    end = int(attempts_seen(float(n_samples)))
+
+def _fold(theta: NDArray, config: float, jumps: NDArray, first: NDArray, k0: int) -> float:
+    """Add to ``theta`` (one chunk, from sample k0) the configuration each sample has seen,
+    starting from ``config``; the configuration after the chunk's fractures."""
+    m = theta.size
+    # values[i]: the configuration after the first i fractures of the chunk, folded one
+    # jump at a time so that the sums do not depend on where chunks are cut.
+    values = np.cumsum(np.concatenate(([config], jumps)))
+    if first.size == 0:
+        theta += config
+    elif first.size <= _SLICE_EVENTS:
+        bounds = np.concatenate(([0], first - k0, [m]))
+        for i, value in enumerate(values):
+            theta[bounds[i]:bounds[i + 1]] += value
+    elif first.size * _REPEAT_RATIO <= m:  # few segments: repeat is one pass
+        theta += np.repeat(values, np.diff(np.concatenate(([0], first - k0, [m]))))
+    else:  # dense fractures: per-segment cost of repeat would dominate
+        seen_events = np.bincount(first - k0, minlength=m)
+        np.cumsum(seen_events, out=seen_events)
+        theta += values[seen_events]
+        del seen_events
+    return float(values[-1])
+
+
+def _generate(engine: Engine, n_samples: int, seed: SeedLike, theta0: float,
+              ou_state: float | None, chunk_size: int) -> Iterator[EngineChunk]:
+    rng_events, rng_jumps, rng_ou, rng_noise = _spawn_streams(seed)
+    clock = _Clock(engine.attempts_per_sample)
+    end = int(clock.attempts_seen(float(n_samples)))
     if engine.method == "event":
         source = _GeometricSource(engine.log_p, end, rng_events, rng_jumps, engine.jump)
     else:
@@ -418,16 +455,8 @@ def _generate(engine: Engine, n_samples: int, seed: SeedLike, theta0: float,
     for k0 in range(0, n_samples, chunk_size):
         k1 = min(n_samples, k0 + chunk_size)
         m = k1 - k0
-        attempts, jumps = events.take(int(attempts_seen(float(k1 - 1))))
-        if attempts.size:
-            if integer_q:
-                first = attempts if q_int == 1 else -(-attempts // q_int)
-            elif integer_r:
-                first = attempts * r_int
-            else:
-                first = first_seen(attempts, k0, k1)
-        else:
-            first = np.empty(0, dtype=np.int64)
+        attempts, jumps = events.take(int(clock.attempts_seen(float(k1 - 1))))
+        first = clock.first_seen(attempts, k0, k1)
 
         if has_ou:
             if sigma > 0:
@@ -440,23 +469,7 @@ def _generate(engine: Engine, n_samples: int, seed: SeedLike, theta0: float,
         else:
             theta = np.zeros(m)
 
-        # values[i]: the configuration after the first i fractures of the chunk, folded one
-        # jump at a time so that the sums do not depend on where chunks are cut.
-        values = np.cumsum(np.concatenate(([config], jumps)))
-        if attempts.size == 0:
-            theta += config
-        elif attempts.size <= _SLICE_EVENTS:
-            bounds = np.concatenate(([0], first - k0, [m]))
-            for i, value in enumerate(values):
-                theta[bounds[i]:bounds[i + 1]] += value
-        elif attempts.size * _REPEAT_RATIO <= m:  # few segments: repeat is one pass
-            theta += np.repeat(values, np.diff(np.concatenate(([0], first - k0, [m]))))
-        else:  # dense fractures: per-segment cost of repeat would dominate
-            seen_events = np.bincount(first - k0, minlength=m)
-            np.cumsum(seen_events, out=seen_events)
-            theta += values[seen_events]
-            del seen_events
-        config = float(values[-1])
+        config = _fold(theta, config, jumps, first, k0)
 
         if engine.sensor_noise > 0:
             noise = rng_noise.standard_normal(m)
