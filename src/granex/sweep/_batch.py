@@ -351,6 +351,96 @@ def _fill(dtype: np.dtype):
     return 0
 
 
+def _reuse_sources(plan: BatchPlan, idx: list[np.ndarray], todo: np.ndarray, out: dict,
+                   statuses: np.ndarray, strings: dict, keep) -> None:
+    """Copy the points still to do that an earlier group (``plan.sources``) holds; clear them
+    in ``todo``."""
+    import zarr
+
+    for source in plan.sources:
+        if not todo.any():
+            break
+        candidates = np.flatnonzero(todo)
+        sel, valid = [], np.ones(len(candidates), dtype=bool)
+        for k, table in source.dims:
+            if k is None:
+                sel.append(np.full(len(candidates), table, dtype=np.int64))
+            else:
+                col = np.asarray(table)[idx[k][candidates]]
+                valid &= col >= 0
+                sel.append(col)
+        for k, table in source.constraints:
+            valid &= np.asarray(table)[idx[k][candidates]] >= 0
+        if not valid.any():
+            continue
+        compatible = {s[0]: s for s in source.schema}
+        if any(compatible.get(s[0]) != s for s in plan.schema):
+            continue  # other results there: compute anew
+        old = zarr.open_group(Path(plan.store) / source.name, mode="r")
+        copied = copy_from(old, plan.schema, [c[valid] for c in sel], candidates[valid], out,
+                            statuses, strings, keep)
+        todo[copied] = False
+
+
+def _compute(plan: BatchPlan, idx: list[np.ndarray], computed: np.ndarray, out: dict,
+             statuses: np.ndarray, strings: dict) -> tuple[int, list[tuple[str, str]]]:
+    """Compute the points ``computed`` (or take them from ``plan.precomputed``) into the
+    batch's arrays: the number of failures and the first few, described."""
+    failures: list[tuple[str, str]] = []
+    n_failures = 0
+    if not len(computed):
+        return n_failures, failures
+    evaluator = _Evaluator(plan)
+
+    def _record(p: int, outcome: tuple) -> int:
+        """Store one point's outcome in the batch's arrays; 1 if it failed."""
+        status, results, error, trace, warns = outcome
+        if status == "done":
+            try:
+                results = _conform(results, plan.schema)
+            except ValueError as exc:
+                status, error, trace = "failed", _error_text(exc), ""
+        strings["warnings"][p] = warns
+        if status == "done":
+            statuses[p] = 1
+            for name, value in results.items():
+                out[name][p] = value
+            return 0
+        statuses[p] = 2
+        strings["error"][p] = error
+        strings["traceback"][p] = trace
+        if len(failures) < MAX_REPORTED_FAILURES:
+            params, replicate = evaluator.params(idx, int(p))
+            where = ", ".join(f"{k}={params[k]!r}" for k in plan.axes)
+            failures.append((f"{where}{', ' if where else ''}replicate={replicate}", error))
+        return 1
+
+    flat = np.ravel_multi_index(idx, plan.shape)
+    pending = computed if not plan.precomputed else np.array(
+        [p for p in computed if int(flat[p]) not in plan.precomputed], dtype=np.int64)
+    pieces = evaluator.pieces([a[pending] for a in idx]) if len(pending) else []
+    for p in computed:
+        if int(flat[p]) in plan.precomputed:
+            pieces.append((p, None, plan.precomputed[int(flat[p])]))
+    for start, stop, payload in pieces:
+        if isinstance(payload, dict):  # a vectorised call: whole columns at once
+            where = pending[start:stop]
+            try:
+                _conform_columns(payload, plan.schema)
+            except ValueError as exc:
+                payload = ("failed", {}, _error_text(exc), "", "")
+                for p in where:
+                    n_failures += _record(p, payload)
+                continue
+            statuses[where] = 1
+            for name in out:
+                out[name][where] = payload[name]
+            continue
+        p = pending[start] if stop is not None else start
+        n_failures += _record(p, payload)
+    return n_failures, failures
+
+
 def run_batch(plan: BatchPlan, index: int) -> BatchReport:
     """Compute (or reuse) every point of batch ``index`` and write its chunk, status last."""
     import zarr
@@ -382,83 +472,11 @@ def run_batch(plan: BatchPlan, index: int) -> BatchReport:
         todo[copied] = False
     kept = int((~todo).sum())
     kept_failed = int(np.count_nonzero(statuses[~todo] == 2))
-    for source in plan.sources:
-        if not todo.any():
-            break
-        candidates = np.flatnonzero(todo)
-        sel, valid = [], np.ones(len(candidates), dtype=bool)
-        for k, table in source.dims:
-            if k is None:
-                sel.append(np.full(len(candidates), table, dtype=np.int64))
-            else:
-                col = np.asarray(table)[idx[k][candidates]]
-                valid &= col >= 0
-                sel.append(col)
-        for k, table in source.constraints:
-            valid &= np.asarray(table)[idx[k][candidates]] >= 0
-        if not valid.any():
-            continue
-        compatible = {s[0]: s for s in source.schema}
-        if any(compatible.get(s[0]) != s for s in plan.schema):
-            continue  # other results there: compute anew
-        old = zarr.open_group(Path(plan.store) / source.name, mode="r")
-        copied = copy_from(old, plan.schema, [c[valid] for c in sel], candidates[valid], out,
-                            statuses, strings, keep)
-        todo[copied] = False
+    _reuse_sources(plan, idx, todo, out, statuses, strings, keep)
     reused = int((~todo).sum()) - kept
 
     computed = np.flatnonzero(todo)
-    failures: list[tuple[str, str]] = []
-    n_failures = 0
-    evaluator = _Evaluator(plan) if len(computed) else None
-
-    def _record(p: int, outcome: tuple) -> int:
-        """Store one point's outcome in the batch's arrays; 1 if it failed."""
-        status, results, error, trace, warns = outcome
-        if status == "done":
-            try:
-                results = _conform(results, plan.schema)
-            except ValueError as exc:
-                status, error, trace = "failed", _error_text(exc), ""
-        strings["warnings"][p] = warns
-        if status == "done":
-            statuses[p] = 1
-            for name, value in results.items():
-                out[name][p] = value
-            return 0
-        statuses[p] = 2
-        strings["error"][p] = error
-        strings["traceback"][p] = trace
-        if len(failures) < MAX_REPORTED_FAILURES:
-            params, replicate = evaluator.params(idx, int(p))
-            where = ", ".join(f"{k}={params[k]!r}" for k in plan.axes)
-            failures.append((f"{where}{', ' if where else ''}replicate={replicate}", error))
-        return 1
-
-    if len(computed):
-        flat = np.ravel_multi_index(idx, plan.shape)
-        pending = computed if not plan.precomputed else np.array(
-            [p for p in computed if int(flat[p]) not in plan.precomputed], dtype=np.int64)
-        pieces = evaluator.pieces([a[pending] for a in idx]) if len(pending) else []
-        for p in computed:
-            if int(flat[p]) in plan.precomputed:
-                pieces.append((p, None, plan.precomputed[int(flat[p])]))
-        for start, stop, payload in pieces:
-            if isinstance(payload, dict):  # a vectorised call: whole columns at once
-                where = pending[start:stop]
-                try:
-                    _conform_columns(payload, plan.schema)
-                except ValueError as exc:
-                    payload = ("failed", {}, _error_text(exc), "", "")
-                    for p in where:
-                        n_failures += _record(p, payload)
-                    continue
-                statuses[where] = 1
-                for name in out:
-                    out[name][where] = payload[name]
-                continue
-            p = pending[start] if stop is not None else start
-            n_failures += _record(p, payload)
+    n_failures, failures = _compute(plan, idx, computed, out, statuses, strings)
 
     if rewrite:  # uncommit first: an interruption now leaves the batch absent, not mixed
         group["status_code"][block] = np.zeros(sizes, dtype=np.int8)
