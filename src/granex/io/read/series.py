@@ -155,17 +155,7 @@ def read_series(
         raise InputFileError(f"{src!r}: unknown file type {suffix!r}",
                              "give a .csv, .tsv, .txt, .npy or .nc file")
 
-    # the angle unit: the file's, the argument's, or rad assumed
-    if units is not None and raw.units is not None and \
-            _angle_factor(units) != _angle_factor(raw.units, src):
-        raise InputFileError(f"{src!r} states its angles in {raw.units!r} ({raw.units_from}) but "
-                             f"units={units!r} was given", "drop --units, or fix the file")
-    if raw.units is not None:
-        unit, unit_from = raw.units, raw.units_from
-    elif units is not None:
-        unit, unit_from = units.strip(), "argument"
-    else:
-        unit, unit_from = "rad", "assumed"
+    unit, unit_from = _angle_unit(raw, units, src)
     factor = _angle_factor(unit, src)
 
     theta = raw.theta
@@ -177,29 +167,7 @@ def read_series(
         first = int(np.flatnonzero(inf)[0])
         raise InputFileError(f"{src!r}: {int(inf.sum())} infinite angle value(s), the first at "
                              f"sample {first}", "remove those rows or mark them as missing (NaN)")
-    n_gap = 0
-    if raw.time is not None:
-        time = raw.time
-        if raw.time_factor != 1.0:
-            time *= raw.time_factor
-        t0, fs, slots = _time_grid(time, src)
-        del time
-        raw.time = None
-        if slots is not None:
-            full = np.full(int(slots[-1]) + 1, np.nan)
-            full[slots] = theta
-            n_gap = full.size - theta.size
-            theta = full
-        if sample_rate is not None and not math.isclose(fs, sample_rate, rel_tol=1e-6):
-            raise InputFileError(f"{src!r}: the time column gives a sample rate of {fs:.6g} Hz "
-                                 f"but sample_rate={sample_rate:.6g} Hz was given",
-                                 "drop --sample-rate, or fix the time column")
-        sample_rate = fs
-    else:
-        if sample_rate is None:
-            raise InputFileError(f"{src!r} has no time axis",
-                                 "give the sampling with --sample-rate HZ (sample_rate=...)")
-        t0 = 0.0
+    theta, t0, sample_rate, n_gap = _on_grid(raw, theta, sample_rate, src)
     n_missing = int(np.count_nonzero(np.isnan(theta)))
     if theta.size - n_missing < 2:
         raise InputFileError(f"{src!r}: {theta.size - n_missing} valid (non-NaN) sample(s); a "
@@ -234,6 +202,48 @@ def read_series(
     coords = xr.Coordinates({"time": xr.Variable("time", coord, {"units": "s"})},
                             indexes={"time": index})
     return xr.DataArray(theta, dims=("time",), coords=coords, name="theta", attrs=out_attrs)
+
+
+def _angle_unit(raw: _Raw, units: str | None, src: str) -> tuple[str, str]:
+    """The angle unit and where it came from: the file's, the argument's, or rad assumed."""
+    if units is not None and raw.units is not None and \
+            _angle_factor(units) != _angle_factor(raw.units, src):
+        raise InputFileError(f"{src!r} states its angles in {raw.units!r} ({raw.units_from}) but "
+                             f"units={units!r} was given", "drop --units, or fix the file")
+    if raw.units is not None:
+        return raw.units, raw.units_from
+    if units is not None:
+        return units.strip(), "argument"
+    return "rad", "assumed"
+
+
+def _on_grid(raw: _Raw, theta: NDArray[np.float64], sample_rate: float | None, src: str
+             ) -> tuple[NDArray[np.float64], float, float, int]:
+    """``(theta, t0, sample_rate, n_gap)``: theta on the time column's grid (NaN put in for the
+    ``n_gap`` missing rows), its first time stamp and its rate (agreeing with ``sample_rate``
+    where given); without a time column, theta as is from t0 = 0 at ``sample_rate``."""
+    n_gap = 0
+    if raw.time is not None:
+        time = raw.time
+        if raw.time_factor != 1.0:
+            time *= raw.time_factor
+        t0, fs, slots = _time_grid(time, src)
+        del time
+        raw.time = None
+        if slots is not None:
+            full = np.full(int(slots[-1]) + 1, np.nan)
+            full[slots] = theta
+            n_gap = full.size - theta.size
+            theta = full
+        if sample_rate is not None and not math.isclose(fs, sample_rate, rel_tol=1e-6):
+            raise InputFileError(f"{src!r}: the time column gives a sample rate of {fs:.6g} Hz "
+                                 f"but sample_rate={sample_rate:.6g} Hz was given",
+                                 "drop --sample-rate, or fix the time column")
+        return theta, t0, fs, n_gap
+    if sample_rate is None:
+        raise InputFileError(f"{src!r} has no time axis",
+                             "give the sampling with --sample-rate HZ (sample_rate=...)")
+    return theta, 0.0, sample_rate, n_gap
 
 
 def _angle_factor(units: str, source: str | None = None) -> float:

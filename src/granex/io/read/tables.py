@@ -115,6 +115,68 @@ def read_tau_table(path: str | os.PathLike, *, tau_column: str | None = None,
     p = check_input_file(path)
     lay = inspect_layout(p)
     src = str(p)
+    tau, amps, freq, err = _tau_layout(lay, src, tau_column, error_column)
+    cols = [tau.index, *(c.index for _, c in amps), *(c.index for c in freq)]
+    if err is not None:
+        cols.append(err[1].index)
+    data = dict(zip(cols, read_columns(lay, cols), strict=True))
+    if data[tau.index].size < 2:
+        raise InputFileError(f"{src!r} has {'a single row' if data[tau.index].size else 'no rows'}",
+                             "a fit needs several points")
+    for j in cols:
+        _finite_rows({lay.raw[j]: data[j]}, src)
+        _positive({lay.names[j]: data[j]}, (lay.names[j],), src)
+    columns: dict[str, str] = {}
+    units: dict[str, str] = {}
+
+    def si(col: Column, role: str, default: str) -> NDArray[np.float64]:
+        columns[role] = lay.raw[col.index]
+        units[role] = col.unit if col.unit is not None else default
+        return data[col.index] * (1.0 if col.factor is None else col.factor)
+
+    tau_s = si(tau, "tau", "s")
+    (k0, c0), rest = amps[0], amps[1:]
+    a_s = si(c0, k0, "m" if k0 == "a_s" else "m^1/2")
+    if k0 == "upsilon":
+        a_s = a_s**2
+    for k, c in rest:  # the same amplitude again (a_s [m] and a_s_um, or upsilon)
+        a = data[c.index] * (1.0 if c.factor is None else c.factor)
+        a = a if k == "a_s" else a**2
+        off = ~np.isclose(a, a_s, rtol=1e-6, atol=0)
+        if off.any():
+            row = int(np.flatnonzero(off)[0])
+            raise InputFileError(
+                f"{src!r}: columns {lay.raw[c0.index]!r} and {lay.raw[c.index]!r} disagree "
+                f"at data row {row + 1} (a_s = {a_s[row]:.6g} m vs {a[row]:.6g} m)",
+                "keep one amplitude column, or fix the units in the header")
+    upsilon = np.sqrt(a_s)
+    f_s = si(freq[0], "f_s", "Hz") if freq else None
+    sigma = None
+    if err is not None:
+        kind, c = err
+        if kind == "abs":
+            columns["tau_err"] = lay.raw[c.index]
+            if c.factor is None:  # an error without a unit is in tau's
+                units["tau_err"] = units["tau"]
+                e = data[c.index] * (1.0 if tau.factor is None else tau.factor)
+            else:
+                units["tau_err"] = str(c.unit)
+                e = data[c.index] * c.factor
+            sigma = e / tau_s
+        else:
+            columns["sigma_ln_tau"] = lay.raw[c.index]
+            units["sigma_ln_tau"] = "1"
+            sigma = data[c.index]
+    ignored = tuple(lay.raw[j] for j in range(lay.ncols) if lay.raw[j] not in columns.values())
+    return TauTable(a_s=a_s, upsilon=upsilon, f_s=f_s, tau=tau_s, sigma=sigma, source=src,
+                    columns=columns, units=units, ignored=ignored)
+
+
+def _tau_layout(lay, src: str, tau_column: str | None, error_column: str | None
+                ) -> tuple[Column, list[tuple[str, Column]], list[Column],
+                           tuple[str, Column] | None]:
+    """The columns of a tau table: tau, the amplitudes (``("a_s" or "upsilon", column)``),
+    f_s (none or one) and the error (``("abs" or "ln", column)`` or None)."""
     if lay.headerless:
         raise InputFileError(f"{src!r} has no header row (line {lay.data_line} is numbers)",
                              "add a first line naming the columns, e.g. 'a_s,f_s,tau'")
@@ -162,70 +224,7 @@ def read_tau_table(path: str | os.PathLike, *, tau_column: str | None = None,
                                  "keep one (tau_err [s] or sigma_ln_tau), or choose it with "
                                  "--error-column")
         err = cands[0] if cands else None
-    cols = [tau.index, *(c.index for _, c in amps), *(c.index for c in freq)]
-    if err is not None:
-        cols.append(err[1].index)
-    data = dict(zip(cols, read_columns(lay, cols), strict=True))
-    if data[tau.index].size < 2:
-        raise InputFileError(f"{src!r} has {'a single row' if data[tau.index].size else 'no rows'}",
-                             "a fit needs several points")
-    for j in cols:
-        arr = data[j]
-        bad = ~np.isfinite(arr)
-        if bad.any():
-            row = int(np.flatnonzero(bad)[0]) + 1
-            raise InputFileError(f"{src!r}: column {lay.raw[j]!r} has a non-finite value at data "
-                                 f"row {row}", "remove the row or give a number")
-        bad = arr <= 0
-        if bad.any():
-            row = int(np.flatnonzero(bad)[0]) + 1
-            raise InputFileError(f"{src!r}: column {lay.names[j]!r} must be > 0, got "
-                                 f"{float(arr[bad][0])!r} at data row {row}",
-                                 "remove the row or correct its value")
-    columns: dict[str, str] = {}
-    units: dict[str, str] = {}
-
-    def si(col: Column, role: str, default: str) -> NDArray[np.float64]:
-        columns[role] = lay.raw[col.index]
-        units[role] = col.unit if col.unit is not None else default
-        return data[col.index] * (1.0 if col.factor is None else col.factor)
-
-    tau_s = si(tau, "tau", "s")
-    (k0, c0), rest = amps[0], amps[1:]
-    a_s = si(c0, k0, "m" if k0 == "a_s" else "m^1/2")
-    if k0 == "upsilon":
-        a_s = a_s**2
-    for k, c in rest:  # the same amplitude again (a_s [m] and a_s_um, or upsilon)
-        a = data[c.index] * (1.0 if c.factor is None else c.factor)
-        a = a if k == "a_s" else a**2
-        off = ~np.isclose(a, a_s, rtol=1e-6, atol=0)
-        if off.any():
-            row = int(np.flatnonzero(off)[0])
-            raise InputFileError(
-                f"{src!r}: columns {lay.raw[c0.index]!r} and {lay.raw[c.index]!r} disagree "
-                f"at data row {row + 1} (a_s = {a_s[row]:.6g} m vs {a[row]:.6g} m)",
-                "keep one amplitude column, or fix the units in the header")
-    upsilon = np.sqrt(a_s)
-    f_s = si(freq[0], "f_s", "Hz") if freq else None
-    sigma = None
-    if err is not None:
-        kind, c = err
-        if kind == "abs":
-            columns["tau_err"] = lay.raw[c.index]
-            if c.factor is None:  # an error without a unit is in tau's
-                units["tau_err"] = units["tau"]
-                e = data[c.index] * (1.0 if tau.factor is None else tau.factor)
-            else:
-                units["tau_err"] = str(c.unit)
-                e = data[c.index] * c.factor
-            sigma = e / tau_s
-        else:
-            columns["sigma_ln_tau"] = lay.raw[c.index]
-            units["sigma_ln_tau"] = "1"
-            sigma = data[c.index]
-    ignored = tuple(lay.raw[j] for j in range(lay.ncols) if lay.raw[j] not in columns.values())
-    return TauTable(a_s=a_s, upsilon=upsilon, f_s=f_s, tau=tau_s, sigma=sigma, source=src,
-                    columns=columns, units=units, ignored=ignored)
+    return tau, amps, freq, err
 
 
 # ------------------------------------------------------------------ compaction and diffusion
