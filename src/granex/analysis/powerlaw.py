@@ -146,6 +146,45 @@ def _as_spectrum_arrays(f: Any, psd: Any, n_averaged: float, covariance: Any):
     return fa, pa, cov
 
 
+def _fit_band(fa: NDArray, band: tuple[float, float] | None) -> tuple[float, float]:
+    """The band (fmin, fmax) [Hz] of a fit: all of ``fa``, or ``band`` checked against it."""
+    if band is None:
+        return float(fa[0]), float(fa[-1])
+    try:
+        lo, hi = (check_scalar("band", b) for b in band)  # (refuses bool, complex)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"band must be a pair (fmin, fmax), got {band!r}") from exc
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+        raise ValueError(f"band must satisfy 0 < fmin < fmax, got {band!r}")
+    tol_lo = 0.5 * (fa[1] - fa[0])
+    tol_hi = 0.5 * (fa[-1] - fa[-2])
+    if lo < fa[0] - tol_lo or hi > fa[-1] + tol_hi:
+        raise ValueError(
+            f"band {band!r} lies outside the resolved frequencies {fa[0]:.6g}..{fa[-1]:.6g} Hz"
+        )
+    return lo, hi
+
+
+def _whittle_slope(pb: NDArray, u: NDArray) -> float:
+    """The Whittle estimate of alpha from ordinates ``pb`` at ``u = ln(f/f_ref)``."""
+    def score(alpha: float) -> float:
+        # d/dalpha of n ln mean(P u^alpha) - alpha sum(u): increasing (convex objective)
+        lw = alpha * u
+        w = pb * np.exp(lw - lw.max())
+        return float(np.sum(w * u) / np.sum(w))
+
+    lo_a, hi_a = -1.0, 5.0
+    while score(lo_a) > 0:
+        lo_a -= 10.0
+        if lo_a < -200:
+            raise ValueError("fit_power_law: no maximum of the likelihood (degenerate psd)")
+    while score(hi_a) < 0:
+        hi_a += 10.0
+        if hi_a > 200:
+            raise ValueError("fit_power_law: no maximum of the likelihood (degenerate psd)")
+    return float(scipy.optimize.brentq(score, lo_a, hi_a, xtol=1e-13, rtol=1e-14))
+
+
 def fit_power_law(
     f: ArrayLike | Spectrum,
     psd: ArrayLike | None = None,
@@ -200,21 +239,7 @@ def fit_power_law(
         raise ValueError("f must be strictly increasing")
     if np.any(pa < 0):
         raise ValueError("psd must be >= 0")
-    if band is None:
-        lo, hi = float(fa[0]), float(fa[-1])
-    else:
-        try:
-            lo, hi = (check_scalar("band", b) for b in band)  # (refuses bool, complex)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"band must be a pair (fmin, fmax), got {band!r}") from exc
-        if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
-            raise ValueError(f"band must satisfy 0 < fmin < fmax, got {band!r}")
-        tol_lo = 0.5 * (fa[1] - fa[0])
-        tol_hi = 0.5 * (fa[-1] - fa[-2])
-        if lo < fa[0] - tol_lo or hi > fa[-1] + tol_hi:
-            raise ValueError(
-                f"band {band!r} lies outside the resolved frequencies {fa[0]:.6g}..{fa[-1]:.6g} Hz"
-            )
+    lo, hi = _fit_band(fa, band)
     sel = (fa >= lo) & (fa <= hi)
     if mask is not None:
         m = np.asarray(mask, dtype=bool)
@@ -232,22 +257,7 @@ def fit_power_law(
     f_ref = float(np.exp(np.mean(np.log(fb))))
     u = np.log(fb / f_ref)  # sum(u) = 0
 
-    def score(alpha: float) -> float:
-        # d/dalpha of n ln mean(P u^alpha) - alpha sum(u): increasing (convex objective)
-        lw = alpha * u
-        w = pb * np.exp(lw - lw.max())
-        return float(np.sum(w * u) / np.sum(w))
-
-    lo_a, hi_a = -1.0, 5.0
-    while score(lo_a) > 0:
-        lo_a -= 10.0
-        if lo_a < -200:
-            raise ValueError("fit_power_law: no maximum of the likelihood (degenerate psd)")
-    while score(hi_a) < 0:
-        hi_a += 10.0
-        if hi_a > 200:
-            raise ValueError("fit_power_law: no maximum of the likelihood (degenerate psd)")
-    alpha = float(scipy.optimize.brentq(score, lo_a, hi_a, xtol=1e-13, rtol=1e-14))
+    alpha = _whittle_slope(pb, u)
     log_level_ref = float(scipy.special.logsumexp(alpha * u, b=pb) - np.log(n))
 
     g = np.column_stack([np.ones(n), -u])

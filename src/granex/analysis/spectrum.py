@@ -251,6 +251,21 @@ def _welch_skipping_nan(
     return f, psd, valid
 
 
+def _segments(n: int, nperseg: int | None, noverlap: int | None) -> tuple[int, int]:
+    """Welch's segment length and overlap for n samples: the given ones checked, else the
+    largest power of two <= n/8 (at least 16) overlapping by half."""
+    if nperseg is None:
+        seg = int(min(n, max(16, 2 ** int(np.floor(np.log2(n / 8))))))
+    else:
+        seg = check_int("nperseg", nperseg, 4)
+        if seg > n:
+            raise ValueError(f"nperseg must be <= the series length {n}, got {seg}")
+    overlap = seg // 2 if noverlap is None else check_int("noverlap", noverlap, 0)
+    if overlap >= seg:
+        raise ValueError(f"noverlap must be < nperseg = {seg}, got {overlap}")
+    return seg, overlap
+
+
 def power_spectrum(
     theta: ArrayLike,
     sample_rate: float | None = None,
@@ -331,15 +346,7 @@ def power_spectrum(
         )
         n_segments = 1
     else:
-        if nperseg is None:
-            seg = int(min(n, max(16, 2 ** int(np.floor(np.log2(n / 8))))))
-        else:
-            seg = check_int("nperseg", nperseg, 4)
-            if seg > n:
-                raise ValueError(f"nperseg must be <= the series length {n}, got {seg}")
-        overlap = seg // 2 if noverlap is None else check_int("noverlap", noverlap, 0)
-        if overlap >= seg:
-            raise ValueError(f"noverlap must be < nperseg = {seg}, got {overlap}")
+        seg, overlap = _segments(n, nperseg, noverlap)
     segment_valid = None
     if has_nan:
         f, psd, segment_valid = _welch_skipping_nan(x, fs, window, seg, overlap, detrend)

@@ -258,6 +258,42 @@ def _msd_lags(x: NDArray[np.float64], lags: NDArray[np.int64]) -> NDArray[np.flo
     return out
 
 
+def _lag_window(lag_range: tuple[float, float] | None, fs: float, n: int) -> tuple[int, int]:
+    """The lags (k_lo, k_hi) [samples] of ``lag_range`` [s], or the default window for n samples."""
+    if lag_range is None:
+        k_hi = int(min(_DEFAULT_LAGS[1], max(2, n // 160)))
+        return int(min(_DEFAULT_LAGS[0], max(1, k_hi // 10))), k_hi
+    try:
+        t_lo, t_hi = (check_scalar("lag_range", t) for t in lag_range)  # (no bool, complex)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"lag_range must be a pair (t_min, t_max), got {lag_range!r}") from exc
+    if not (np.isfinite(t_lo) and np.isfinite(t_hi) and 0 < t_lo < t_hi):
+        raise ValueError(f"lag_range must satisfy 0 < t_min < t_max [s], got {lag_range!r}")
+    k_lo = int(np.ceil(t_lo * fs - 1e-9))
+    k_hi = int(np.floor(t_hi * fs + 1e-9))
+    if k_lo < 1 or k_hi - k_lo < 1:
+        raise ValueError(
+            f"lag_range {lag_range!r} s holds lags {k_lo}..{k_hi} samples at "
+            f"{fs:g} Hz; at least 2 lags >= 1 sample are needed"
+        )
+    return k_lo, k_hi
+
+
+def _block_count(n: int, n_blocks: int | None, blk: float, k_hi: int) -> int:
+    """The blocks of the error estimate: ``n_blocks`` checked, or as many as fit (<= 32)."""
+    need = int(np.ceil(blk * k_hi))
+    if n_blocks is None:
+        nb = min(32, n // need)
+    else:
+        nb = check_int("n_blocks", n_blocks, 8)
+    if nb < 8 or n // nb < need:
+        raise ValueError(
+            f"theta has {n} samples: lags up to {k_hi} need at least {8 * need} "
+            f"(8 blocks of {blk:g} x the largest lag) for the error estimate"
+        )
+    return nb
+
+
 def diffusion_coefficient(
     theta: ArrayLike,
     sample_rate: float | None = None,
@@ -341,33 +377,8 @@ def diffusion_coefficient(
             f"line_frequencies must be finite, > 0 and below the Nyquist frequency "
             f"{fs / 2:g} Hz, got {lines!r}"
         )
-    if lag_range is None:
-        k_hi = int(min(_DEFAULT_LAGS[1], max(2, n // 160)))
-        k_lo = int(min(_DEFAULT_LAGS[0], max(1, k_hi // 10)))
-    else:
-        try:
-            t_lo, t_hi = (check_scalar("lag_range", t) for t in lag_range)  # (no bool, complex)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"lag_range must be a pair (t_min, t_max), got {lag_range!r}") from exc
-        if not (np.isfinite(t_lo) and np.isfinite(t_hi) and 0 < t_lo < t_hi):
-            raise ValueError(f"lag_range must satisfy 0 < t_min < t_max [s], got {lag_range!r}")
-        k_lo = int(np.ceil(t_lo * fs - 1e-9))
-        k_hi = int(np.floor(t_hi * fs + 1e-9))
-        if k_lo < 1 or k_hi - k_lo < 1:
-            raise ValueError(
-                f"lag_range {lag_range!r} s holds lags {k_lo}..{k_hi} samples at "
-                f"{fs:g} Hz; at least 2 lags >= 1 sample are needed"
-            )
-    need = int(np.ceil(blk * k_hi))
-    if n_blocks is None:
-        nb = min(32, n // need)
-    else:
-        nb = check_int("n_blocks", n_blocks, 8)
-    if nb < 8 or n // nb < need:
-        raise ValueError(
-            f"theta has {n} samples: lags up to {k_hi} need at least {8 * need} "
-            f"(8 blocks of {blk:g} x the largest lag) for the error estimate"
-        )
+    k_lo, k_hi = _lag_window(lag_range, fs, n)
+    nb = _block_count(n, n_blocks, blk, k_hi)
     lags = np.arange(k_lo, k_hi + 1, dtype=np.int64)
     t = lags / fs
     if relaxation is None:

@@ -47,6 +47,7 @@ from granex.analysis.relaxation import (
 )
 from granex.analysis.spectrum import Method, power_spectrum
 from granex.analysis.structure import (
+    DiffusionResult,
     check_max_lag,
     diffusion_coefficient,
     structure_factor,
@@ -294,11 +295,7 @@ def summarize(
     check_choice("fills", fills, ("gaps", "keep"))
     x, n_missing, found = _record(x, fs, u, fills == "gaps" and gaps == "skip")
     f_ref = _reference_frequency(at, fs)
-    if shaking_frequency is None and is_dataarray(theta):
-        fsh = theta.attrs.get("f_s")
-        shaking_frequency = float(fsh) if isinstance(fsh, int | float) and fsh > 0 else None
-    elif shaking_frequency is not None:
-        shaking_frequency = check_scalar("shaking_frequency", shaking_frequency, positive=True)
+    shaking_frequency = _shaking_frequency(theta, shaking_frequency)
     c_val, c_units, c_source = _calibration(theta, C, C_units, calibration, f_ref)
     if calibration == "auto" and c_source.startswith("paper"):
         found.append(_paper_c_warning())
@@ -315,11 +312,7 @@ def summarize(
             f"tau_x = {tau!r} s (level {noise.value:.3g} rad^2/Hz, C = {c_val:.3g} {c_units}): "
             "beyond the float range; check the time axis and the units"
         )
-    diffusion = st.diffusion
-    if diffusion.D > 0 and rel_jump > 0:
-        floor = diffusion.D * float(np.sqrt(rel_jump))
-        if floor > diffusion.stderr:
-            diffusion = dataclasses.replace(diffusion, stderr=floor)
+    diffusion = _jump_floor(st.diffusion, rel_jump)
     # D from the spectrum is pi^2 K2: K2's whole error (spectral and finite-jump) is its own
     d_spec = float(np.pi**2 * k2)
     d_spec_err = d_spec * float(np.sqrt(var_ln))
@@ -337,38 +330,35 @@ def summarize(
         for w in found:
             warnings.warn(w, stacklevel=2)
     return AnalysisSummary(
-        sample_rate=fs,
-        n_samples=int(x.size),
-        units=u,
-        spectrum=sp.spectrum,
-        fit=sp.fit,
-        noise=noise,
-        tau_x=tau,
-        tau_x_stderr=tau * float(np.sqrt(var_ln)),
-        C=float(c_val),
-        C_units=c_units,
-        lags=np.arange(st.structure.size) / fs,
-        structure=st.structure,
-        diffusion=diffusion,
-        amplitude=k2,
-        amplitude_stderr=k2 * float(np.sqrt(var_ln)),
-        calibration=c_source,
-        D_spectrum=d_spec,
-        D_spectrum_stderr=d_spec_err,
-        jumps=jumps,
-        lines=sp.lines,
-        resonance=sp.resonance,
-        band=(float(sp.band[0]), float(sp.band[1])),
-        walk_fit=sp.walk,
-        band_limit=sp.limit,
-        lag_window_reason=st.reason,
-        n_missing=n_missing,
-        corner=sp.corner,
-        warnings=tuple(found),
+        sample_rate=fs, n_samples=int(x.size), units=u, spectrum=sp.spectrum, fit=sp.fit,
+        noise=noise, tau_x=tau, tau_x_stderr=tau * float(np.sqrt(var_ln)), C=float(c_val),
+        C_units=c_units, lags=np.arange(st.structure.size) / fs, structure=st.structure,
+        diffusion=diffusion, amplitude=k2, amplitude_stderr=k2 * float(np.sqrt(var_ln)),
+        calibration=c_source, D_spectrum=d_spec, D_spectrum_stderr=d_spec_err, jumps=jumps,
+        lines=sp.lines, resonance=sp.resonance, band=(float(sp.band[0]), float(sp.band[1])),
+        walk_fit=sp.walk, band_limit=sp.limit, lag_window_reason=st.reason,
+        n_missing=n_missing, corner=sp.corner, warnings=tuple(found),
     )
 
 
 # --------------------------------------------------------------------------- the steps
+
+
+def _shaking_frequency(theta: ArrayLike, given: float | None) -> float | None:
+    """f_s [Hz]: the one given (checked), else a DataArray's ``f_s`` attr, else None."""
+    if given is not None:
+        return check_scalar("shaking_frequency", given, positive=True)
+    fsh = theta.attrs.get("f_s") if is_dataarray(theta) else None
+    return float(fsh) if isinstance(fsh, int | float) and fsh > 0 else None
+
+
+def _jump_floor(diffusion: DiffusionResult, rel_jump: float) -> DiffusionResult:
+    """D's error raised to the finite-jump floor ``D sqrt(rel_jump)`` where it is below."""
+    if diffusion.D > 0 and rel_jump > 0:
+        floor = diffusion.D * float(np.sqrt(rel_jump))
+        if floor > diffusion.stderr:
+            return dataclasses.replace(diffusion, stderr=floor)
+    return diffusion
 
 
 def _record(x: NDArray[np.float64], fs: float, units: str, fills: bool

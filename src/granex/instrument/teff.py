@@ -137,6 +137,49 @@ def susceptibility_function(susceptibility: Any) -> tuple[Callable[[NDArray], ND
     return chi, (float(f_tab[0]), float(f_tab[-1]))
 
 
+def _band_bins(sp, band: tuple[float, float] | None, table_range: tuple[float, float],
+               exclude: Any, exclude_bins: int) -> tuple[NDArray, float, float, list[str]]:
+    """The spectral bins of T_eff's band (the mask, its ends [Hz]) and what was left out."""
+    f = sp.f
+    t_lo, t_hi = table_range
+    if band is None:
+        lo, hi = 4.0 * sp.df, sp.sample_rate / 4.0
+    else:
+        try:
+            lo, hi = band
+        except (TypeError, ValueError):
+            raise ValueError(f"band must be (f_lo, f_hi) in Hz, got {band!r}") from None
+        lo = check_scalar("band[0]", lo, positive=True)
+        hi = check_scalar("band[1]", hi, positive=True)
+        if hi <= lo:
+            raise ValueError(f"band must have f_lo < f_hi, got {band!r}")
+    if max(lo, t_lo) >= min(hi, t_hi):
+        raise ValueError(f"no spectral bin in the band [{lo:.4g}, {hi:.4g}] Hz: it lies "
+                         f"outside the susceptibility's range [{t_lo:.4g}, {t_hi:.4g}] Hz")
+    lo, hi = max(lo, t_lo), min(hi, t_hi)
+    sel = (f >= lo) & (f <= hi)
+    left_out: list[str] = []
+    if band is None:
+        lines = detect_lines(sp)
+        if lines.frequencies:
+            sel &= lines.mask
+            left_out.append("lines at " + ", ".join(f"{v:.4g}" for v in lines.frequencies)
+                            + " Hz")
+        res = detect_resonance(sp, lines.mask)
+        if res is not None:
+            half = max(3.0 * res.width, 8.0 * sp.df)
+            sel &= np.abs(f - res.frequency) > half
+            left_out.append(f"the resonance at {res.frequency:.4g} Hz (+- {half:.3g} Hz)")
+    if exclude is not None:
+        width = check_int("exclude_bins", exclude_bins, 1) * sp.df
+        for f_line in np.atleast_1d(as_float_array("exclude", exclude)).ravel():
+            sel &= np.abs(f - f_line) > width
+    if sel.sum() < 1:
+        raise ValueError(f"no spectral bin in the band [{lo:.4g}, {hi:.4g}] Hz (resolution "
+                         f"{sp.df:.4g} Hz; the susceptibility covers [{t_lo:.4g}, {t_hi:.4g}] Hz)")
+    return sel, lo, hi, left_out
+
+
 def effective_temperature(theta: ArrayLike, sample_rate: float | None, susceptibility: Any,
                           *, band: tuple[float, float] | None = None,
                           nperseg: int | None = None, exclude: Any = None,
@@ -190,43 +233,8 @@ def effective_temperature(theta: ArrayLike, sample_rate: float | None, susceptib
     """
     chi_fn, (t_lo, t_hi) = susceptibility_function(susceptibility)
     sp = power_spectrum(theta, sample_rate, nperseg=nperseg, full_output=True)
-    f, psd = sp.f, sp.psd
-    if band is None:
-        lo, hi = 4.0 * sp.df, sp.sample_rate / 4.0
-    else:
-        try:
-            lo, hi = band
-        except (TypeError, ValueError):
-            raise ValueError(f"band must be (f_lo, f_hi) in Hz, got {band!r}") from None
-        lo = check_scalar("band[0]", lo, positive=True)
-        hi = check_scalar("band[1]", hi, positive=True)
-        if hi <= lo:
-            raise ValueError(f"band must have f_lo < f_hi, got {band!r}")
-    if max(lo, t_lo) >= min(hi, t_hi):
-        raise ValueError(f"no spectral bin in the band [{lo:.4g}, {hi:.4g}] Hz: it lies "
-                         f"outside the susceptibility's range [{t_lo:.4g}, {t_hi:.4g}] Hz")
-    lo, hi = max(lo, t_lo), min(hi, t_hi)
-    sel = (f >= lo) & (f <= hi)
-    left_out: list[str] = []
-    if band is None:
-        lines = detect_lines(sp)
-        if lines.frequencies:
-            sel &= lines.mask
-            left_out.append("lines at " + ", ".join(f"{v:.4g}" for v in lines.frequencies)
-                            + " Hz")
-        res = detect_resonance(sp, lines.mask)
-        if res is not None:
-            half = max(3.0 * res.width, 8.0 * sp.df)
-            sel &= np.abs(f - res.frequency) > half
-            left_out.append(f"the resonance at {res.frequency:.4g} Hz (+- {half:.3g} Hz)")
-    if exclude is not None:
-        width = check_int("exclude_bins", exclude_bins, 1) * sp.df
-        for f_line in np.atleast_1d(as_float_array("exclude", exclude)).ravel():
-            sel &= np.abs(f - f_line) > width
-    if sel.sum() < 1:
-        raise ValueError(f"no spectral bin in the band [{lo:.4g}, {hi:.4g}] Hz (resolution "
-                         f"{sp.df:.4g} Hz; the susceptibility covers [{t_lo:.4g}, {t_hi:.4g}] Hz)")
-    fb, pb = f[sel], psd[sel]
+    sel, lo, hi, left_out = _band_bins(sp, band, (t_lo, t_hi), exclude, exclude_bins)
+    fb, pb = sp.f[sel], sp.psd[sel]
     chi = np.asarray(chi_fn(fb), dtype=complex)
     im = np.abs(chi.imag)
     if not np.all(np.isfinite(chi)):
