@@ -36,17 +36,24 @@ def function_lengths(path: Path) -> Iterator[tuple[int, int, str]]:
     yield from walk(tree, "")
 
 
-def main(argv: list[str]) -> int:
-    limit = int(argv[0]) if argv and argv[0].isdigit() else 80
-    paths = [Path(a) for a in argv if not a.isdigit()] or [ROOT / "src" / "granex"]
+def long_functions(limit: int = 80, paths: list[Path] | None = None
+                   ) -> list[tuple[int, str, str]]:
+    """``(length, "path:line", name)`` of the functions longer than ``limit``, longest first
+    (``paths``: files or folders, default src/granex; tests/test_architecture.py bounds it)."""
     rows = []
-    for top in paths:
+    for top in paths or [ROOT / "src" / "granex"]:
         for path in sorted(top.rglob("*.py")) if top.is_dir() else [top]:
             rel = path.resolve().relative_to(ROOT) if path.resolve().is_relative_to(ROOT) \
                 else path
             rows += [(n, f"{rel}:{line}", name) for n, line, name in function_lengths(path)
                      if n > limit]
-    for n, where, name in sorted(rows, reverse=True):
+    return sorted(rows, reverse=True)
+
+
+def main(argv: list[str]) -> int:
+    limit = int(argv[0]) if argv and argv[0].isdigit() else 80
+    rows = long_functions(limit, [Path(a) for a in argv if not a.isdigit()])
+    for n, where, name in rows:
         print(f"{n:5d}  {where}  {name}")
     print(f"{len(rows)} functions over {limit} lines")
     return 0

@@ -8,6 +8,7 @@ type-only circle is still a circle for a reader and for a tool). The graph is bu
 from __future__ import annotations
 
 import ast
+import importlib.util
 from collections import defaultdict
 from functools import cache
 from pathlib import Path
@@ -35,6 +36,9 @@ RANK = {
 # Issue 24's bound: at most 20 `_`-names imported between sibling modules (103 at 18ebbd0; 5 once
 # its structure work landed, all the cli's option helpers).
 MAX_PRIVATE_IMPORTS = 20
+# Issue 24's bound: at most 12 functions over 80 lines, docstring excluded (34 at 18ebbd0, 18 at
+# 9cb37cc), counted by scripts/long_functions.py.
+MAX_LONG_FUNCTIONS = 12
 
 
 def _modules() -> dict[str, tuple[Path, bool]]:
@@ -226,3 +230,13 @@ def test_the_model_is_never_typed_any(name):
         if node.arg == name and isinstance(node.annotation, ast.Name)
         and node.annotation.id == "Any")
     assert not typed_any, "the model typed Any:\n" + "\n".join(typed_any)
+
+
+def test_few_long_functions():
+    path = SRC.parent / "scripts" / "long_functions.py"
+    spec = importlib.util.spec_from_file_location("long_functions", path)
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    rows = script.long_functions(80)
+    assert len(rows) <= MAX_LONG_FUNCTIONS, "\n".join(f"{n:5d}  {w}  {name}"
+                                                        for n, w, name in rows)

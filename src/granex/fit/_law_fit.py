@@ -210,6 +210,28 @@ def _scales(law: _laws.Law, u: NDArray, start: Mapping[str, float]) -> dict[str,
     return sc
 
 
+def _starts(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray, fixed: dict[str, float],
+            bounds: Mapping[str, tuple[float, float]], free: list[str],
+            start: Mapping[str, float] | None) -> list[dict[str, float]]:
+    """The starting points of a fit: ``start`` (within the bounds), else the law's own."""
+    if start is not None:
+        missing = [kk for kk in free if kk not in start]
+        if missing:
+            raise ValueError(f"start: no value for {', '.join(missing)}")
+        cand = {**dict(start), **fixed}
+        for kk in free:
+            lo, hi = bounds[kk]
+            cand[kk] = float(np.clip(cand[kk], lo, hi))
+        return [cand]
+    if law.basis is not None:
+        return basis_candidates(law, u, y, w, fixed, bounds)
+    if law.name == "model":
+        return model_candidates(law, u, y, w, fixed, bounds)
+    mid = {kk: 0.5 * (lo + hi) if math.isfinite(lo + hi) else 1.0
+           for kk, (lo, hi) in bounds.items()}
+    return [{**mid, **fixed}]
+
+
 def fit_law_logs(u: NDArray, y: NDArray, sigma: NDArray | None, law: _laws.Law,
                  fixed: dict[str, float], bounds_user: Mapping | None, *,
                  start: Mapping[str, float] | None = None, profile: bool | Sequence[str] = True,
@@ -228,22 +250,7 @@ def fit_law_logs(u: NDArray, y: NDArray, sigma: NDArray | None, law: _laws.Law,
     threshold_checks(law, u, fixed, bounds)
     s = np.ones_like(y) if sigma is None else sigma
     w = 1.0 / s**2
-    if start is not None:
-        missing = [kk for kk in free if kk not in start]
-        if missing:
-            raise ValueError(f"start: no value for {', '.join(missing)}")
-        cands = [{**dict(start), **fixed}]
-        for kk in free:
-            lo, hi = bounds[kk]
-            cands[0][kk] = float(np.clip(cands[0][kk], lo, hi))
-    elif law.basis is not None:
-        cands = basis_candidates(law, u, y, w, fixed, bounds)
-    elif law.name == "model":
-        cands = model_candidates(law, u, y, w, fixed, bounds)
-    else:
-        mid = {kk: 0.5 * (lo + hi) if math.isfinite(lo + hi) else 1.0
-               for kk, (lo, hi) in bounds.items()}
-        cands = [{**mid, **fixed}]
+    cands = _starts(law, u, y, w, fixed, bounds, free, start)
     if not cands:
         raise FitError(f"fit of {law.name}: no starting point gives a finite chi-square")
 
