@@ -97,11 +97,11 @@ def main() -> None:
     many = np.tile(u, 25)
     t_sqrt = best_time(lambda: laws.sqrt_vft(many, A=6.5e-4, B=0.004, upsilon0=1.37e-4), 20 * r)
     for beta in (2.0, 1.5):
-        t_m = best_time(lambda b=beta: laws.model(many, A=6.5e-4, B=0.004, upsilon0=1.37e-4,
+        t_m = best_time(lambda b=beta: laws.model_law(many, A=6.5e-4, B=0.004, upsilon0=1.37e-4,
                                                   beta=b), 20 * r)
         print(f"model law (beta = {beta}) / sqrt_vft closed form, 1000 points: "
               f"{t_m / t_sqrt:8.2f}")
-    ym = laws.model(u, A=6.5e-4, B=0.004, upsilon0=1.37e-4) + 0.05 * rng.standard_normal(u.size)
+    ym = laws.model_law(u, A=6.5e-4, B=0.004, upsilon0=1.37e-4) + 0.05 * rng.standard_normal(u.size)
     t_fm = best_time(lambda: fit.fit_model(u, np.exp(ym), profile=False), r)
     t_fs = best_time(lambda: fit.fit_law(u, np.exp(ym), "sqrt_vft", profile=False), r)
     print(f"fit_model (Gaussian) / fit_law sqrt_vft:                 {t_fm / t_fs:8.2f}")

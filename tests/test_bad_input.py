@@ -135,7 +135,8 @@ CASES = [
     ("laws.vft_p p", lambda v: laws.vft_p(UPS, 6.5e-4, 3e-3, 1.37e-4, v), r"\bp\b", ""),
     ("laws.arrhenius upsilon", lambda v: laws.arrhenius(v, 6.5e-4, 3e-3), "upsilon",
      "neg zero " + ARRAYS),
-    ("laws.model beta", lambda v: laws.model(UPS, 6.5e-4, 3e-3, 1.37e-4, beta=v), "beta", ""),
+    ("laws.model_law beta", lambda v: laws.model_law(UPS, 6.5e-4, 3e-3, 1.37e-4, beta=v),
+     "beta", ""),
     ("laws.get_law", lambda v: laws.get_law(v), "law", ""),
     # fit
     ("fit_law upsilon", lambda v: fit.fit_law(v, TAU, "vft"), "upsilon", ""),

@@ -31,7 +31,7 @@ def test_default_material_recovered_from_its_exact_curve():
 @pytest.mark.parametrize("seed", [0, 1])
 def test_gaussian_recovery_with_noise(seed):
     rng = np.random.default_rng(seed)
-    tau = np.exp(laws.model(U, **TRUE) + 0.05 * rng.standard_normal(U.size))
+    tau = np.exp(laws.model_law(U, **TRUE) + 0.05 * rng.standard_normal(U.size))
     r = fit.fit_model(U, tau)
     assert r.params["beta"] == 2.0 and "beta" in r.fixed
     for k, v in TRUE.items():
@@ -54,7 +54,7 @@ def test_gaussian_recovery_with_noise(seed):
 def test_stretched_parent_recovers_beta():
     rng = np.random.default_rng(2)
     truth = {**TRUE, "beta": 1.2}
-    tau = np.exp(laws.model(U, **truth) + 0.05 * rng.standard_normal(U.size))
+    tau = np.exp(laws.model_law(U, **truth) + 0.05 * rng.standard_normal(U.size))
     r = fit.fit_model(U, tau, parent="stretched", profile=False)
     assert "beta" in r.free
     for k, v in truth.items():
@@ -64,7 +64,7 @@ def test_stretched_parent_recovers_beta():
 def test_fit_with_the_true_n_beats_another_n():
     # n enters the curve's shape (near saturation) weakly, but 5 % data over this range see it
     rng = np.random.default_rng(3)
-    tau = np.exp(laws.model(U, **TRUE, n=10.0) + 0.05 * rng.standard_normal(U.size))
+    tau = np.exp(laws.model_law(U, **TRUE, n=10.0) + 0.05 * rng.standard_normal(U.size))
     r10 = fit.fit_model(U, tau, n=10.0, profile=False)
     r3 = fit.fit_model(U, tau, n=3.0, profile=False)
     assert r10.n == 10.0
@@ -74,7 +74,7 @@ def test_fit_with_the_true_n_beats_another_n():
 
 
 def test_fit_model_bad_input():
-    tau = np.exp(laws.model(U, **TRUE))
+    tau = np.exp(laws.model_law(U, **TRUE))
     with pytest.raises(ValueError, match="parent must be one of"):
         fit.fit_model(U, tau, parent="laplace")
     with pytest.raises(ValueError, match="use parent='stretched'"):

@@ -191,8 +191,8 @@ def test_upsilon0_is_a_19_nm_displacement():
 def test_model_law_gaussian_equals_stretched_beta_2_limit():
     # beta = 2 uses the Gaussian; a beta next to 2 must give nearly the same curve
     u = np.array([2e-4, 5e-4, 1e-3])
-    g = laws.model(u, A=6.5e-4, B=0.004, upsilon0=1.37e-4, beta=2.0)
-    s = laws.model(u, A=6.5e-4, B=0.004, upsilon0=1.37e-4, beta=2.0 + 1e-9)
+    g = laws.model_law(u, A=6.5e-4, B=0.004, upsilon0=1.37e-4, beta=2.0)
+    s = laws.model_law(u, A=6.5e-4, B=0.004, upsilon0=1.37e-4, beta=2.0 + 1e-9)
     np.testing.assert_allclose(g, s, rtol=1e-7, atol=0)
 
 
@@ -200,7 +200,7 @@ def test_model_law_tends_to_tau0_when_fracture_is_certain():
     # x_f -> 0: S_n -> 1 - 2^-n, tau -> tau0 / (1 - 2^-n)
     n = laws.MODEL_N
     tau0 = 6.5e-4 * n**2 / np.sqrt(4 * np.pi * np.log(n))
-    got = laws.model(1.0, A=6.5e-4, B=1e-12, upsilon0=1.37e-4)
+    got = laws.model_law(1.0, A=6.5e-4, B=1e-12, upsilon0=1.37e-4)
     np.testing.assert_allclose(got, np.log(tau0 / (1 - 0.5**n)), rtol=1e-9, atol=0)
 
 
@@ -216,7 +216,7 @@ def test_model_law_equals_extreme_event_model(beta):
                           n=n, parent=parent, attempt=tau0)
     u = np.array([1.2e-4, 1.37e-4, 1.5e-4, 3e-4, 1e-3, 3e-3])
     ref = m.log_tau(u**2, 1.0, method="exact")
-    got = laws.model(u, A=A, B=B, upsilon0=u0, beta=beta)
+    got = laws.model_law(u, A=A, B=B, upsilon0=u0, beta=beta)
     np.testing.assert_array_equal(np.isinf(got), np.isinf(ref))
     fin = np.isfinite(ref)
     np.testing.assert_allclose(got[fin], ref[fin], rtol=1e-10, atol=1e-12)

@@ -12,6 +12,9 @@ name           law                                                    parameters
 ``model``      tau = tau0 / S_n(x_f), the exact extreme-event model   A, B, upsilon0, beta
 =============  =====================================================  =====================
 
+Each is the function of its name, but ``model``: :func:`model_law` (:mod:`granex.model` is the
+model's own package).
+
 Beside these relaxation-time laws, the registry holds laws of other observables, each declaring
 its independent variable and observable (:attr:`Law.variable`, :attr:`Law.observable`):
 
@@ -74,7 +77,7 @@ from granex.laws.tau import (
     PAPER_FIG1B,
     PAPER_FIG1B_UPSILON_RANGE,
     arrhenius,
-    model,
+    model_law,
     model_ln_tau,
     sqrt_vft,
     vft,
@@ -97,7 +100,7 @@ __all__ = [
     "kww",
     "laws_for",
     "model_ln_tau",
-    "model",
+    "model_law",
     "sqrt_vft",
     "vft",
     "vft_p",

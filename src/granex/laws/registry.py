@@ -26,8 +26,8 @@ from granex.laws.tau import (
     arrhenius,
     arrhenius_basis,
     linear_in_basis,
-    model,
     model_kernel,
+    model_law,
     power_gap_basis,
     sqrt_vft,
     sqrt_vft_basis,
@@ -178,7 +178,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
         ),
         "model": Law(
             name="model",
-            function=model,
+            function=model_law,
             param_names=("A", "B", "upsilon0", "beta"),
             units=MappingProxyType({"A": "s", "B": "m^1/2", "upsilon0": "m^1/2", "beta": ""}),
             bounds=MappingProxyType({**_B_A, "upsilon0": (0.0, _INF), "beta": (0.3, 6.0)}),

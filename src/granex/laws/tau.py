@@ -22,7 +22,7 @@ __all__ = [
     "PAPER_FIG1B",
     "PAPER_FIG1B_UPSILON_RANGE",
     "arrhenius",
-    "model",
+    "model_law",
     "model_ln_tau",
     "sqrt_vft",
     "vft",
@@ -201,7 +201,7 @@ def sqrt_vft(upsilon: ArrayLike, A: float, B: float, upsilon0: float) -> NDArray
 
 def model_ln_tau(u: NDArray, ln_a: float, b: float, upsilon0: float, beta: float,
                   n: float) -> NDArray:
-    """Unvalidated kernel of :func:`model`."""
+    """Unvalidated kernel of :func:`model_law`."""
     parent = evt.Gaussian() if beta == 2.0 else evt.StretchedExponential(beta)
     ln_n = np.log(n)
     ln_tau0 = ln_a + 2.0 * ln_n - 0.5 * np.log(4.0 * np.pi * ln_n)
@@ -226,8 +226,8 @@ def model_kernel(u: NDArray, params: Mapping[str, float],
                          float(options.get("n", MODEL_N)))
 
 
-def model(upsilon: ArrayLike, A: float, B: float, upsilon0: float, beta: float = 2.0, *,
-          n: float = MODEL_N) -> NDArray | float:
+def model_law(upsilon: ArrayLike, A: float, B: float, upsilon0: float, beta: float = 2.0, *,
+              n: float = MODEL_N) -> NDArray | float:
     """The exact extreme-event model as a law, ln tau = ln tau0 - ln S_n(x_f).
 
     ``x_f = B / [sqrt(2 ln n) sqrt(upsilon^2 - upsilon0^2)]``, ``S_n(x) = 1 - F(x)^n`` with
