@@ -259,15 +259,15 @@ def test_bad_input_raises_value_error_naming_the_problem():
 
 
 def test_non_convergence_raises_fit_error(monkeypatch):
-    from granex.fit import _engine
+    from granex.fit import _least_squares
 
-    real = _engine.optimize.least_squares
+    real = _least_squares.optimize.least_squares
 
     def starved(*args, **kwargs):
         kwargs["max_nfev"] = 1
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(_engine.optimize, "least_squares", starved)
+    monkeypatch.setattr(_least_squares.optimize, "least_squares", starved)
     tau = _noisy("vft_p", seed=10)
     with pytest.raises(FitError, match="did not converge"):
         fit.fit_law(U, tau, "vft_p")

@@ -20,7 +20,7 @@ from granex.fit._checks import (
     check_confidence,
     check_mapping,
 )
-from granex.fit._engine import Problem, solve
+from granex.fit._least_squares import Problem, solve
 from granex.fit._linear_grid import linear_grid
 from granex.fit._result import FitResult, finish
 from granex.fit._starts import nonlinear_grid

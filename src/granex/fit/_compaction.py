@@ -1,6 +1,6 @@
 """Compaction laws rho(t): fit, comparison and discrimination (laws of observable "rho").
 
-The same machinery as the relaxation-time laws (:mod:`granex.fit._engine`: trust-region least
+The same machinery as the relaxation-time laws (:mod:`granex.fit._least_squares`: trust-region least
 squares, covariance errors, profile-likelihood intervals, AIC/AICc/BIC; the ranking and verdicts
 of :mod:`granex.fit._compare`), in the observable ``rho`` itself (absolute errors ``sigma`` of
 rho), not in its log.
@@ -38,7 +38,7 @@ from granex.fit._compare import (
     rank_fits,
     sorted_grid,
 )
-from granex.fit._engine import Problem, solve
+from granex.fit._least_squares import Problem, solve
 from granex.fit._result import FitResult, finish
 
 __all__ = [

@@ -2,7 +2,7 @@
 
 ``ln D = ln D0 - B g(x)`` with ``g = 1/upsilon`` (law ``"diffusion"``) or ``g = 1/sqrt(Gamma)``
 (``"diffusion_gamma"``) is, in ``-ln D = ln(1/D0) + B g``, a relaxation-time law of the
-linear-basis kind: it is fitted by the same engine as :func:`granex.fit.fit_law` (``(ln A, B)``
+linear-basis kind: it is fitted as :func:`granex.fit.fit_law` (``(ln A, B)``
 exact, ``B >= 0``), with ``A = 1/D0``, and the result is mapped back to ``D0``.
 """
 

@@ -24,7 +24,7 @@ from granex.fit._checks import (
     tau_law,
     threshold_checks,
 )
-from granex.fit._engine import LOG_RANGE, PENALTY, Problem, at_optimum, solve
+from granex.fit._least_squares import LOG_RANGE, PENALTY, Problem, at_optimum, solve
 from granex.fit._linear_grid import linear_grid
 from granex.fit._result import FitResult, finish
 from granex.fit._starts import basis_candidates, model_candidates, nonlinear_grid

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from granex.fit._engine import LOG_RANGE
+from granex.fit._least_squares import LOG_RANGE
 
 __all__ = ["linear_grid"]
 

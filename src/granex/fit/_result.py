@@ -1,6 +1,6 @@
 """The result of a fit of granex.fit: :class:`FitResult`, and :func:`finish`, which builds it.
 
-:func:`finish` checks the convergence of :func:`granex.fit._engine.solve` and computes what a
+:func:`finish` checks the convergence of :func:`granex.fit._least_squares.solve` and computes what a
 result holds: covariance and standard errors, parameters at a bound, information criteria and
 the profile-likelihood intervals.
 """
@@ -19,7 +19,7 @@ from scipy import optimize, stats
 from granex import laws as _laws
 from granex._repr import short_repr
 from granex.errors import FitError
-from granex.fit._engine import (
+from granex.fit._least_squares import (
     PENALTY,
     Problem,
     covariance,

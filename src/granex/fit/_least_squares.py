@@ -1,4 +1,4 @@
-"""The weighted least-squares engine behind every fit of granex.fit: the problem, its solution
+"""The weighted least squares behind every fit of granex.fit: the problem, its solution
 and the statistics at the optimum (criteria, covariance, profile-likelihood intervals).
 
 A fit minimises ``chi^2 = sum_i [(m_i(theta) - y_i) / sigma_i]^2`` with ``y = ln tau`` and

@@ -10,7 +10,7 @@ from scipy import optimize
 
 from granex import fit
 from granex.errors import ConvergenceWarning
-from granex.fit._engine import _illinois
+from granex.fit._least_squares import _illinois
 from granex.fit._linear_grid import linear_grid
 
 
