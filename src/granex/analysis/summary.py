@@ -227,14 +227,14 @@ def summarize(
        :func:`~granex.analysis.jumps.position_variance`, over the record: its end
        segments and skipped ones count), and D's error is at least ``D / sqrt(N_eff)``.
        D from the spectrum, ``pi^2 K2``, carries K2's whole error.
-    6b. A bound probe (its spectrum a Lorentzian ``K2 / (f^2 + f_c^2)``, its S(t)
+    8. A bound probe (its spectrum a Lorentzian ``K2 / (f^2 + f_c^2)``, its S(t)
        saturating: :mod:`granex.analysis.corner`): the corner is found in the lowest bins
        (and in a spectrum of N/4-long segments), the spectrum compensated by
        ``1 + f_c^2/f^2`` before the band, slope and level (whose error takes f_c's), S(t)
        fitted as ``offset + 2 D tau_r (1 - e^{-t/tau_r})`` over a window that ends by
        tau_r (D's error takes tau_r's), and the jumps' increments taken before tau_r/2.
        ``summary.corner`` reports it.
-    8. Cross-checks (:mod:`granex.analysis.checks`): each failed one is an AnalysisWarning,
+    9. Cross-checks (:mod:`granex.analysis.checks`): each failed one is an AnalysisWarning,
        emitted (``warn=True``) and returned in ``summary.warnings``.
 
     Parameters

@@ -1,8 +1,8 @@
 """The named materials: :func:`default_material`, :func:`rate_material`, :func:`paper_material`.
 
-How they were chosen, and what the choice does not show: :func:`default_material`'s docstring
-(the criterion, :func:`granex.workflows.facts.material_criterion`, and
-``scripts/calibrate_default_material.py``, which reproduces every number quoted here).
+How they were chosen, and what the choice does not show: docs/notes/materials.md (the criterion,
+:func:`granex.workflows.facts.material_criterion`, and ``scripts/calibrate_default_material.py``,
+which reproduces every number quoted there).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ __all__ = ["default_material", "rate_material", "paper_material", "named_materia
 #: The constants of :func:`default_material`: :func:`granex.fit.fit_model` (stretched-exponential
 #: parent, coupling "fixed" with n = 3, a fixed attempt time) fitted to the paper's Fig. 1b law on
 #: 200 points of its whole range, Upsilon = 5e-4 .. 2e-3 m^1/2 (granex 0.2's calibration; one
-#: point of a flat valley, see the docstring).
+#: point of a flat valley, see docs/notes/materials.md).
 _DEFAULT_N = 3.0
 _DEFAULT_BETA = 1.0857644830527187
 _DEFAULT_A0 = 4.9320743319689176e-08  # m
@@ -47,50 +47,11 @@ _PAPER_RATIO = 15.2  # theta_f / theta_el
 def default_material() -> ExtremeEventModel:
     """granex's default: a fixed attempt time, stretched-exponential fluctuations.
 
-    The paper fits ONE curve ``tau = A exp[B/(Upsilon - Upsilon0)^p]`` (``A = 6.5e-4 s``,
-    ``B = 0.0072``, ``p = 0.95``, ``Upsilon0 = 1.37e-4 m^1/2``, :data:`granex.laws.PAPER_FIG1B`)
-    to data at "various forcing frequencies"; it states one, 113 Hz (Fig. 1a).
-
-    The criterion (:func:`granex.workflows.facts.material_criterion`): a material follows the
-    paper's law when its rms deviation in ``ln tau`` is at most 0.1 (10 % on tau, an assumption:
-    the paper gives no error bars) at 50, 113 and 200 Hz (113 Hz stated; 50-200 Hz an assumption,
-    the range of D'Anna & Gremaud, PRE 64, 011306, 2001), inside the model's domain (tau >= 10
-    shaking cycles at every frequency, Gamma <= 1: Upsilon = 5e-4 .. 1.02e-3 m^1/2). Each
-    mechanism and parent refitted to all three frequencies at once, rms of ``ln tau`` at
-    50 / 113 / 200 Hz (``scripts/calibrate_default_material.py``):
-
-    ===================================================  =======================  =======
-    parent, mechanism                                    rms ln tau               follows
-    ===================================================  =======================  =======
-    Gaussian, one attempt per cycle, n = 3               0.71 / 0.16 / 0.69       no
-    stretched exp., one attempt per cycle, n = 3         0.74 / 0.10 / 0.65       no
-    Gaussian, fixed attempt time (a0 -> 0)               0.085 at every f_s       yes
-    stretched exp., fixed attempt time                   0.0003 at every f_s      yes
-    Gaussian, per cycle, fluctuations at a rate (a0->0)  0.088 / 0.084 / 0.083    yes
-    stretched exp., per cycle, fluctuations at a rate    0.008 / 0.002 / 0.006    yes
-    ===================================================  =======================  =======
-
-    What that shows, and no more: a per-cycle attempt with a fixed number of fluctuations per
-    cycle fails only because a frequency range is assumed (its ``tau f_s`` collapses, so
-    against one curve it misses by at least the spread of ``ln f_s``, 0.57 for 50, 113 and
-    200 Hz); fitted to the stated 113 Hz alone every row but the Gaussian per-cycle one (0.14)
-    follows. The other four rows are not told apart: a fixed attempt time and one attempt per
-    cycle with fluctuations at a fixed rate both make tau independent of ``f_s`` in the
-    rare-event regime, and the Gaussian parent fits to 0.085 only with ``a0 -> 0`` (at the
-    fit's bound: ``a0`` is not determined); with the paper's ``a0 = Upsilon0^2 = 18.8 nm`` it
-    misses by 0.116 (fixed attempt). The paper's own reading (Gaussian, one attempt per cycle)
-    follows in its fixed-rate form with that undetermined ``a0``, so it cannot be calibrated
-    into a material here; this material is kept as the default for continuity, not because the
-    data prefer it, with :func:`rate_material` (one attempt per cycle, the same parent) beside
-    it on an equal footing.
-
-    Its constants are one point of a flat valley: :func:`granex.fit.fit_model` on the paper's
-    whole range (``beta = 1.086``, ``a0 = 49.3 nm``, ``theta_f/theta_el = 17.28``,
-    ``tau_0 = 1.036 ms``, ``n = 3``; rms 0.0035 in the domain). On the domain, with ``a0`` held
-    anywhere from 1 to 120 nm, ``n`` from 1.5 to 100 or ``beta`` from 0.8 to 1.6 and the other
-    parameters refitted, the rms stays below 0.025; only ``a0 >= 200 nm`` or a Gaussian shape
-    (``beta = 2``: 0.085) fit worse. PRE 64's collapse exponent is 1/2 exactly (a fixed
-    attempt time; :func:`granex.workflows.facts.pre64_exponents`).
+    Fitted (:func:`granex.fit.fit_model`) to the paper's Fig. 1b law on its whole range
+    (``beta = 1.086``, ``a0 = 49.3 nm``, ``theta_f/theta_el = 17.28``, ``tau_0 = 1.036 ms``,
+    ``n = 3``): one point of a flat valley, kept as the default for continuity, not because the
+    data prefer it to :func:`rate_material`. The criterion, each mechanism's rms against the
+    paper's curve and the valley: docs/notes/materials.md (the documentation site).
 
     ``theta_el`` is not identifiable from tau (only ``theta_f/theta_el`` enters): it is set so
     that ``theta_f`` = 4.58e-5 rad, the jump size for which the paper's calibration
