@@ -38,7 +38,8 @@ def test_model_curves_match_the_model(tmp_path):
     assert res.exit_code == 0, res.output
     assert _only(out) == [".granex-output", "model.json",
                           "model_curves.csv", "model_frequencies.png",
-                          "model_frequencies.svg", "model_methods.png", "model_methods.svg"]
+                          "model_frequencies.svg", "model_methods.png", "model_methods.svg",
+                          "report.html"]
     table = (out / "model_curves.csv").read_text().splitlines()
     header = table[0].split(",")
     rows = [dict(zip(header, line.split(","), strict=True)) for line in table[1:]]
@@ -85,3 +86,48 @@ def test_the_methods_figure_spans_the_papers_range(tmp_path):
     import matplotlib.pyplot as plt
 
     plt.close("all")
+
+
+def test_model_page_shows_the_record_and_a_true_caption(tmp_path):
+    """report.html of ``granex model``: the template's tables read back against model.json,
+    the by-frequency caption's spread against the CSV's curves, rebuilt by ``granex report``."""
+    import re
+
+    import numpy as np
+
+    from granex.workflows import report as rep
+
+    def table(text, table_id):
+        body = text.split(f'<table id="{table_id}">', 1)[1].split("</table>", 1)[0]
+        return {cells[0]: cells[1:] for cells in (
+            re.findall(r"<td[^>]*>(.*?)</td>", row) for row in body.split("<tr>")) if cells}
+
+    # the paper material (one attempt per cycle: tau depends on f_s) and the default one
+    for material, out in ((str(DATA / "example_material.toml"), tmp_path / "cycle"),
+                          (None, tmp_path / "fixed")):
+        res = _run("model", "-f", "60Hz,113Hz", "--points", "40", "--out", str(out),
+                   *(("--material", material) if material else ()))
+        assert res.exit_code == 0, res.output
+        rec = json.loads((out / "model.json").read_text())
+        text = (out / "report.html").read_text(encoding="utf-8")
+        assert all(f'id="{a}"' in text for a in ("material", "paper-form", "figures"))
+        mat = table(text, "model-material")
+        assert float(mat["elastic threshold a0"][0]) == pytest.approx(rec["material"]["a0"],
+                                                                      rel=6e-4)
+        form = table(text, "model-paper-form")
+        assert float(form["113 Hz"][0]) == pytest.approx(
+            rec["vft_parameters_by_frequency"]["113"]["A"], rel=6e-4)
+        # the spread, from the CSV (not from the record)
+        rows = [line.split(",") for line in (out / "model_curves.csv").read_text().splitlines()]
+        head = rows[0]
+        cols = {k: np.array([r[head.index(k)] for r in rows[1:]], dtype=float)
+                for k in ("f_s", "ln_tau_exact")}
+        c = np.array([cols["ln_tau_exact"][cols["f_s"] == f] for f in (60.0, 113.0)])
+        ok = np.isfinite(c).all(axis=0)
+        spread = float(np.ptp(c[:, ok], axis=0).max())
+        assert rec["frequency_spread"] == pytest.approx(spread, rel=1e-9, abs=1e-12)
+        assert ("they coincide" in text) == (spread < 0.01)
+        assert text.count('src="data:image/png;base64,') == 2
+        (out / "report.html").unlink()
+        rep.write_report(out)
+        assert (out / "report.html").read_text(encoding="utf-8") == text

@@ -99,7 +99,8 @@ def fit_cmd(file: str, laws: str | None, fit_kappa: bool, tau_column: str | None
     [s] or sigma_ln_tau. Units in the header are converted ('a_s [um]', 'a_s_um', 'tau [ms]',
     'upsilon [m^1/2]'); other columns are ignored, so granex's own synthetic_points.csv
     loads (tau_noise, sigma_ln_tau). Writes fit.json, report.html and figures (tau vs Upsilon
-    with the fitted laws; collapse vs Upsilon and vs Gamma). A best law that does not fit
+    with the fitted laws; each frequency's best law; the collapse vs Upsilon with its law, and
+    vs Gamma). A best law that does not fit
     within the error bars, and parameters at a bound, are printed as warnings.
 
     A compaction table (columns t or tap, rho, optional sigma: the absolute error of rho) gets

@@ -115,7 +115,7 @@ def model_cmd(frequencies: tuple[float, ...] | None, upsilon_range: tuple[float,
     """The model's tau_x(Upsilon) for a material: regimes, exact vs asymptotic methods.
 
     Writes model_curves.csv (one row per Upsilon and frequency), model.json (material, the
-    paper-form (A, B, Upsilon0) and the regime boundaries) and figures.
+    paper-form (A, B, Upsilon0) and the regime boundaries), figures and report.html.
 
     \b
     Example:

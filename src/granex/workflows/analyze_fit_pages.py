@@ -1,6 +1,6 @@
-"""The report pages of ``granex analyze`` and ``granex fit``: :func:`analysis_html` and
-:func:`fit_html` (see :mod:`granex.workflows.report`), on the template of
-:mod:`granex.workflows.page`."""
+"""The report pages of ``granex analyze``, ``granex fit`` and ``granex model``:
+:func:`analysis_html`, :func:`fit_html` and :func:`model_html` (see
+:mod:`granex.workflows.report`), on the template of :mod:`granex.workflows.page`."""
 
 from __future__ import annotations
 
@@ -24,7 +24,8 @@ from granex.workflows.page import (
     warnings_html,
 )
 
-__all__ = ["ANALYSIS_FIGURES", "FIT_FIGURES", "analysis_html", "fit_html"]
+__all__ = ["ANALYSIS_FIGURES", "FIT_FIGURES", "MODEL_FIGURES", "analysis_html", "fit_html",
+           "model_html"]
 
 #: the figures of each page, by file stem (the pages show those that exist)
 ANALYSIS_FIGURES = ("series", "spectrum", "structure_factor")
@@ -184,3 +185,61 @@ def fit_html(record: Mapping[str, Any], images: Mapping[str, bytes],
                                    "frequency against Γ = a_s ω² / g.", images)))
         sections.append(Section("collapse", "Υ or Γ: the collapse test", body))
     return page("granex fit: relaxation laws and the collapse test", intro, sections)
+
+
+#: the figures of the ``granex model`` page
+MODEL_FIGURES = ("model_methods", "model_frequencies")
+
+#: a material's parameters on the model page: record key -> (name, unit)
+_MATERIAL = {"a0": ("elastic threshold a0", "m"), "theta_el": ("θ_el", "rad"),
+             "theta_f": ("fracture threshold θ_f", "rad"), "n": ("fluctuations per cycle n", ""),
+             "gamma_f": ("fluidisation Γ_f", ""), "parent": ("parent distribution", ""),
+             "coupling": ("coupling", ""), "attempt": ("attempt time τ₀", "s")}
+
+
+def model_html(record: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
+    """The report page of ``granex model`` (from ``model.json`` and its figures)."""
+    r = record
+    mat = r.get("material", {})
+    rows = [[name, Cell(str(mat[k])) if isinstance(mat.get(k), str) else mat.get(k),
+             "" if isinstance(mat.get(k), str) else unit]
+            for k, (name, unit) in _MATERIAL.items() if k in mat]
+    rows += [[f"parent {k.removeprefix('parent_')}", v, ""] for k, v in mat.items()
+             if k.startswith("parent_")]
+    by_f = r.get("vft_parameters_by_frequency", {})
+    limits = r.get("gamma1_upsilon", {})
+    form = [[f"{f} Hz", v.get("A"), v.get("B"), v.get("upsilon0"), limits.get(f),
+             Cell(v.get("note", ""))] for f, v in by_f.items()]
+    eff = r.get("effective_vft", {})
+    eff_text = (f"<p>The exact curve at {fmt(eff.get('f_s'))} Hz fitted by ln τ = ln A + "
+                f"B/(Υ − Υ₀)^p over its rare-event range: A = {fmt(eff.get('A'))} s, "
+                f"B = {fmt(eff.get('B'))}, Υ₀ = {fmt(eff.get('upsilon0'))} m^1/2, "
+                f"p = {fmt(eff.get('p'))} (rms {fmt(eff.get('rms'))} in ln τ).</p>"
+                if "error" not in eff else
+                f"<p class=\"note\">No effective VFT-p: {esc(eff.get('error'))}</p>")
+    top = fmt(max(r.get("frequencies", [0])))
+    spread = r.get("frequency_spread")
+    apart = ("One curve per forcing frequency" if spread is None else
+             f"One curve per forcing frequency; they differ by at most {fmt(spread)} in ln τ "
+             "where all are finite" + (" (they coincide: τ_x does not depend on f_s here)"
+                                       if spread < 0.01 else ""))
+    sections = [
+        Section("material", "The material", html_table(["parameter", "value", "unit"], rows,
+                                                       "model-material")),
+        Section("paper-form", "The paper's closed form at each frequency", html_table(
+            ["f_s", "A [s]", "B [m^1/2]", "Υ₀ [m^1/2]", "Γ = 1 at Υ [m^1/2]", "note"], form,
+            "model-paper-form", text_columns=(5,)) + eff_text
+            + warnings_html(r.get("warnings", []))),
+        Section("figures", "τ_x(Υ) by method and by frequency", figures_html(
+            figure_html("model_methods", f"τ_x by method at {top} Hz", "The exact "
+                        "1 − Fⁿ, its Gumbel limit and the paper's exponential-tail form; "
+                        "shaded: the paper's Fig. 1b range of Υ and the regimes "
+                        "(elastic, fluid) the axis reaches.", images),
+            figure_html("model_frequencies", "The exact τ_x at each frequency",
+                        f"{apart}; shaded: the paper's Fig. 1b range.",
+                        images))),
+    ]
+    intro = ("<p class=\"note\">granex model: the extreme-event model's relaxation time. "
+             "All numbers are those of <code>model.json</code>; the curves are in "
+             "<code>model_curves.csv</code>.</p>")
+    return page("granex model: τ_x(Υ) of the extreme-event model", intro, sections)

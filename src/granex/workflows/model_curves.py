@@ -16,6 +16,7 @@ import numpy as np
 
 from granex import fit, io, laws, plots, units
 from granex.model import ExtremeEventModel
+from granex.workflows import report as rep
 from granex.workflows._support import clip_tau_axis, quiet, rare_event_range, replaced_note
 from granex.workflows.records import material_record
 
@@ -75,6 +76,7 @@ def model_curves(m: ExtremeEventModel, frequencies: Sequence[float],
         "gamma1_upsilon": {f"{f:g}": float(units.upsilon_from_gamma(m.gamma_f, f))
                            for f in frequencies},
         "warnings": sorted(set(warn)),
+        "frequency_spread": _spread([per_f[f][1]["exact"] for f in frequencies]),
     }
     try:
         lo_e, hi_e = rare_event_range(m, f_top)
@@ -106,6 +108,14 @@ def model_curves(m: ExtremeEventModel, frequencies: Sequence[float],
     clip_tau_axis(ax, per_f[f_top][1]["exact"])
     figures["model_frequencies"] = fig
     return record, cols, figures
+
+
+def _spread(curves: Sequence[np.ndarray]) -> float | None:
+    """Largest difference of ln tau between the curves where all are finite (the caption's
+    check of the by-frequency figure); None with one curve or no common finite point."""
+    c = np.asarray(curves, dtype=float)
+    ok = np.isfinite(c).all(axis=0)
+    return float(np.ptp(c[:, ok], axis=0).max()) if len(c) > 1 and ok.any() else None
 
 
 def _check_frequencies(m: ExtremeEventModel, frequencies: Sequence[float]) -> None:
@@ -176,7 +186,8 @@ def write_model(m: ExtremeEventModel, out: str | os.PathLike,
     """Compute :func:`model_curves` and write them into the folder ``out``.
 
     Writes ``model_curves.csv`` (one row per Upsilon and frequency), ``model.json`` (the
-    record) and the figures (``model_methods``, ``model_frequencies``, .png and .svg), all
+    record), the figures (``model_methods``, ``model_frequencies``, .png and .svg) and
+    ``report.html`` (:func:`granex.workflows.report.model_html`), all
     staged and moved into place together (:func:`granex.io.output_directory`).
 
     Parameters
@@ -208,6 +219,7 @@ def write_model(m: ExtremeEventModel, out: str | os.PathLike,
         io.write_json(tmp / "model.json", rec)
         for stem, fig in figures.items():
             plots.save_figure(fig, tmp / stem)
+        rep.write_page(tmp, rep.model_html(rec, rep.read_images(tmp, rep.MODEL_FIGURES)))
     return {**rec, "replaced": list(tmp.replaced)}
 
 
@@ -224,7 +236,7 @@ def model_text(rec: Mapping[str, Any], out: str | os.PathLike) -> str:
                  f"Upsilon0 = {u0:.4g} m^1/2 ({u0**2 * 1e9:.3g} nm)"]
     for f, lim in rec["gamma1_upsilon"].items():
         lines.append(f"  {f} Hz: extreme regime for {u0:.4g} < Upsilon <= {lim:.4g} m^1/2")
-    lines.append(f"wrote {out}/model_curves.csv, model.json and figures")
+    lines.append(f"wrote {out}/model_curves.csv, model.json, figures and report.html")
     note = replaced_note(out, rec.get("replaced", ()))
     if note:
         lines.append(note)

@@ -32,14 +32,16 @@ from granex.errors import InputFileError
 from granex.workflows.analyze_fit_pages import (
     ANALYSIS_FIGURES,
     FIT_FIGURES,
+    MODEL_FIGURES,
     analysis_html,
     fit_html,
+    model_html,
 )
 from granex.workflows.page import REPORT_NAME, SUMMARY_NAME
 from granex.workflows.reproduce_page import build_html
 
 __all__ = ["build_html", "analysis_html", "fit_html", "write_report", "write_page",
-           "read_images", "ANALYSIS_FIGURES", "FIT_FIGURES"]
+           "read_images", "model_html", "ANALYSIS_FIGURES", "FIT_FIGURES", "MODEL_FIGURES"]
 
 
 # --------------------------------------------------------------------------- files
@@ -88,7 +90,7 @@ def write_report(directory: str | os.PathLike) -> Path:
     FileNotFoundError
         The directory does not exist.
     granex.errors.InputFileError
-        The directory has no summary.json (nor analysis.json, fit.json), it is not valid
+        The directory has no summary.json (nor analysis.json, fit.json, model.json), it is not valid
         JSON, it does not have the layout its command writes, it names a figure outside
         ``directory`` (a stem like ``"../secret"``), or it holds a ``report.html`` granex did
         not write.
@@ -108,7 +110,8 @@ def _page(d: Path) -> str:
     """The HTML of the results folder ``d`` (see :func:`write_report`)."""
     for name, build, stems in ((SUMMARY_NAME, None, None),
                                ("analysis.json", analysis_html, ANALYSIS_FIGURES),
-                               ("fit.json", fit_html, FIT_FIGURES)):
+                               ("fit.json", fit_html, FIT_FIGURES),
+                               ("model.json", model_html, MODEL_FIGURES)):
         path = d / name
         if not path.exists():
             continue
@@ -137,7 +140,8 @@ def _page(d: Path) -> str:
                                  f"({type(exc).__name__}: {exc})",
                                  "rerun the granex command that wrote it") from exc
     raise InputFileError(f"{str(d)!r} has no {SUMMARY_NAME}",
-                         "give a folder written by 'granex reproduce', 'analyze' or 'fit'")
+                         "give a folder written by 'granex reproduce', 'analyze', 'fit' or "
+                         "'model'")
 
 
 #: the sections of summary.json that are tables (JSON objects) when present
