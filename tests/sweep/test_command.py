@@ -80,7 +80,8 @@ def test_runs_a_model_sweep_and_resumes(client, tmp_path):
     result = invoke(spec, "--scheduler", address, "--out", other)
     assert result.exit_code == 0
     assert result.stdout.strip().startswith("22 points: 22 done")
-    assert "sweep" in result.stderr  # the progress bar
+    # the progress bar is for a terminal: click's runner (not one) sees none of it
+    assert "sweep" not in result.stderr and "point/s" not in result.stderr
     result = invoke(spec, "--scheduler", address, "--no-progress")
     assert result.stdout.strip().startswith("22 points: 10 done, 0 failed, 12 skipped")
     np.testing.assert_array_equal(open_results(tmp_path / "store").log_tau,

@@ -75,6 +75,7 @@ def _material_flags(kw: dict[str, Any]) -> tuple[dict[str, Any], str | None]:
               show_default=True, help="Event-driven fast path or per-cycle reference.")
 @_material_options
 @click.option("--allow-fluid", is_flag=True, help="Allow Gamma >= 1 (the bed takes off).")
+@click.option("--no-progress", is_flag=True, help="No progress bar.")
 @click.option("--output", "-o", required=True, type=click.Path(dir_okay=False),
               help="Output file: .nc (netCDF, all metadata) or .csv.")
 def simulate(output: str, **kw: Any) -> None:
@@ -90,9 +91,10 @@ def simulate(output: str, **kw: Any) -> None:
       granex simulate --material my_material.toml -o series.csv
     """
     material, file = _material_flags(kw)
-    method, allow_fluid = kw.pop("method"), kw.pop("allow_fluid")
+    method, allow_fluid, bar = kw.pop("method"), kw.pop("allow_fluid"), not kw.pop("no_progress")
     click.echo(simulate_workflow.simulate_file(output, material, file=file, shaking=kw,
-                                               method=method, allow_fluid=allow_fluid))
+                                               method=method, allow_fluid=allow_fluid,
+                                               progress=bar))
 
 
 # --------------------------------------------------------------------------- model

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 import warnings
 
 import click
@@ -37,7 +36,7 @@ def reproduce(out: str, quick: bool, seed: int, no_progress: bool, force: bool) 
     with warnings.catch_warnings(record=True) as caught:  # printed with the JSON's list
         warnings.simplefilter("default")
         result = reproduce_workflow.reproduce(out, quick=quick, seed=seed,
-                                              progress=not no_progress and sys.stderr.isatty(),
+                                              progress=not no_progress,
                                               force=force)
     click.echo(reproduce_workflow.summary_text(result.summary))
     echo_warnings(result.summary["warnings"], caught)

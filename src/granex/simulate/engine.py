@@ -15,7 +15,7 @@ physics and the ground truth.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -483,18 +483,24 @@ def _generate(engine: Engine, n_samples: int, seed: SeedLike, theta0: float,
 
 
 def run_engine(engine: Engine, n_samples: int, seed: SeedLike = None, *, theta0: float = 0.0,
-               ou_state: float | None = None, chunk_size: int | None = None) -> EngineResult:
+               ou_state: float | None = None, chunk_size: int | None = None,
+               progress: Callable[[int, int], None] | None = None) -> EngineResult:
     """The whole series of :func:`iter_engine` in one array.
 
     ``chunk_size`` (default: the whole series at once) bounds the temporary memory; the result
-    does not depend on it.
+    does not depend on it. ``progress(done, n_samples)`` is called after each chunk (its
+    default chunk size is then :data:`DEFAULT_CHUNK_SIZE`, so that it is called as it goes).
     """
     n_samples = check_int("n_samples", n_samples, 1)
     if chunk_size is not None:
         chunk_size = check_int("chunk_size", chunk_size, 1)
+    elif progress is not None:
+        chunk_size = DEFAULT_CHUNK_SIZE
     if chunk_size is None or chunk_size >= n_samples:
         (only,) = iter_engine(engine, n_samples, seed, theta0=theta0, ou_state=ou_state,
                               chunk_size=n_samples)
+        if progress is not None:
+            progress(n_samples, n_samples)
         return EngineResult(only.theta, only.fracture_attempt, only.fracture_sample,
                             only.fracture_jump, only.state)
     theta = np.empty(n_samples)
@@ -507,6 +513,8 @@ def run_engine(engine: Engine, n_samples: int, seed: SeedLike = None, *, theta0:
         samples.append(c.fracture_sample)
         jumps.append(c.fracture_jump)
         state = c.state
+        if progress is not None:
+            progress(c.start + c.theta.size, n_samples)
     return EngineResult(theta, np.concatenate(attempts), np.concatenate(samples),
                         np.concatenate(jumps), state)
 

@@ -4,7 +4,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import xarray as xr
 
@@ -21,12 +21,15 @@ from granex.simulate.shaking import (
 
 __all__ = ["iter_vibration", "vibration", "vibration_dataset"]
 
+#: ``progress(samples done, samples in all)``, called as the series is made (a progress bar)
+Progress = Callable[[int, int], None]
+
 
 def vibration(model: Model, a_s: float, f_s: float, duration: float,
               sample_rate: float | None = None, *, jump: float | None = None,
               sensor_noise: float = 0.0, seed: SeedLike = None, method: Method = "event",
               chunk_size: int | None = None, ou_cycles: float = 1.0,
-              theta0: float = 0.0) -> xr.DataArray:
+              theta0: float = 0.0, progress: Progress | None = None) -> xr.DataArray:
     """Synthetic theta(t) of the oscillator in a medium shaken at (a_s, f_s).
 
     Parameters
@@ -57,32 +60,36 @@ def vibration(model: Model, a_s: float, f_s: float, duration: float,
     """
     plan, result, attrs = _simulate_whole(model, a_s, f_s, duration, sample_rate, jump,
                                           sensor_noise, seed, method, ou_cycles, theta0,
-                                          chunk_size)
+                                          chunk_size, progress)
     attrs["fracture_time"] = result.fracture_attempt * plan.engine.attempt_time
     return theta_array(result.theta, time_axis(0, plan.n_samples, plan.sample_rate), attrs)
 
 
 def _simulate_whole(model, a_s, f_s, duration, sample_rate, jump, sensor_noise, seed, method,
-                    ou_cycles, theta0, chunk_size):
+                    ou_cycles, theta0, chunk_size, progress=None):
     """Plan and run a whole series: ``(plan, engine result, attrs with n_fractures)``."""
     plan = make_plan(model, a_s, f_s, duration, sample_rate, jump, sensor_noise, seed, method,
                      ou_cycles, theta0)
     check_fits_in_memory(plan)
     result = run_engine(plan.engine, plan.n_samples, plan.seed, theta0=plan.attrs["theta0"],
-                        chunk_size=chunk_size)
+                        chunk_size=chunk_size, progress=progress)
     attrs = dict(plan.attrs)
     attrs["n_fractures"] = int(result.fracture_attempt.size)
     return plan, result, attrs
 
 
-vibration.__doc__ = vibration.__doc__.replace("{params}", PARAMETERS_DOC)
+vibration.__doc__ = vibration.__doc__.replace("{params}", PARAMETERS_DOC + """
+    progress : callable, optional
+        ``progress(samples done, samples in all)``, called after each chunk (a progress bar;
+        the series does not depend on it).""")
 
 
 def vibration_dataset(model: Model, a_s: float, f_s: float, duration: float,
                       sample_rate: float | None = None, *, jump: float | None = None,
                       sensor_noise: float = 0.0, seed: SeedLike = None,
                       method: Method = "event", chunk_size: int | None = None,
-                      ou_cycles: float = 1.0, theta0: float = 0.0) -> xr.Dataset:
+                      ou_cycles: float = 1.0, theta0: float = 0.0,
+                      progress: Progress | None = None) -> xr.Dataset:
     """:func:`vibration` as a netCDF-ready Dataset with the fractures on their own dimension.
 
     Returns
@@ -95,7 +102,7 @@ def vibration_dataset(model: Model, a_s: float, f_s: float, duration: float,
     """
     plan, result, attrs = _simulate_whole(model, a_s, f_s, duration, sample_rate, jump,
                                           sensor_noise, seed, method, ou_cycles, theta0,
-                                          chunk_size)
+                                          chunk_size, progress)
     theta = theta_array(result.theta, time_axis(0, plan.n_samples, plan.sample_rate),
                          {k: attrs[k] for k in ("units", "long_name")})
     return xr.Dataset(

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -139,7 +140,9 @@ def run_batches(client, plan, pending, shape, chunks, present, total, progress, 
     if progress:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=total, initial=present, unit="point", desc="sweep", dynamic_ncols=True)
+        # on stderr, and only on a terminal (disable=None): never in a pipe or a log
+        bar = tqdm(total=total, initial=present, unit="point", desc="sweep", dynamic_ncols=True,
+                   disable=None, file=sys.stderr)
     if window is None:
         window = max(8, 4 * max(1, len(client.scheduler_info().get("workers", {}))))
     # the plan is scattered to every worker there now; a worker started later gets it from

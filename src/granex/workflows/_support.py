@@ -22,13 +22,16 @@ from granex import laws, units
 from granex.errors import GranexWarning
 from granex.model import ExtremeEventModel
 
-__all__ = ["NoBar", "progress_bar", "quiet", "close_all", "ln_tau_of", "upsilon_for_tau",
+__all__ = ["NoBar", "progress_bar", "advance", "quiet", "close_all", "ln_tau_of", "upsilon_for_tau",
            "rare_event_range", "clip_tau_axis", "default_output_dir", "replaced_note",
            "available_memory"]
 
 
 class NoBar:
-    """A progress bar that shows nothing (tqdm's update/set_description/close)."""
+    """A progress bar that shows nothing (tqdm's update/set_description/close, n, total)."""
+
+    n = 0
+    total = None
 
     def update(self, n: int = 1) -> None:
         pass
@@ -40,15 +43,31 @@ class NoBar:
         pass
 
 
-def progress_bar(total: int, enabled: bool):
-    """A tqdm bar on stderr with ``total`` steps, or :class:`NoBar` when disabled."""
+def progress_bar(total: int | None, enabled: bool, desc: str = "granex reproduce",
+                 unit: str = "step"):
+    """A tqdm bar on stderr with ``total`` steps, or :class:`NoBar` when disabled.
+
+    Never on stdout, and off when stderr is not a terminal (tqdm's ``disable=None``): a
+    pipe, a log file or click's test runner sees nothing of it.
+    """
     if not enabled:
         return NoBar()
     try:
         from tqdm.auto import tqdm  # lazy: only a run with a progress bar needs it
     except ImportError:  # tqdm is a dependency, but a progress bar is never essential
         return NoBar()
-    return tqdm(total=total, desc="granex reproduce", unit="step", leave=False)
+    return tqdm(total=total, desc=desc, unit=unit, leave=False, disable=None, file=sys.stderr,
+                unit_scale=unit != "step", dynamic_ncols=True)
+
+
+def advance(bar: Any) -> Callable[[int, int], None]:
+    """A ``progress(done, total)`` callback of the core (e.g. :func:`granex.simulate.vibration`)
+    that moves ``bar``."""
+    def update(done: int, total: int) -> None:
+        bar.total = total
+        bar.update(done - bar.n)
+
+    return update
 
 
 def quiet(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> tuple[Any, list[str]]:

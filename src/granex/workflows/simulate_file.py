@@ -12,7 +12,7 @@ import numpy as np
 
 from granex import __version__, io, simulate
 from granex.errors import InputFileError
-from granex.workflows._support import available_memory
+from granex.workflows._support import advance, available_memory, progress_bar
 from granex.workflows.materials import (
     SHAKING_ALIASES,
     SHAKING_KEYS,
@@ -134,7 +134,8 @@ CSV_ATTRIBUTE_UNITS: dict[str, str] = {
 def simulate_file(output: str | os.PathLike, material: Mapping[str, Any] | None = None, *,
                   file: str | os.PathLike | None = None,
                   shaking: Mapping[str, Any] | None = None,
-                  method: Literal["event", "cycle"] = "event", allow_fluid: bool = False) -> str:
+                  method: Literal["event", "cycle"] = "event", allow_fluid: bool = False,
+                  progress: bool = False) -> str:
     """Simulate theta(t) for one shaking condition and write it to ``output``.
 
     Parameters
@@ -157,6 +158,8 @@ def simulate_file(output: str | os.PathLike, material: Mapping[str, Any] | None 
         Simulate at Gamma >= 1 too (refused by default, as ``granex dem`` does: the bed
         leaves the floor there, outside the model's weakly vibrated regime; a bare
         ``-a 0.6`` is 0.6 m, Gamma ~ 3e4).
+    progress : bool
+        A progress bar of the samples made, on stderr when it is a terminal.
 
     Returns
     -------
@@ -206,6 +209,16 @@ def simulate_file(output: str | os.PathLike, material: Mapping[str, Any] | None 
     if all(isinstance(v, (int, float)) and v > 0 for v in (rate, params["duration"])):
         check_footprint(output, params["duration"], rate)  # the core checks the values
     args = (m, params["a_s"], params["f_s"], params["duration"])
+    bar = progress_bar(None, progress, "granex simulate", "sample")
+    call["progress"] = advance(bar)
+    try:
+        return _write(output, suffix, args, call)
+    finally:
+        bar.close()
+
+
+def _write(output: str | os.PathLike, suffix: str, args: tuple, call: dict[str, Any]) -> str:
+    """Simulate and write the series (:func:`simulate_file`, its inputs checked)."""
     if suffix == ".nc":
         ds = simulate.vibration_dataset(*args, **call)
         io.write_netcdf(output, ds)
