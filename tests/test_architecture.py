@@ -28,7 +28,7 @@ RANK = {
     "fit": 4,
     "dem": 5,
     "io": 6, "plots": 6,
-    "sweep": 7, "workflows": 7,
+    "sweep": 7, "workflows": 7, "explore": 7,
     "cli": 8,
 }
 

@@ -6,8 +6,9 @@ fluctuations excited in one shaking cycle exceeds a threshold, so the relaxation
 inverse of an extreme-value probability.
 
 What granex is not: a plotting library or a GUI. The core (``units``, ``evt``, ``model``,
-``simulate``, ``analysis``, ``laws``, ``fit``) computes on arrays; files, figures, sweeps and the
-``granex`` command live at the edge (``io``, ``plots``, ``workflows``, ``sweep``, ``cli``).
+``simulate``, ``analysis``, ``laws``, ``fit``) computes on arrays; files, figures, sweeps, the
+interactive page and the ``granex`` command live at the edge (``io``, ``plots``, ``workflows``,
+``sweep``, ``explore``, ``cli``).
 
 Submodules are imported lazily, so ``import granex`` stays cheap and ``granex.evt`` works
 (:func:`lazy_submodules`, granex's one way to import a package's submodules on first use).
@@ -31,6 +32,7 @@ _SUBMODULES = (
     "analysis",
     "fit",
     "sweep",
+    "explore",
     "workflows",
     "io",
     "plots",

@@ -95,6 +95,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
             "Loss-peak (Zener) fit of a measured susceptibility or tan(phi) table."),
     "dem": ("granex.cli.model_commands:dem_cmd",
             "Shake a grain-level bed (LAMMPS, the 'dem' extra) and record the probe's angle."),
+    "explore": ("granex.explore.command:explore_command",
+                "Explore the model and a record interactively in a browser (the 'explore' extra)."),
     "fit": ("granex.cli.data_commands:fit_cmd",
             "Fit and compare laws on a table: tau (with the Upsilon-vs-Gamma collapse), rho, "
             "or D."),

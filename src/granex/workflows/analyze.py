@@ -17,7 +17,7 @@ from granex.workflows import report as rep
 from granex.workflows._support import default_output_dir, replaced_note
 from granex.workflows.records import analysis_record
 
-__all__ = ["AnalyzeResult", "analyze_file", "stated_jump"]
+__all__ = ["AnalyzeResult", "analyze_file", "analyze_series", "stated_jump"]
 
 
 @dataclass(frozen=True)
@@ -130,12 +130,66 @@ def _sampling_check(summary: Any, theta: Any) -> Any:
     return dataclasses.replace(summary, warnings=(*summary.warnings, w))
 
 
+def analyze_series(file: str | os.PathLike, *, sample_rate: float | None = None,
+                   units: str | None = None, column: str | None = None,
+                   C: float | None = None, jump: float | None = None,
+                   time_column: str | None = None, time_units: str | None = None,
+                   band: tuple[float, float] | None = None
+                   ) -> tuple[Any, dict[str, Any], Any, list[warnings.WarningMessage]]:
+    """What :func:`analyze_file` computes, without writing: (summary, record, theta, notes).
+
+    The arguments are :func:`analyze_file`'s; ``record`` is the content of its
+    ``analysis.json``, ``theta`` the series read, ``notes`` the reader's granex warnings
+    (re-emitted, and listed in ``record["warnings"]``).
+    """
+    if C is not None and jump is not None:
+        raise ValueError("give C or jump (granex analyze --C or --jump), not both")
+    if jump is not None and not jump > 0:
+        raise ValueError(f"jump must be > 0, got {jump!r} rad")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        theta = io.read_series(file, sample_rate=sample_rate, units=units, column=column,
+                               time_column=time_column, time_units=time_units)
+    # the reader's granex warnings go into analysis.json (printed on stderr), and re-emitted
+    notes = [w for w in caught if issubclass(w.category, GranexWarning)]
+    for w in caught:
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    kwargs: dict[str, Any] = {} if C is None else {"C": C}
+    # a granex CSV states its own calibration in its header: used unless one is given
+    stated = stated_jump(file) if C is None and jump is None else None
+    given = jump if jump is not None else stated
+    if given is not None:  # C in one unit for every run of granex analyze: the paper's (and --C's)
+        kwargs = {"C": _calibration_from_jump(given) / C_UNITS["mrad^-2 s"]}
+    # the blind pipeline; its warnings are returned (and printed one per line), not raised
+    summary = analysis.summarize(theta, warn=False, band=band, **kwargs)
+    if jump is not None:
+        summary = dataclasses.replace(
+            summary, calibration=f"--jump {jump:.4g} rad: C = 2 pi^2 f_ref^2 / jump^2")
+    elif stated is not None:
+        summary = dataclasses.replace(
+            summary, calibration=f"the file's stated jump ('# jump: {stated:.4g} rad' in its "
+                                 "header): C = 2 pi^2 f_ref^2 / jump^2")
+    summary = _sampling_check(summary, theta)
+    # the reader converts to rad: the file's own unit, where the reader records it
+    input_units = units or theta.attrs.get("input_units") or theta.attrs.get("file_units")
+    record = analysis_record(summary, input_units=input_units or "rad")
+    record["source"] = str(file)
+    # the units the file was read in (the analysis itself sees rad)
+    for key in ("input_units", "input_units_source", "input_time_units",
+                "input_time_units_source", "time_origin", "n_missing", "n_gap_samples"):
+        record[key] = theta.attrs.get(key)
+    record.setdefault("warnings", []).extend(
+        {"code": w.category.__name__, "message": str(w.message)} for w in notes)
+    return summary, record, theta, notes
+
+
 def analyze_file(file: str | os.PathLike, *, sample_rate: float | None = None,
                  units: str | None = None, column: str | None = None, C: float | None = None,
                  jump: float | None = None,
                  out: str | os.PathLike | None = None, time_column: str | None = None,
                  time_units: str | None = None,
-                 force: bool = False) -> AnalyzeResult:
+                 force: bool = False,
+                 band: tuple[float, float] | None = None) -> AnalyzeResult:
     """Analyse the series in ``file``: spectrum, noise level, tau_x, structure factor, D.
 
     Parameters
@@ -168,6 +222,9 @@ def analyze_file(file: str | os.PathLike, *, sample_rate: float | None = None,
     force : bool
         Allow an existing non-empty folder that granex did not create (the folder rules are
         :func:`granex.io.check_output_directory`'s).
+    band : (fmin, fmax), optional
+        The band of the spectral fits [Hz] instead of the blind one (``granex explore``'s
+        edited band; :func:`granex.analysis.summarize`'s ``band``).
 
     Returns
     -------
@@ -176,46 +233,11 @@ def analyze_file(file: str | os.PathLike, *, sample_rate: float | None = None,
         :class:`~granex.errors.UnitPlausibilityWarning`) and the analysis' failed
         cross-checks, which ``granex analyze`` prints on stderr.
     """
-    if C is not None and jump is not None:
-        raise ValueError("give C or jump (granex analyze --C or --jump), not both")
-    if jump is not None and not jump > 0:
-        raise ValueError(f"jump must be > 0, got {jump!r} rad")
     out_dir = Path(out) if out else default_output_dir(file, "-analysis")
     io.check_output_directory(out_dir, force=force)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        theta = io.read_series(file, sample_rate=sample_rate, units=units, column=column,
-                               time_column=time_column, time_units=time_units)
-    # the reader's granex warnings go into analysis.json (printed on stderr), and re-emitted
-    notes = [w for w in caught if issubclass(w.category, GranexWarning)]
-    for w in caught:
-        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    kwargs: dict[str, Any] = {} if C is None else {"C": C}
-    # a granex CSV states its own calibration in its header: used unless one is given
-    stated = stated_jump(file) if C is None and jump is None else None
-    given = jump if jump is not None else stated
-    if given is not None:  # C in one unit for every run of granex analyze: the paper's (and --C's)
-        kwargs = {"C": _calibration_from_jump(given) / C_UNITS["mrad^-2 s"]}
-    # the blind pipeline; its warnings are returned (and printed one per line), not raised
-    summary = analysis.summarize(theta, warn=False, **kwargs)
-    if jump is not None:
-        summary = dataclasses.replace(
-            summary, calibration=f"--jump {jump:.4g} rad: C = 2 pi^2 f_ref^2 / jump^2")
-    elif stated is not None:
-        summary = dataclasses.replace(
-            summary, calibration=f"the file's stated jump ('# jump: {stated:.4g} rad' in its "
-                                 "header): C = 2 pi^2 f_ref^2 / jump^2")
-    summary = _sampling_check(summary, theta)
-    # the reader converts to rad: the file's own unit, where the reader records it
-    input_units = units or theta.attrs.get("input_units") or theta.attrs.get("file_units")
-    record = analysis_record(summary, input_units=input_units or "rad")
-    record["source"] = str(file)
-    # the units the file was read in (the analysis itself sees rad)
-    for key in ("input_units", "input_units_source", "input_time_units",
-                "input_time_units_source", "time_origin", "n_missing", "n_gap_samples"):
-        record[key] = theta.attrs.get(key)
-    record.setdefault("warnings", []).extend(
-        {"code": w.category.__name__, "message": str(w.message)} for w in notes)
+    summary, record, theta, notes = analyze_series(
+        file, sample_rate=sample_rate, units=units, column=column, C=C, jump=jump,
+        time_column=time_column, time_units=time_units, band=band)
     plots.use_file_backend()
     with io.output_directory(out_dir, force=force, command="analyze") as tmp:
         io.write_json(tmp / "analysis.json", record)
