@@ -296,7 +296,7 @@ class ModelPage:
             self.f_s = f
             return
         if not a > 0:
-            raise ValueError(f"amplitude a_s must be > 0 nm, got {a * 1e9!r}")
+            raise ValueError(f"amplitude a_s must be > 0 nm, got {c['a_s'].value!r}")
         self.a_s = a
 
     def schedule(self) -> None:
