@@ -131,7 +131,13 @@ class PoorFitWarning(GranexWarning):
     or none of the laws describes the data."""
 
 
-__all__ += ["PoorFitWarning", "UnitPlausibilityWarning"]
+class DuplicateRowsWarning(GranexWarning):
+    """Points of a fit repeat one another exactly (a row copied in a table, say): each copy
+    counts as an independent measurement and shrinks the errors by up to sqrt(2); remove the
+    copies, or keep them only if they are repeated measurements that happen to agree."""
+
+
+__all__ += ["DuplicateRowsWarning", "PoorFitWarning", "UnitPlausibilityWarning"]
 
 
 # --- analysis (granex.analysis) ---------------------------------------------------------------

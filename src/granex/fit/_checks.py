@@ -8,6 +8,7 @@ argument and the problem; :data:`ONE_SIGMA`, the default confidence.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -15,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from granex import laws as _laws
 from granex._validation import as_float_array, check_positive, check_scalar
+from granex.errors import DegenerateFitWarning, DuplicateRowsWarning
 
 __all__ = [
     "ONE_SIGMA",
@@ -27,6 +29,8 @@ __all__ = [
     "check_sigma",
     "profile_names",
     "tau_law",
+    "warn_at_bounds",
+    "warn_data",
 ]
 
 
@@ -173,3 +177,43 @@ def profile_names(profile: bool | Sequence[str], default: Sequence[str],
         raise ValueError(f"profile: {', '.join(bad)} not among the free parameters "
                          f"({', '.join(free)})")
     return prof
+
+
+def warn_data(who: str, u: NDArray, y: NDArray, n_params: int, x_name: str = "upsilon"
+              ) -> None:
+    """Warn about data that cannot carry a fit of ``n_params`` free parameters as given:
+    rows repeated exactly (:class:`~granex.errors.DuplicateRowsWarning`), fewer distinct
+    ``x_name`` values than parameters (:class:`~granex.errors.DegenerateFitWarning`).
+    ``y``: ln tau (or the fitted quantity)."""
+    rows, counts = np.unique(np.column_stack([u, y]), axis=0, return_counts=True)
+    extra = int((counts - 1).sum())
+    if extra:
+        first = rows[np.argmax(counts > 1)]
+        warnings.warn(DuplicateRowsWarning(
+            f"{who}: {extra} of the {u.size} points repeat another exactly (e.g. {x_name} = "
+            f"{first[0]:.6g}, ln tau = {first[1]:.6g}): each copy counts as a measurement and "
+            "shrinks the errors (by sqrt(2) when every row is doubled); remove the repeated "
+            "rows unless they are independent measurements"), stacklevel=3)
+    distinct = np.unique(u).size
+    if distinct < n_params:
+        warnings.warn(DegenerateFitWarning(
+            f"{who}: the {u.size} points have {distinct} distinct {x_name} value(s) "
+            f"({', '.join(f'{v:.6g}' for v in np.unique(u)[:3])}), fewer than the "
+            f"{n_params} free parameters of the law(s) fitted: the data do not determine "
+            f"the fit, and a ranking of laws on them means nothing; measure at more values "
+            f"of {x_name}"),
+            stacklevel=3)
+
+
+def warn_at_bounds(who: str, law: str, res) -> None:
+    """Warn (:class:`~granex.errors.DegenerateFitWarning`) when fit ``res`` of ``law`` ended
+    with a parameter at a bound: its value is the bound's, not the data's, and its error is
+    not an error bar."""
+    if res.at_bounds:
+        values = dict(res.params)
+        warnings.warn(DegenerateFitWarning(
+            f"{who}: the fit of {law} ended at a bound of "
+            + ", ".join(f"{k} ({k} = {values[k]:.6g})" for k in res.at_bounds)
+            + ": that value is the bound's, not the data's, and its error is not an error "
+            "bar; widen the bounds, fix the parameter, or add data that constrain it"),
+            stacklevel=3)

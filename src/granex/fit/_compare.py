@@ -16,7 +16,7 @@ from granex import laws as _laws
 from granex._repr import short_repr
 from granex._validation import as_float_array, check_choice, check_int, check_positive
 from granex.errors import DegenerateFitWarning, FitError
-from granex.fit._checks import check_data, check_fixed, check_mapping, tau_law
+from granex.fit._checks import check_data, check_fixed, check_mapping, tau_law, warn_data
 from granex.fit._law_fit import fit_law_logs
 from granex.fit._result import FitResult
 
@@ -215,6 +215,8 @@ def compare_laws(upsilon: ArrayLike, tau: ArrayLike,
     """
     u, y, s = check_data(upsilon, tau, sigma)
     lws, fixed = check_law_list(laws, tau_law, fixed)
+    warn_data("compare_laws", u, y, max(len(lw.param_names) - len(fixed.get(lw.name) or {})
+                                        for lw in lws))
     fits: dict[str, FitResult] = {}
     errors: dict[str, str] = {}
     for lw in lws:

@@ -23,6 +23,8 @@ from granex.fit._checks import (
     profile_names,
     tau_law,
     threshold_checks,
+    warn_at_bounds,
+    warn_data,
 )
 from granex.fit._engine import LOG_RANGE, PENALTY, Problem, at_optimum, solve
 from granex.fit._linear_grid import linear_grid
@@ -377,8 +379,12 @@ def fit_law(upsilon: ArrayLike, tau: ArrayLike, law: str | _laws.Law,
                                                                      exclusive=True)}))
     u, y, s = check_data(upsilon, tau, sigma)
     conf = check_confidence(confidence)
-    return fit_law_logs(u, y, s, lw, check_fixed(lw, fixed), bounds, start=start,
-                        profile=profile, confidence=conf)
+    held = check_fixed(lw, fixed)
+    warn_data("fit_law", u, y, len(lw.param_names) - len(held))
+    res = fit_law_logs(u, y, s, lw, held, bounds, start=start, profile=profile,
+                       confidence=conf)
+    warn_at_bounds("fit_law", lw.name, res)
+    return res
 
 
 def fit_vft_p(upsilon: ArrayLike, ln_tau: ArrayLike) -> FitResult:

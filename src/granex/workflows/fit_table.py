@@ -19,7 +19,7 @@ import numpy as np
 from scipy import stats
 
 from granex import fit, io, laws, plots
-from granex.errors import InputFileError, PoorFitWarning
+from granex.errors import GranexWarning, InputFileError, PoorFitWarning
 from granex.workflows import report as rep
 from granex.workflows._support import default_output_dir, replaced_note
 from granex.workflows.records import collapse_record, comparison_record, fit_record
@@ -232,7 +232,13 @@ def fit_table(file: str | os.PathLike, law_names: Sequence[str] | None = None, *
                              f"(a_s = {table.a_s[0]:.6g} m)",
                              "tau(Upsilon) needs points at several amplitudes")
     has_sigma = table.sigma is not None
-    comparison = fit.compare_laws(table.upsilon, table.tau, laws=names, sigma=table.sigma)
+    with warnings.catch_warnings(record=True) as caught:  # the fit's own, for the JSON too
+        warnings.simplefilter("always")
+        comparison = fit.compare_laws(table.upsilon, table.tau, laws=names, sigma=table.sigma)
+    for w in caught:
+        warnings.warn(w.message, stacklevel=2)
+    data_warnings = [{"code": w.category.__name__, "message": str(w.message)} for w in caught
+                     if issubclass(w.category, GranexWarning)]
     record: dict[str, Any] = {"source": str(file), "n_points": len(table),
                               "columns": dict(table.columns), "units": dict(table.units),
                               "ignored_columns": list(table.ignored),
@@ -258,7 +264,8 @@ def fit_table(file: str | os.PathLike, law_names: Sequence[str] | None = None, *
         coll = fit.collapse(table.a_s, table.f_s, table.tau, sigma=table.sigma,
                             fit_kappa=fit_kappa)
         record["collapse"] = collapse_record(coll)
-    record["warnings"] = [{"code": "PoorFitWarning", "message": m} for m in msgs]
+    record["warnings"] = data_warnings + [{"code": "PoorFitWarning", "message": m}
+                                          for m in msgs]
     for msg in msgs:
         warnings.warn(PoorFitWarning(msg), stacklevel=2)
     plots.use_file_backend()
