@@ -6,14 +6,19 @@ raises a clear :class:`ValueError` instead of propagating a silent NaN.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "MEMORY_FRACTION",
     "as_float_array",
+    "available_memory",
     "broadcast_together",
     "check_choice",
     "check_int",
+    "check_memory",
     "check_positive",
     "check_scalar",
     "scalar_or_array",
@@ -140,3 +145,37 @@ def broadcast_together(**arrays: NDArray) -> tuple[NDArray, ...]:
     except ValueError as exc:
         shapes = ", ".join(f"{k} of shape {np.shape(v)}" for k, v in arrays.items())
         raise ValueError(f"{shapes} do not broadcast together") from exc
+
+
+#: the share of the available memory one array (a series, say) may take
+MEMORY_FRACTION = 0.8
+
+
+def available_memory() -> int | None:
+    """Bytes of memory the system can give a new allocation now (Linux MemAvailable), or None.
+
+    Read from ``/proc/meminfo``; elsewhere the free physical pages (``os.sysconf``); None where
+    neither is known (then no memory guard applies).
+    """
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def check_memory(need: float, what: str, fix: str) -> None:
+    """Refuse (ValueError) to allocate ``need`` bytes when that is more than
+    :data:`MEMORY_FRACTION` of :func:`available_memory`; ``what`` says what needs them,
+    ``fix`` what to do instead."""
+    avail = available_memory()
+    if avail is not None and not need <= MEMORY_FRACTION * avail:
+        raise ValueError(f"{what}: that needs about {need / 1e9:.3g} GB of memory, more than the "
+                         f"{MEMORY_FRACTION * avail / 1e9:.3g} GB it may take "
+                         f"({MEMORY_FRACTION:.0%} of the {avail / 1e9:.3g} GB available): {fix}")

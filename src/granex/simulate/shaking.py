@@ -16,7 +16,7 @@ import xarray as xr
 from numpy.typing import NDArray
 
 from granex import __version__
-from granex._validation import check_choice, check_int, check_scalar
+from granex._validation import check_choice, check_int, check_memory, check_scalar
 from granex.errors import FluidRegimeWarning
 from granex.simulate.engine import METHODS, Engine, Method, SeedLike
 
@@ -284,17 +284,20 @@ PARAMETERS_DOC = """model : granex.model.ExtremeEventModel
 
 
 def check_fits_in_memory(plan: SeriesPlan) -> None:
-    """Fail before drawing any event when theta and its time axis cannot be allocated.
-
-    ``np.empty`` does not touch the pages, so this costs nothing for a series that fits; for
-    an absurd duration it fails at once instead of filling memory event by event.
-    """
+    """Fail before drawing any event when theta and its time axis (8 bytes per sample each:
+    the peak of :func:`vibration`, 16.2 bytes per sample measured with /usr/bin/time on 2e7
+    samples) would take more than 80 % of the available memory
+    (:func:`granex._validation.check_memory`, the guard of every caller: the API, the sweep
+    kind, ``granex simulate``), or cannot be allocated at all."""
     n = plan.n_samples
+    what = (f"duration={plan.attrs['requested_duration']!r} s at sample_rate="
+            f"{plan.sample_rate!r} Hz is {n} samples (16 bytes each for theta and its time "
+            "axis)")
+    fix = ("shorten the duration, lower the sample rate, or stream the series with "
+           "iter_vibration")
+    check_memory(16.0 * n, what, fix)
     try:
         np.empty(2 * n)
     except (MemoryError, ValueError):  # ValueError: "Maximum allowed dimension exceeded"
-        raise ValueError(
-            f"duration={plan.attrs['requested_duration']!r} s at sample_rate="
-            f"{plan.sample_rate!r} Hz is {n} samples ({16 * n / 1e9:.3g} GB for theta and its "
-            "time axis), more than this machine can allocate: shorten the duration, lower the "
-            "sample rate, or stream the series with iter_vibration") from None
+        raise ValueError(f"{what}: {16 * n / 1e9:.3g} GB, more than this machine can "
+                         f"allocate: {fix}") from None

@@ -19,6 +19,7 @@ from scipy.optimize import brentq
 
 import granex
 from granex import laws, units
+from granex._validation import available_memory
 from granex.errors import GranexWarning
 from granex.model import ExtremeEventModel
 
@@ -104,25 +105,6 @@ def replaced_note(out: Any, replaced: Any) -> str:
         return ""
     shown = ", ".join(names[:6]) + (f" and {len(names) - 6} more" if len(names) > 6 else "")
     return f"replaced {len(names)} file(s) of the previous granex output in {out}: {shown}"
-
-
-def available_memory() -> int | None:
-    """Bytes of memory the system can give a new allocation now (Linux MemAvailable), or None.
-
-    Read from ``/proc/meminfo``; elsewhere the free physical pages (``os.sysconf``); None where
-    neither is known (then no memory guard applies).
-    """
-    try:
-        with open("/proc/meminfo", encoding="ascii") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
-    except (AttributeError, OSError, ValueError):
-        return None
 
 
 def clip_tau_axis(ax: Any, ln_tau: np.ndarray) -> None:

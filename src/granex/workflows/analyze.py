@@ -11,13 +11,49 @@ from pathlib import Path
 from typing import Any
 
 from granex import analysis, io, plots
+from granex._validation import check_memory
 from granex.errors import AnalysisWarning, GranexWarning
 from granex.units import C_UNITS
 from granex.workflows import report as rep
 from granex.workflows._support import default_output_dir, replaced_note
 from granex.workflows.records import analysis_record
 
-__all__ = ["AnalyzeResult", "analyze_file", "stated_jump"]
+__all__ = ["ANALYZE_BYTES_PER_SAMPLE", "AnalyzeResult", "analyze_file",
+           "check_analyze_footprint", "stated_jump"]
+
+#: peak memory of ``granex analyze`` per sample [bytes], measured with /usr/bin/time
+#: (maximum resident set, 2e6 samples at 113 Hz, less that of the 3e4-sample example): 78
+#: from .nc and 91 from .csv; rounded up
+ANALYZE_BYTES_PER_SAMPLE = 100
+
+
+def check_analyze_footprint(file: str | os.PathLike) -> None:
+    """Refuse a series whose analysis would not fit in memory, before reading it.
+
+    Its samples are estimated from the file: a ``.npy``'s header (exact); a netCDF file's
+    size over 8 bytes (a float64 theta, at most); a CSV's size over the mean length of its
+    first 64 kB of lines. :data:`ANALYZE_BYTES_PER_SAMPLE` each, against 80 % of the
+    available memory (:func:`granex._validation.check_memory`)."""
+    path = Path(file)
+    try:
+        size = path.stat().st_size
+        if path.suffix.lower() == ".npy":
+            import numpy as np
+
+            n = float(math.prod(np.load(path, mmap_mode="r").shape))
+        elif path.suffix.lower() in (".nc", ".nc4", ".h5", ".cdf"):
+            n = size / 8
+        else:
+            with path.open("rb") as fh:
+                head = fh.read(65536)
+            n = size / max(1.0, len(head) / max(1, head.count(b"\n")))
+    except (OSError, ValueError):
+        return  # the reader says what is wrong with the file
+    check_memory(n * ANALYZE_BYTES_PER_SAMPLE,
+                 f"{str(file)!r} holds about {n:.3g} samples; analysing them "
+                 f"({ANALYZE_BYTES_PER_SAMPLE} bytes per sample)",
+                 "analyse a part of the series (split the file), or use a machine with more "
+                 "memory")
 
 
 @dataclass(frozen=True)
@@ -182,6 +218,7 @@ def analyze_file(file: str | os.PathLike, *, sample_rate: float | None = None,
         raise ValueError(f"jump must be > 0, got {jump!r} rad")
     out_dir = Path(out) if out else default_output_dir(file, "-analysis")
     io.check_output_directory(out_dir, force=force)
+    check_analyze_footprint(file)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         theta = io.read_series(file, sample_rate=sample_rate, units=units, column=column,

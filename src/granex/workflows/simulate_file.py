@@ -11,6 +11,7 @@ from typing import Any, Literal
 import numpy as np
 
 from granex import __version__, io, simulate
+from granex._validation import MEMORY_FRACTION
 from granex.errors import InputFileError
 from granex.workflows._support import available_memory
 from granex.workflows.materials import (
@@ -30,8 +31,6 @@ __all__ = ["SHAKING_PARAMETERS", "CSV_ATTRIBUTE_UNITS", "BYTES_PER_SAMPLE", "MEM
 BYTES_PER_SAMPLE: dict[str, int] = {".nc": 18, ".csv": 26}
 #: bytes per sample of the file itself: 16 in netCDF; about 39 as CSV text
 _FILE_BYTES_PER_SAMPLE: dict[str, int] = {".nc": 16, ".csv": 40}
-#: the share of the available memory a series may take
-MEMORY_FRACTION = 0.8
 
 
 def _gb(n: float) -> str:

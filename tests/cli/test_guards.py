@@ -1,0 +1,48 @@
+"""Issue 29 items 11-13: what would not fit or would not end is refused before any work,
+in one ``granex: error:`` line naming the cost and the remedy, with nothing written."""
+
+from __future__ import annotations
+
+from importlib.resources import files
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import granex._validation as validation
+from granex import cli, io
+from granex.workflows import analyze
+
+SERIES = str(files("granex") / "data" / "example_series.csv")
+
+
+def _error(args):
+    res = CliRunner().invoke(cli.main, [str(a) for a in args])
+    assert res.exit_code == 2, res.output
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("granex: error: "), res.stderr
+    return lines[0]
+
+
+def test_analyze_refuses_a_series_over_80_percent_of_the_memory_before_reading(
+        tmp_path, monkeypatch):
+    monkeypatch.setattr(validation, "available_memory", lambda: 10**5)  # a 100 kB machine
+    read = []
+    monkeypatch.setattr(io, "read_series", lambda *a, **k: read.append(a))
+    line = _error(["analyze", SERIES, "--out", tmp_path / "o"])
+    assert "holds about 4" in line and "samples; analysing them (100 bytes per sample)" in line
+    assert "80% of the 0.0001 GB available" in line and "split the file" in line
+    assert read == [] and not (tmp_path / "o").exists()
+
+
+def test_the_sample_estimate_of_a_csv_is_close_to_its_rows(tmp_path, monkeypatch):
+    # the estimate (size over the mean line length of the first 64 kB) against the rows read
+    n = io.read_series(SERIES).size
+    seen = []
+    monkeypatch.setattr(analyze, "check_memory", lambda need, what, fix: seen.append(need))
+    analyze.check_analyze_footprint(SERIES)
+    assert seen[0] / analyze.ANALYZE_BYTES_PER_SAMPLE == pytest.approx(n, rel=0.05)
+    npy = tmp_path / "s.npy"
+    np.save(npy, np.zeros(12345))
+    analyze.check_analyze_footprint(npy)
+    assert seen[1] == 12345 * analyze.ANALYZE_BYTES_PER_SAMPLE
