@@ -11,13 +11,49 @@ from pathlib import Path
 from typing import Any
 
 from granex import analysis, io, plots
+from granex._validation import check_memory
 from granex.errors import AnalysisWarning, GranexWarning
 from granex.units import C_UNITS
 from granex.workflows import report as rep
 from granex.workflows._support import default_output_dir, replaced_note
 from granex.workflows.records import analysis_record
 
-__all__ = ["AnalyzeResult", "analyze_file", "stated_jump"]
+__all__ = ["ANALYZE_BYTES_PER_SAMPLE", "AnalyzeResult", "analyze_file", "analyze_series",
+           "check_analyze_footprint", "stated_jump"]
+
+#: peak memory of ``granex analyze`` per sample [bytes], measured with /usr/bin/time
+#: (maximum resident set, 2e6 samples at 113 Hz, less that of the 3e4-sample example): 78
+#: from .nc and 91 from .csv; rounded up
+ANALYZE_BYTES_PER_SAMPLE = 100
+
+
+def check_analyze_footprint(file: str | os.PathLike) -> None:
+    """Refuse a series whose analysis would not fit in memory, before reading it.
+
+    Its samples are estimated from the file: a ``.npy``'s header (exact); a netCDF file's
+    size over 8 bytes (a float64 theta, at most); a CSV's size over the mean length of its
+    first 64 kB of lines. :data:`ANALYZE_BYTES_PER_SAMPLE` each, against 80 % of the
+    available memory (:func:`granex._validation.check_memory`)."""
+    path = Path(file)
+    try:
+        size = path.stat().st_size
+        if path.suffix.lower() == ".npy":
+            import numpy as np
+
+            n = float(math.prod(np.load(path, mmap_mode="r").shape))
+        elif path.suffix.lower() in (".nc", ".nc4", ".h5", ".cdf"):
+            n = size / 8
+        else:
+            with path.open("rb") as fh:
+                head = fh.read(65536)
+            n = size / max(1.0, len(head) / max(1, head.count(b"\n")))
+    except (OSError, ValueError):
+        return  # the reader says what is wrong with the file
+    check_memory(n * ANALYZE_BYTES_PER_SAMPLE,
+                 f"{str(file)!r} holds about {n:.3g} samples; analysing them "
+                 f"({ANALYZE_BYTES_PER_SAMPLE} bytes per sample)",
+                 "analyse a part of the series (split the file), or use a machine with more "
+                 "memory")
 
 
 @dataclass(frozen=True)
@@ -130,12 +166,67 @@ def _sampling_check(summary: Any, theta: Any) -> Any:
     return dataclasses.replace(summary, warnings=(*summary.warnings, w))
 
 
+def analyze_series(file: str | os.PathLike, *, sample_rate: float | None = None,
+                   units: str | None = None, column: str | None = None,
+                   C: float | None = None, jump: float | None = None,
+                   time_column: str | None = None, time_units: str | None = None,
+                   band: tuple[float, float] | None = None
+                   ) -> tuple[Any, dict[str, Any], Any, list[warnings.WarningMessage]]:
+    """What :func:`analyze_file` computes, without writing: (summary, record, theta, notes).
+
+    The arguments are :func:`analyze_file`'s; ``record`` is the content of its
+    ``analysis.json``, ``theta`` the series read, ``notes`` the reader's granex warnings
+    (re-emitted, and listed in ``record["warnings"]``).
+    """
+    if C is not None and jump is not None:
+        raise ValueError("give C or jump (granex analyze --C or --jump), not both")
+    if jump is not None and not jump > 0:
+        raise ValueError(f"jump must be > 0, got {jump!r} rad")
+    check_analyze_footprint(file)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        theta = io.read_series(file, sample_rate=sample_rate, units=units, column=column,
+                               time_column=time_column, time_units=time_units)
+    # the reader's granex warnings go into analysis.json (printed on stderr), and re-emitted
+    notes = [w for w in caught if issubclass(w.category, GranexWarning)]
+    for w in caught:
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    kwargs: dict[str, Any] = {} if C is None else {"C": C}
+    # a granex CSV states its own calibration in its header: used unless one is given
+    stated = stated_jump(file) if C is None and jump is None else None
+    given = jump if jump is not None else stated
+    if given is not None:  # C in one unit for every run of granex analyze: the paper's (and --C's)
+        kwargs = {"C": _calibration_from_jump(given) / C_UNITS["mrad^-2 s"]}
+    # the blind pipeline; its warnings are returned (and printed one per line), not raised
+    summary = analysis.summarize(theta, warn=False, band=band, **kwargs)
+    if jump is not None:
+        summary = dataclasses.replace(
+            summary, calibration=f"--jump {jump:.4g} rad: C = 2 pi^2 f_ref^2 / jump^2")
+    elif stated is not None:
+        summary = dataclasses.replace(
+            summary, calibration=f"the file's stated jump ('# jump: {stated:.4g} rad' in its "
+                                 "header): C = 2 pi^2 f_ref^2 / jump^2")
+    summary = _sampling_check(summary, theta)
+    # the reader converts to rad: the file's own unit, where the reader records it
+    input_units = units or theta.attrs.get("input_units") or theta.attrs.get("file_units")
+    record = analysis_record(summary, input_units=input_units or "rad")
+    record["source"] = str(file)
+    # the units the file was read in (the analysis itself sees rad)
+    for key in ("input_units", "input_units_source", "input_time_units",
+                "input_time_units_source", "time_origin", "n_missing", "n_gap_samples"):
+        record[key] = theta.attrs.get(key)
+    record.setdefault("warnings", []).extend(
+        {"code": w.category.__name__, "message": str(w.message)} for w in notes)
+    return summary, record, theta, notes
+
+
 def analyze_file(file: str | os.PathLike, *, sample_rate: float | None = None,
                  units: str | None = None, column: str | None = None, C: float | None = None,
                  jump: float | None = None,
                  out: str | os.PathLike | None = None, time_column: str | None = None,
                  time_units: str | None = None,
-                 force: bool = False) -> AnalyzeResult:
+                 force: bool = False,
+                 band: tuple[float, float] | None = None) -> AnalyzeResult:
     """Analyse the series in ``file``: spectrum, noise level, tau_x, structure factor, D.
 
     Parameters
@@ -168,6 +259,9 @@ def analyze_file(file: str | os.PathLike, *, sample_rate: float | None = None,
     force : bool
         Allow an existing non-empty folder that granex did not create (the folder rules are
         :func:`granex.io.check_output_directory`'s).
+    band : (fmin, fmax), optional
+        The band of the spectral fits [Hz] instead of the blind one (``granex explore``'s
+        edited band; :func:`granex.analysis.summarize`'s ``band``).
 
     Returns
     -------
@@ -176,65 +270,20 @@ def analyze_file(file: str | os.PathLike, *, sample_rate: float | None = None,
         :class:`~granex.errors.UnitPlausibilityWarning`) and the analysis' failed
         cross-checks, which ``granex analyze`` prints on stderr.
     """
-    if C is not None and jump is not None:
-        raise ValueError("give C or jump (granex analyze --C or --jump), not both")
-    if jump is not None and not jump > 0:
-        raise ValueError(f"jump must be > 0, got {jump!r} rad")
     out_dir = Path(out) if out else default_output_dir(file, "-analysis")
     io.check_output_directory(out_dir, force=force)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        theta = io.read_series(file, sample_rate=sample_rate, units=units, column=column,
-                               time_column=time_column, time_units=time_units)
-    # the reader's granex warnings go into analysis.json (printed on stderr), and re-emitted
-    notes = [w for w in caught if issubclass(w.category, GranexWarning)]
-    for w in caught:
-        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    kwargs: dict[str, Any] = {} if C is None else {"C": C}
-    # a granex CSV states its own calibration in its header: used unless one is given
-    stated = stated_jump(file) if C is None and jump is None else None
-    given = jump if jump is not None else stated
-    if given is not None:  # C in one unit for every run of granex analyze: the paper's (and --C's)
-        kwargs = {"C": _calibration_from_jump(given) / C_UNITS["mrad^-2 s"]}
-    # the blind pipeline; its warnings are returned (and printed one per line), not raised
-    summary = analysis.summarize(theta, warn=False, **kwargs)
-    if jump is not None:
-        summary = dataclasses.replace(
-            summary, calibration=f"--jump {jump:.4g} rad: C = 2 pi^2 f_ref^2 / jump^2")
-    elif stated is not None:
-        summary = dataclasses.replace(
-            summary, calibration=f"the file's stated jump ('# jump: {stated:.4g} rad' in its "
-                                 "header): C = 2 pi^2 f_ref^2 / jump^2")
-    summary = _sampling_check(summary, theta)
-    # the reader converts to rad: the file's own unit, where the reader records it
-    input_units = units or theta.attrs.get("input_units") or theta.attrs.get("file_units")
-    record = analysis_record(summary, input_units=input_units or "rad")
-    record["source"] = str(file)
-    # the units the file was read in (the analysis itself sees rad)
-    for key in ("input_units", "input_units_source", "input_time_units",
-                "input_time_units_source", "time_origin", "n_missing", "n_gap_samples"):
-        record[key] = theta.attrs.get(key)
-    record.setdefault("warnings", []).extend(
-        {"code": w.category.__name__, "message": str(w.message)} for w in notes)
+    summary, record, theta, notes = analyze_series(
+        file, sample_rate=sample_rate, units=units, column=column, C=C, jump=jump,
+        time_column=time_column, time_units=time_units, band=band)
     plots.use_file_backend()
     with io.output_directory(out_dir, force=force, command="analyze") as tmp:
         io.write_json(tmp / "analysis.json", record)
         io.write_netcdf(tmp / "analysis.nc", summary.to_dataset())
-        # the free fit K f^-alpha over the band alpha was fitted on; the circle: the level
-        # that gives tau_x (the 1/f^2 law's value at the reference frequency)
-        fig, _ = plots.plot_spectrum(summary.spectrum.f, summary.spectrum.psd,
-                                     fit={"level": summary.fit.K, "slope": summary.fit.alpha},
-                                     band=summary.fit.band,
-                                     read_at=(summary.noise.frequency, summary.noise.value))
-        plots.save_figure(fig, tmp / "spectrum")
-        fig, _ = plots.plot_series(theta)
-        plots.save_figure(fig, tmp / "series")
-        dif = summary.diffusion
-        fig, _ = plots.plot_structure_factor(summary.lags, summary.structure, D=dif.D,
-                                             offset=dif.offset, window=dif.lag_range)
-        plots.save_figure(fig, tmp / "structure_factor")
+        plots.save_figure(plots.plot_analysis_spectrum(summary)[0], tmp / "spectrum")
+        plots.save_figure(plots.plot_series(theta)[0], tmp / "series")
+        plots.save_figure(plots.plot_analysis_structure(summary)[0], tmp / "structure_factor")
         rep.write_page(tmp, rep.analysis_html(record, rep.read_images(
-            tmp, ("series", "spectrum", "structure_factor"))))
+            tmp, rep.ANALYSIS_FIGURES)))
     return AnalyzeResult(summary=summary, record=record, out=out_dir,
                          read_warnings=tuple(str(w.message) for w in notes),
                          replaced=tuple(tmp.replaced))
