@@ -571,7 +571,7 @@ def _plot_fits(fits: Mapping[str, Any], ax: Any, groups: ArrayLike | None, best:
               for c in fit_curves(res, f"{name} fit", **({"highlight": True}
                                                          if name == best else {}))]
     first = next(iter(fits.values()))
-    x, y, s = np.asarray(first.x, dtype=float), np.asarray(first.ln_tau), first.sigma
+    x, y, s = np.asarray(first.x, dtype=float), np.asarray(first.y), first.sigma
     if first.observable == "rho":
         return plot_compaction(x, y, ax, sigma=s, curves=curves)
     if first.observable == "ln D":

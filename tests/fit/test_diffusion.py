@@ -45,7 +45,7 @@ def test_fit_matches_weighted_linear_regression(seed):
     lo, hi = res.intervals["B"]
     assert lo == pytest.approx(res.params["B"] - res.stderr["B"], rel=1e-5)
     assert hi == pytest.approx(res.params["B"] + res.stderr["B"], rel=1e-5)
-    np.testing.assert_allclose(res.ln_tau, np.log(d), rtol=1e-14)
+    np.testing.assert_allclose(res.y, np.log(d), rtol=1e-14)
     np.testing.assert_allclose(res.predict(), laws.diffusion(U, **res.params), rtol=1e-12)
     np.testing.assert_allclose(res.residual, res.predict() - np.log(d), rtol=1e-9, atol=1e-12)
     assert res.observable == "ln D" and "sigma of ln D" in res.report()

@@ -96,7 +96,7 @@ def bootstrap(result: FitResult, n_boot: int = 200, kind: Literal["residual", "c
     rng = np.random.default_rng(seed)
     n, k = result.ndata, result.nvarys
     s = np.ones(n) if result.sigma is None else result.sigma
-    model = result.ln_tau + result.residual
+    model = result.y + result.residual
     r = -result.residual / s
     r = (r - r.mean()) * math.sqrt(n / (n - k)) if n > k else r - r.mean()
     draws = {name: [] for name in result.free}
@@ -109,7 +109,7 @@ def bootstrap(result: FitResult, n_boot: int = 200, kind: Literal["residual", "c
             if np.unique(idx).size <= k:
                 failed += 1
                 continue
-            x, y = result.x[idx], result.ln_tau[idx]
+            x, y = result.x[idx], result.y[idx]
             sig = None if result.sigma is None else result.sigma[idx]
         try:
             fit = result._refit(x, y, sig)

@@ -102,7 +102,7 @@ def check_compaction_data(t: ArrayLike, rho: ArrayLike, sigma: ArrayLike | None 
 class CompactionFit(FitResult):
     """A :class:`FitResult` of a compaction law rho(t), fitted in rho (not in logs).
 
-    The inherited ``x`` holds ``t``, ``ln_tau`` holds the data rho and ``residual`` is
+    The inherited ``x`` holds ``t``, ``y`` holds the data rho and ``residual`` is
     ``rho_model - rho`` (``observable`` is "rho"); ``sigma`` is the absolute error of rho.
     ``params`` has ``rho_inf`` (the density approached), ``rho_0`` (at t = 0), ``tau`` [unit of
     t] and ``beta`` (kww) or ``B`` (knight_log), with ``stderr`` and profile-likelihood
@@ -130,7 +130,7 @@ class CompactionFit(FitResult):
     @property
     def rho(self) -> NDArray:
         """The data rho, shape (N,)."""
-        return self.ln_tau
+        return self.y
 
     def _extra_rows(self) -> list:
         return [(k, v, self.derived_stderr[k], "") for k, v in self.derived.items()]

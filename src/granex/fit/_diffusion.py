@@ -74,7 +74,7 @@ def _from_tau_form(res: FitResult, lw: _laws.Law, refit) -> FitResult:
         res, law=lw.name, formula=lw.formula,
         params=MappingProxyType({"D0": d0, "B": res.params["B"]}),
         stderr=MappingProxyType(stderr), free=free, fixed=fixed, covariance=cov,
-        ln_tau=-res.ln_tau, residual=-res.residual, observable="ln D",
+        y=-res.y, residual=-res.residual, observable="ln D",
         at_bounds=tuple("D0" if k == "A" else k for k in res.at_bounds),
         _predict=lambda x, p: lw.evaluate(np.asarray(x, dtype=np.float64), p),
         _refit=refit,
@@ -113,7 +113,7 @@ def fit_diffusion(x: ArrayLike, D: ArrayLike, law: str | _laws.Law = "diffusion"
     -------
     granex.fit.FitResult
         ``params`` ``D0`` [unit of D] and ``B`` [unit of x, or dimensionless for Gamma]; its
-        ``ln_tau`` holds ln D and ``observable`` is "ln D".
+        ``y`` holds ln D and ``observable`` is "ln D".
 
     Raises
     ------

@@ -87,16 +87,15 @@ class FitResult:
     x : ndarray
         The control variable of the data (``upsilon``; shape (N, 2) ``(a_s, f_s)`` for
         collapse fits).
-    ln_tau : ndarray, shape (N,)
-        ln of the data.
+    y : ndarray, shape (N,)
+        The data fitted, the quantity ``observable`` names: ln tau for the relaxation-time
+        laws, rho for compaction, ln D for diffusion.
     sigma : ndarray or None, shape (N,)
-        Error of ln tau, if given.
+        Error of ``y``, if given.
     residual : ndarray, shape (N,)
-        ``ln tau_model - ln tau`` (not weighted).
+        ``y_model - y`` (not weighted).
     observable : str
-        What was fitted, for reports: "ln tau" for the relaxation-time laws; other fits
-        (compaction: "rho", diffusion: "ln D") hold that quantity in ``ln_tau`` and
-        ``residual``.
+        What ``y`` is, for reports: "ln tau", "rho" or "ln D".
     """
 
     law: str
@@ -121,7 +120,7 @@ class FitResult:
     scale_covar: bool
     at_bounds: tuple[str, ...]
     x: NDArray
-    ln_tau: NDArray
+    y: NDArray
     sigma: NDArray | None
     residual: NDArray
     _predict: Callable[[NDArray, Mapping[str, float]], NDArray] = field(repr=False, default=None)
@@ -279,7 +278,7 @@ def finish(problem: Problem, *, law: str, formula: str, params: Mapping[str, flo
         scale_covar=not problem.sigma_given,
         at_bounds=tuple(at_bounds),
         x=x,
-        ln_tau=problem.y.copy(),
+        y=problem.y.copy(),
         sigma=problem.sigma.copy() if problem.sigma_given else None,
         residual=residual,
         _predict=predict,
