@@ -44,6 +44,8 @@ __all__ = [
     "plot_model_curves",
     "plot_compaction",
     "plot_diffusion",
+    "plot_loss_peak",
+    "plot_teff",
     "plot_analysis",
     "plot_analysis_spectrum",
     "plot_analysis_structure",
@@ -508,6 +510,57 @@ def plot_diffusion(upsilon: ArrayLike, D: ArrayLike, ax: Any = None, *,
     ax.set_yscale("log")
     ax.set_xlabel(r"$1/\Upsilon$ [m$^{-1/2}$]")
     ax.set_ylabel(r"$D$ [rad$^2$/s]")
+    ax.legend(loc="best", fontsize="small")
+    return fig, ax
+
+
+def plot_loss_peak(x: ArrayLike, tan_phi: ArrayLike, ax: Any = None, *,
+                   sigma: ArrayLike | None = None, fit: Any = None,
+                   variable: Literal["frequency", "amplitude"] = "frequency"):
+    """A loss-peak scan: tan(phi) against the drive frequency [Hz] or the shaking amplitude
+    (data in m, drawn in um), log abscissa, with the fitted Zener curve ``fit`` (a
+    :class:`granex.instrument.LossPeakFit`, called on the scan's range) and its peak."""
+    fig, ax = _axes(ax)
+    xx = np.asarray(x, dtype=float)
+    y = np.asarray(tan_phi, dtype=float)
+    scale, label = ((1.0, "drive frequency f [Hz]") if variable == "frequency" else
+                    (1e6, r"shaking amplitude $a_s$ [$\mu$m]"))
+    ax.errorbar(xx * scale, y, yerr=None if sigma is None else np.asarray(sigma, dtype=float),
+                fmt="o", ms=4, capsize=2, label="data")
+    if fit is not None:
+        grid = np.geomspace(xx.min(), xx.max(), 300)
+        ax.plot(grid * scale, fit(grid), "-", color="C3", lw=1.4, label="Zener fit")
+        peak = fit.peak_frequency if variable == "frequency" else fit.peak_amplitude
+        ax.axvline(peak * scale, ls=":", color="C3", lw=1,
+                   label=f"peak at {peak * scale:.4g} {'Hz' if scale == 1.0 else 'um'}")
+    ax.set_xscale("log")
+    ax.set_xlabel(label)
+    ax.set_ylabel(r"loss factor $\tan\varphi$")
+    ax.legend(loc="best", fontsize="small")
+    return fig, ax
+
+
+def plot_teff(teff: Any, ax: Any = None):
+    """An :class:`granex.instrument.EffectiveTemperature`: k_B T_eff(f) [J, log] per spectral
+    bin (with its error bar up to 100 bins), and the band's value +- its error (line, band)."""
+    fig, ax = _axes(ax)
+    f = np.asarray(teff.frequency, dtype=float)
+    t = np.asarray(teff.T_eff, dtype=float)
+    many = f.size > 100
+    ax.plot(f, t, ".", ms=2 if many else 5, alpha=0.5 if many else 1.0, color="C0",
+            label=rf"$k_B T_{{eff}}(f)$, {f.size} bins")
+    if not many:
+        ax.errorbar(f, t, yerr=np.asarray(teff.T_eff_stderr, dtype=float), fmt="none",
+                    capsize=2, color="C0")
+    lo, hi = teff.band
+    ax.hlines(teff.value, lo, hi, color="C3", lw=1.6,
+              label=f"band value {teff.value:.3g} ± {teff.stderr:.2g} J")
+    ax.fill_between([lo, hi], teff.value - teff.stderr, teff.value + teff.stderr, color="C3",
+                    alpha=0.15, lw=0)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("frequency f [Hz]")
+    ax.set_ylabel(r"$k_B T_{eff}$ [J]")
     ax.legend(loc="best", fontsize="small")
     return fig, ax
 

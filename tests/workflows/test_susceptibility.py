@@ -164,3 +164,35 @@ def test_teff_command_leaves_out_a_drive_line(files):
     value = float(res.stdout.split("k_B T_eff = ")[1].split()[0])
     assert value == pytest.approx(T, rel=0.05)
     assert "granex: warning" not in res.stderr
+
+
+def test_chi_and_teff_draw_their_results(files, tmp_path):
+    """The figures of ``--out``: the scan's own points and the fitted curve (loss_peak), the
+    record's T_eff(f) and the band's value (teff)."""
+    from granex import plots
+
+    _run("chi", files / "scan.csv", "--out", tmp_path / "c")
+    _run("teff", files / "rec.nc", "--chi", files / "chi.csv", "--out", tmp_path / "t")
+    assert {p.name for p in (tmp_path / "c").glob("loss_peak.*")} == {"loss_peak.png",
+                                                                      "loss_peak.svg"}
+    assert (tmp_path / "t" / "teff.png").is_file() and (tmp_path / "t" / "teff.svg").is_file()
+    tab = io.read_chi_table(files / "scan.csv")
+    fit = instrument.fit_loss_peak(tab.x, tab.tan_phi, sigma=tab.tan_phi_stderr)
+    fig, ax = plots.plot_loss_peak(tab.x, tab.tan_phi, sigma=tab.tan_phi_stderr, fit=fit)
+    np.testing.assert_array_equal(ax.containers[0].lines[0].get_ydata(), tab.tan_phi)
+    curve = ax.lines[-2]
+    np.testing.assert_allclose(curve.get_ydata(), fit(curve.get_xdata()), rtol=1e-12)
+    assert ax.lines[-1].get_xdata()[0] == pytest.approx(fit.peak_frequency)
+    assert ax.get_xlabel() == "drive frequency f [Hz]"
+    rec = io.read_series(files / "rec.nc")
+    teff = instrument.effective_temperature(rec, None, (io.read_chi_table(files / "chi.csv").x,
+                                                        io.read_chi_table(files / "chi.csv").chi))
+    fig2, ax2 = plots.plot_teff(teff)
+    np.testing.assert_array_equal(ax2.lines[0].get_ydata(), teff.T_eff)
+    hline = ax2.collections[0].get_segments()[0]  # the band's value over the band
+    np.testing.assert_allclose(hline, [[teff.band[0], teff.value], [teff.band[1], teff.value]])
+    assert "[J]" in ax2.get_ylabel()
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    plt.close(fig2)

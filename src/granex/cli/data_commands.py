@@ -142,7 +142,8 @@ def fit_cmd(file: str, laws: str | None, fit_kappa: bool, tau_column: str | None
 @click.option("--exclude", "exclude", multiple=True, callback=_csv_list(FREQ),
               help="Line frequencies left out (a drive, the shaking line), e.g. 0.2Hz,113Hz.")
 @click.option("--out", "out", type=click.Path(file_okay=False),
-              help="Output directory for teff.json and teff.csv (default: print only).")
+              help="Output directory for teff.json, teff.csv and the figure teff "
+                   "(default: print only).")
 @_FORCE
 def teff(series: str, chi: str, sample_rate: float | None, units: str | None,
          column: str | None, band: tuple[float, float] | None,
@@ -177,7 +178,8 @@ def teff(series: str, chi: str, sample_rate: float | None, units: str | None,
               help="Bare oscillator's damping [N m s/rad] (with --stiffness).")
 @click.option("--offset", is_flag=True, help="Fit a constant background loss too.")
 @click.option("--out", "out", type=click.Path(file_okay=False),
-              help="Output directory for chi.json (default: print only).")
+              help="Output directory for chi.json and the figure loss_peak (default: print "
+                   "only).")
 @_FORCE
 def chi_cmd(table: str, drive_frequency: float | None, stiffness: float | None,
             inertia: float, damping: float, offset: bool, out: str | None,

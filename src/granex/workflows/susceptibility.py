@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from granex import instrument, io
+from granex import instrument, io, plots
 from granex.errors import GranexWarning, InputFileError
 from granex.io import ChiTable, read_chi_table  # noqa: F401  (importable from here too)
 
@@ -76,7 +76,7 @@ class TeffResult:
             lines.append("left out of the band: " + "; ".join(t.excluded)
                          + " (give --band to choose it yourself)")
         if self.out is not None:
-            lines.append(f"wrote {self.out}/teff.json, teff.csv")
+            lines.append(f"wrote {self.out}/teff.json, teff.csv, teff.png/svg")
         return "\n".join(lines)
 
 
@@ -102,7 +102,8 @@ def effective_temperature_file(series: str | os.PathLike, chi: str | os.PathLike
     exclude : sequence of float, optional
         Line frequencies [Hz] left out (a drive, the shaking line).
     out : path-like, optional
-        Folder for ``teff.json`` and ``teff.csv`` (f, T_eff, T_eff_stderr, S1, chi).
+        Folder for ``teff.json``, ``teff.csv`` (f, T_eff, T_eff_stderr, S1, chi) and the
+        figure ``teff`` (:func:`granex.plots.plot_teff`).
     force : bool
         Allow an existing non-empty folder granex did not create
         (:func:`granex.io.check_output_directory`).
@@ -131,6 +132,8 @@ def effective_temperature_file(series: str | os.PathLike, chi: str | os.PathLike
                 "f": teff.frequency, "T_eff": teff.T_eff, "T_eff_stderr": teff.T_eff_stderr,
                 "psd": teff.psd, "chi_real": teff.chi.real, "chi_imag": teff.chi.imag},
                 comments={"units": "f [Hz], T_eff [J], psd [rad^2/Hz], chi [rad/(N m)]"})
+            plots.use_file_backend()
+            plots.save_figure(plots.plot_teff(teff)[0], tmp / "teff")
     return TeffResult(teff=teff, record=record, warnings=msgs, out=out_dir)
 
 
@@ -187,7 +190,7 @@ class ChiTableResult:
                          + ("" if known else " (no chi errors given: no error bars)")
                          + " (each in chi.json)")
         if self.out is not None:
-            lines.append(f"wrote {self.out}/chi.json")
+            lines.append(f"wrote {self.out}/chi.json, loss_peak.png/svg")
         return "\n".join(lines)
 
 
@@ -210,7 +213,7 @@ def susceptibility_file(table: str | os.PathLike, *, drive_frequency: float | No
     offset : bool
         Fit a constant background loss.
     out : path-like, optional
-        Folder for ``chi.json``.
+        Folder for ``chi.json`` and the figure ``loss_peak`` (the scan with its Zener fit).
     force : bool
         Allow an existing non-empty folder granex did not create
         (:func:`granex.io.check_output_directory`).
@@ -252,4 +255,8 @@ def susceptibility_file(table: str | os.PathLike, *, drive_frequency: float | No
         out_dir = Path(out)
         with io.output_directory(out_dir, force=force, command="chi") as tmp:
             io.write_json(tmp / "chi.json", record)
+            plots.use_file_backend()
+            fig, _ = plots.plot_loss_peak(tab.x, tab.tan_phi, sigma=tab.tan_phi_stderr,
+                                          fit=fit, variable=tab.variable)
+            plots.save_figure(fig, tmp / "loss_peak")
     return ChiTableResult(fit=fit, medium=medium, record=record, warnings=msgs, out=out_dir)
