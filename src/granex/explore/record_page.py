@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from bokeh.core.property.descriptors import UnsetValueError
 from bokeh.document import Document
 from bokeh.layouts import column, row
 from bokeh.models import (
@@ -185,6 +186,7 @@ class RecordPage:
     def _connect(self) -> None:
         c = self.controls
         c["file"].on_change("value", self._on_upload)
+        c["file"].on_change("filename", self._on_upload)
         c["example"].on_click(self._on_example)
         c["blind"].on_click(self._on_blind)
         c["export"].on_click(self._on_export)
@@ -195,9 +197,17 @@ class RecordPage:
             c[key].on_change("value", self._on_band)
 
     def _on_upload(self, attr: str, old: Any, new: Any) -> None:
-        name = self.controls["file"].filename
+        # the browser sets the content and the name one after the other, in no stated order:
+        # the second of the two saves the file
+        upload = self.controls["file"]
         try:
-            self.path = rv.save_upload(str(name or ""), new or "", self.tmp)
+            name, content = upload.filename, upload.value
+        except UnsetValueError:  # the other half is still to come
+            return
+        if not name:
+            return
+        try:
+            self.path = rv.save_upload(str(name), str(content), self.tmp)
         except ValueError as exc:
             self.status.text = status_html(error_line(exc), "error")
             return
@@ -275,7 +285,9 @@ class RecordPage:
         try:
             return work()
         except (ValueError, OSError, KeyError, ArithmeticError, RuntimeError) as exc:
-            self.status.text = status_html(error_line(exc), "error")
+            # an upload is named as the user named it, not by the folder it was saved in
+            text = error_line(exc).replace(str(self.tmp) + os.sep, "")
+            self.status.text = status_html(text, "error")
         except Exception as exc:  # a bug: one line in the page, the traceback on the console
             traceback.print_exc()
             self.status.text = status_html(f"internal error: {error_line(exc)}", "error")
