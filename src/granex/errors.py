@@ -137,7 +137,14 @@ class DuplicateRowsWarning(GranexWarning):
     copies, or keep them only if they are repeated measurements that happen to agree."""
 
 
-__all__ += ["DuplicateRowsWarning", "PoorFitWarning", "UnitPlausibilityWarning"]
+class ReportFigureWarning(GranexWarning):
+    """A figure of a results folder is not inlined in its ``report.html`` (larger than
+    :data:`granex.workflows.report.MAX_FIGURE_BYTES`, or not a PNG): the page leaves it out;
+    open the file itself, or rerun the command that wrote the folder."""
+
+
+__all__ += ["DuplicateRowsWarning", "PoorFitWarning", "ReportFigureWarning",
+            "UnitPlausibilityWarning"]
 
 
 # --- analysis (granex.analysis) ---------------------------------------------------------------

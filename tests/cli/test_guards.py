@@ -46,3 +46,21 @@ def test_the_sample_estimate_of_a_csv_is_close_to_its_rows(tmp_path, monkeypatch
     np.save(npy, np.zeros(12345))
     analyze.check_analyze_footprint(npy)
     assert seen[1] == 12345 * analyze.ANALYZE_BYTES_PER_SAMPLE
+
+
+def test_dem_refuses_a_box_wider_than_its_grains_at_once(tmp_path):
+    """``granex dem --width 1e9`` searched for the grains such a bed needs without bound
+    (a loop over ~1e10 counts): now refused before any bed is built."""
+    import subprocess
+    import sys
+
+    pytest.importorskip("lammps")
+    out = tmp_path / "d.nc"
+    run = subprocess.run([sys.executable, "-m", "granex.cli", "dem", "-a", "300nm", "-f", "800Hz",
+                          "--cycles", "2", "--width", "1e9", "-o", str(out)],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2, run.stderr
+    line = run.stderr.strip()
+    assert line.count("\n") == 0 and line.startswith("granex: error: width=1000000000.0 grain "
+                                                     "diameters is wider than n_grains=150")
+    assert "at most n_grains" in line and not out.exists()

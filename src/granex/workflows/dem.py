@@ -41,6 +41,14 @@ def bed_from(params: Mapping[str, Any]) -> dem.Bed:
     if "n_grains" not in kw:
         raise ValueError("a DEM run needs n_grains")
     kw["n_grains"] = int(kw["n_grains"])
+    width = kw.get("width")
+    if isinstance(width, int | float) and not isinstance(width, bool) and \
+            width > kw["n_grains"]:
+        # the floor alone would hold more disks than there are grains: never one layer deep
+        # above the probe (dem.Bed would search for the grains it needs without bound)
+        raise ValueError(f"width={width!r} grain diameters is wider than "
+                         f"n_grains={kw['n_grains']} grains can cover: give a width of at "
+                         "most n_grains, or more grains")
     return dem.Bed(seed=int(params.get("bed_seed", 1)), **kw)
 
 

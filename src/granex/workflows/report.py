@@ -24,17 +24,24 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from granex.errors import InputFileError
+from granex.errors import InputFileError, ReportFigureWarning
 from granex.workflows.analyze_fit_pages import analysis_html, fit_html
 from granex.workflows.page import REPORT_NAME, SUMMARY_NAME
 from granex.workflows.reproduce_page import build_html
 
-__all__ = ["build_html", "analysis_html", "fit_html", "write_report", "write_page",
-           "read_images"]
+__all__ = ["MAX_FIGURE_BYTES", "build_html", "analysis_html", "fit_html", "write_report",
+           "write_page", "read_images"]
+
+#: The largest PNG a page inlines [bytes]: granex's own figures are 0.05-0.5 MB; a page
+#: holds its figures base64-encoded (4/3 of their size), and building it costs a few times
+#: that in memory.
+MAX_FIGURE_BYTES = 8 * 2**20
+_PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 # --------------------------------------------------------------------------- files
@@ -42,6 +49,9 @@ __all__ = ["build_html", "analysis_html", "fit_html", "write_report", "write_pag
 
 def read_images(directory: str | os.PathLike, stems: Iterable[str]) -> dict[str, bytes]:
     """The PNG bytes of ``DIRECTORY/STEM.png`` for each stem that exists.
+
+    A file larger than :data:`MAX_FIGURE_BYTES`, or that is not a PNG, is left out (a
+    :class:`~granex.errors.ReportFigureWarning` naming it): a page stays a page.
 
     Raises
     ------
@@ -57,8 +67,20 @@ def read_images(directory: str | os.PathLike, stems: Iterable[str]) -> dict[str,
             raise InputFileError(f"{str(d)!r}: the results name a figure outside the results "
                                  f"folder: {stem!r}",
                                  "a figure stem is a file name in the folder, e.g. 'spectrum'")
-        if png.is_file():
-            images[stem] = png.read_bytes()
+        if not png.is_file():
+            continue
+        size = png.stat().st_size
+        with png.open("rb") as fh:
+            head = fh.read(len(_PNG_MAGIC))
+        if size > MAX_FIGURE_BYTES or head != _PNG_MAGIC:
+            why = (f"is {size / 2**20:.3g} MiB, more than the {MAX_FIGURE_BYTES / 2**20:.3g} "
+                   "MiB a page inlines" if size > MAX_FIGURE_BYTES else "is not a PNG file")
+            warnings.warn(ReportFigureWarning(
+                f"the figure {str(d / f'{stem}.png')!r} {why}: it is left out of the page; "
+                "open the file itself, or rerun the command that wrote the folder"),
+                stacklevel=2)
+            continue
+        images[stem] = png.read_bytes()
     return images
 
 
