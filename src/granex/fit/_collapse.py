@@ -20,7 +20,7 @@ from granex.fit._checks import (
     check_confidence,
     check_mapping,
 )
-from granex.fit._engine import Problem, solve
+from granex.fit._least_squares import Problem, solve
 from granex.fit._linear_grid import linear_grid
 from granex.fit._result import FitResult, finish
 from granex.fit._starts import nonlinear_grid
@@ -60,6 +60,13 @@ class CollapseResult(FitResult):
     fit_upsilon: FitResult | None = None
     fit_gamma: FitResult | None = None
     delta_aicc: float = 0.0
+
+    def _extra_rows(self) -> list:
+        return [("mu/lambda", self.mu_over_lambda, self.mu_over_lambda_stderr, "1"),
+                ("rms ln tau, free", self.spread, None, "1"),
+                ("rms ln tau, Upsilon", self.spread_upsilon, None, "1"),
+                ("rms ln tau, Gamma", self.spread_gamma, None, "1"),
+                ("AICc(Gamma) - AICc(Upsilon)", self.delta_aicc, None, "1")]
 
     def report(self) -> str:
         """The fit's report followed by the side-by-side collapse quality."""

@@ -30,12 +30,20 @@ from pathlib import Path
 from typing import Any
 
 from granex.errors import InputFileError, ReportFigureWarning
-from granex.workflows.analyze_fit_pages import analysis_html, fit_html
+from granex.workflows.analyze_fit_pages import (
+    ANALYSIS_FIGURES,
+    FIT_FIGURES,
+    MODEL_FIGURES,
+    analysis_html,
+    fit_html,
+    model_html,
+)
 from granex.workflows.page import REPORT_NAME, SUMMARY_NAME
 from granex.workflows.reproduce_page import build_html
 
-__all__ = ["MAX_FIGURE_BYTES", "build_html", "analysis_html", "fit_html", "write_report",
-           "write_page", "read_images"]
+__all__ = ["build_html", "analysis_html", "fit_html", "write_report", "write_page",
+           "read_images", "model_html", "ANALYSIS_FIGURES", "FIT_FIGURES", "MODEL_FIGURES",
+           "MAX_FIGURE_BYTES"]
 
 #: The largest PNG a page inlines [bytes]: granex's own figures are 0.05-0.5 MB; a page
 #: holds its figures base64-encoded (4/3 of their size), and building it costs a few times
@@ -105,7 +113,7 @@ def write_report(directory: str | os.PathLike) -> Path:
     FileNotFoundError
         The directory does not exist.
     granex.errors.InputFileError
-        The directory has no summary.json (nor analysis.json, fit.json), it is not valid
+        The directory has no summary.json (nor analysis.json, fit.json, model.json), it is not valid
         JSON, it does not have the layout its command writes, it names a figure outside
         ``directory`` (a stem like ``"../secret"``), or it holds a ``report.html`` granex did
         not write.
@@ -124,11 +132,9 @@ def write_report(directory: str | os.PathLike) -> Path:
 def _page(d: Path) -> str:
     """The HTML of the results folder ``d`` (see :func:`write_report`)."""
     for name, build, stems in ((SUMMARY_NAME, None, None),
-                               ("analysis.json", analysis_html,
-                                ("series", "spectrum", "structure_factor")),
-                               ("fit.json", fit_html,
-                                ("tau_upsilon", "collapse_upsilon", "collapse_gamma",
-                                 "compaction", "diffusion"))):
+                               ("analysis.json", analysis_html, ANALYSIS_FIGURES),
+                               ("fit.json", fit_html, FIT_FIGURES),
+                               ("model.json", model_html, MODEL_FIGURES)):
         path = d / name
         if not path.exists():
             continue
@@ -157,7 +163,8 @@ def _page(d: Path) -> str:
                                  f"({type(exc).__name__}: {exc})",
                                  "rerun the granex command that wrote it") from exc
     raise InputFileError(f"{str(d)!r} has no {SUMMARY_NAME}",
-                         "give a folder written by 'granex reproduce', 'analyze' or 'fit'")
+                         "give a folder written by 'granex reproduce', 'analyze', 'fit' or "
+                         "'model'")
 
 
 #: the sections of summary.json that are tables (JSON objects) when present
