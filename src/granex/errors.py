@@ -6,6 +6,8 @@ Warnings are raised with :func:`warnings.warn` so that users can filter them by 
 
 from __future__ import annotations
 
+import errno as _errno
+
 __all__ = [
     "AsymptoticValidityWarning",
     "ConvergenceWarning",
@@ -157,3 +159,37 @@ class AnalysisWarning(GranexWarning):
 
 
 __all__ += ["AnalysisWarning"]
+
+
+# --- the operating system's refusals, in words -------------------------------------------------
+
+#: errno -> (what happened, what to do): the refusals of a write granex names for the user
+#: (instead of the raw ``[Errno N] ...`` text)
+_OS_REFUSALS: dict[int, tuple[str, str]] = {
+    _errno.ENOSPC: ("no space is left on the device", "free space there, or write elsewhere"),
+    _errno.EDQUOT: ("the disk quota is exceeded", "free space in the quota, or write elsewhere"),
+    _errno.EFBIG: ("the file would exceed the file-size limit of this process (ulimit -f) or "
+                   "of the filesystem", "raise the limit, or write elsewhere"),
+    _errno.EROFS: ("the filesystem is read-only", "write elsewhere"),
+    _errno.EACCES: ("permission is denied", "choose a writable location"),
+    _errno.EPERM: ("the operation is not permitted", "choose a writable location"),
+    _errno.ENAMETOOLONG: ("the name is too long for the filesystem", "give a shorter name"),
+    _errno.EILSEQ: ("the filesystem does not accept the characters of the name",
+                    "give a name in plain characters"),
+}
+
+#: the errnos after which another write to the same place fails too (a run stops at once)
+WRITE_STOPPERS = frozenset({_errno.ENOSPC, _errno.EDQUOT, _errno.EFBIG, _errno.EROFS,
+                            _errno.EACCES, _errno.EPERM})
+
+
+def os_error_text(exc: OSError, doing: str = "writing") -> str:
+    """``doing 'PATH' failed: WHY; WHAT TO DO`` for an operating system's refusal (the raw
+    errno text only for an errno without words here)."""
+    why, fix = _OS_REFUSALS.get(exc.errno or -1, (exc.strerror or str(exc) or
+                                                  type(exc).__name__, "check the path"))
+    where = f" {str(exc.filename)!r}" if exc.filename else ""
+    return f"{doing}{where} failed: {why}; {fix}"
+
+
+__all__ += ["WRITE_STOPPERS", "os_error_text"]

@@ -289,3 +289,44 @@ def test_a_swapped_or_deleted_chunk_is_found_by_the_rerun(made, change):
     result = invoke(spec, "--scheduler", address, "--no-progress")
     assert result.exit_code == 0, result.output
     np.testing.assert_array_equal(open_results(store).log_tau.values, reference)
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 256 kB tmpfs (root only; skipped where it cannot be mounted), unmounted after."""
+    where = tmp_path / "disk"
+    where.mkdir()
+    mount = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(where)],
+                           capture_output=True, text=True)
+    if mount.returncode:
+        pytest.skip(f"cannot mount a tmpfs here: {mount.stderr.strip()}")
+    yield where
+    subprocess.run(["umount", "-l", str(where)], check=False)
+
+
+@pytest.mark.slow  # mounts a filesystem; a sweep of 100 batches
+def test_a_full_disk_stops_the_sweep_at_the_first_failed_write(client, small_disk, tmp_path):
+    """Issue 29 item 14: the first batch refused by a full disk ends the run (it used to
+    compute every remaining batch and lose each), naming the file and the remedy without
+    errno text; after space is made, a rerun completes the store with the values of a store
+    written on a roomy disk."""
+    spec = tmp_path / "s.toml"
+    spec.write_text(SPEC.format(kind="model", num=200))
+    args = ["--scheduler", client.scheduler.address, "--no-progress", "--batch-size", "4"]
+    result = invoke(spec, "--out", small_disk / "store", *args)
+    assert result.exit_code == 1, result.output
+    err = result.stderr.strip().splitlines()
+    assert err[-1].startswith("Error: the sweep stopped: writing "), err[-1]
+    assert f"{small_disk / 'store'}" in err[-1] and "[Errno" not in err[-1]
+    assert "no space is left on the device; free space there, or write elsewhere" in err[-1]
+    assert "are kept, and a rerun computes the rest" in err[-1]
+    lost = [line for line in err if line.startswith("lost batch")]
+    assert 1 <= len(lost) <= 20, len(lost)  # the batches in flight, not the 100 of the grid
+    remount = subprocess.run(["mount", "-o", "remount,size=8m", str(small_disk)])
+    assert remount.returncode == 0
+    result = invoke(spec, "--out", small_disk / "store", *args)
+    assert result.exit_code == 0, result.output
+    assert invoke(spec, "--out", tmp_path / "roomy", *args).exit_code == 0
+    ours, roomy = open_results(small_disk / "store"), open_results(tmp_path / "roomy")
+    assert ours.attrs["n_done"] == roomy.attrs["n_done"] == 400
+    np.testing.assert_array_equal(ours.log_tau.values, roomy.log_tau.values)

@@ -22,7 +22,13 @@ from typing import Any
 import click
 
 from granex import __version__
-from granex.errors import FitError, GranexWarning, InputFileError
+from granex.errors import (
+    WRITE_STOPPERS,
+    FitError,
+    GranexWarning,
+    InputFileError,
+    os_error_text,
+)
 
 __all__ = ["COMMANDS", "ERROR_EXIT", "main"]
 
@@ -76,7 +82,9 @@ def _format_error(exc: BaseException, command: str | None) -> str:
     elif isinstance(exc, click.ClickException):
         msg = exc.format_message()
         hint = help_hint
-    else:  # ValueError, OSError and the like from the core
+    elif isinstance(exc, OSError) and exc.errno is not None:  # a full disk, say: in words
+        msg = os_error_text(exc, "writing" if exc.errno in WRITE_STOPPERS else "reading")
+    else:  # ValueError and the like from the core
         msg = str(exc) or type(exc).__name__
         hint = help_hint if isinstance(exc, ValueError) else ""
     text = f"granex: error: {_one_line(msg)}"

@@ -171,6 +171,9 @@ def _write_file(path: Path, data: bytes) -> None:
         with f:
             f.write(data)
         os.replace(tmp, path)
+    except OSError as exc:  # a full disk, say: name the chunk (write() names no file)
+        tmp.unlink(missing_ok=True)
+        raise OSError(exc.errno, exc.strerror, str(path)) from exc
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

@@ -20,6 +20,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from granex.errors import WRITE_STOPPERS, os_error_text
 from granex.sweep._batch import MAX_REPORTED_FAILURES, BatchPlan, BatchReport, run_batch
 from granex.sweep._store import batch_block
 
@@ -119,12 +120,23 @@ def _outcome(future, fetched, plan: BatchPlan, index: int, points: int, killed_w
     else:
         exc = future.exception() if future.status == "error" else None
         error = f"{type(exc).__name__}: {exc}" if exc is not None else f"task {future.status}"
-        if exc is not None and not isinstance(exc, killed_worker):
+        if isinstance(exc, OSError):
+            error = f"the batch could not be written: {os_error_text(exc)}"
+        elif exc is not None and not isinstance(exc, killed_worker):
             error = f"the batch could not be computed or written: {error}"
     report = _report_from_store(plan, index)
     if report is not None:
         return BatchOutcome(index, "stored", points, report=report)
     return None if error is None else BatchOutcome(index, "lost", points, error=error)
+
+
+def _write_refused(future, outcome: BatchOutcome | None) -> OSError | None:
+    """The operating system's refusal (a full disk, a file-size limit, a read-only store:
+    :data:`granex.errors.WRITE_STOPPERS`) that lost a batch, else None."""
+    if outcome is None or outcome.status != "lost" or future.status != "error":
+        return None
+    exc = future.exception()
+    return exc if isinstance(exc, OSError) and exc.errno in WRITE_STOPPERS else None
 
 
 def run_batches(client, plan, pending, shape, chunks, present, total, progress, callback,
@@ -175,6 +187,7 @@ def run_batches(client, plan, pending, shape, chunks, present, total, progress, 
                 points = _batch_points(index, shape, chunks)
                 outcome = _outcome(future, fetched.get(future), plan, index, points,
                                    killed_worker)
+                stop = _write_refused(future, outcome)
                 future.release()
                 if outcome is None and resubmitted.get(index, 0) < MAX_RESUBMIT:
                     # cancelled before it ran: the plan it waits on is lost, say
@@ -197,9 +210,14 @@ def run_batches(client, plan, pending, shape, chunks, present, total, progress, 
                         bar.update(r.done + r.failed + r.reused)
                 else:
                     counts["lost"] += points
-                submit_next()
                 if callback is not None:
                     callback(outcome)
+                if stop is not None:  # every other batch would fail so too: stop now
+                    raise RuntimeError(
+                        f"the sweep stopped: {os_error_text(stop)}; the batches stored "
+                        f"({counts['done'] + counts['failed'] + present} points in all) are "
+                        "kept, and a rerun computes the rest") from stop
+                submit_next()
     finally:
         for future in in_flight:
             future.cancel()

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from granex.errors import os_error_text
 from granex.sweep._loop import BatchOutcome
 from granex.sweep._run import run_sweep
 from granex.sweep._spec import Sweep
@@ -130,7 +131,9 @@ def sweep_command(spec: Path, scheduler: str | None, n_workers: int, memory_limi
                             batch_size=batch_size, replace=replace)
     except ValueError as exc:
         raise SweepSpecError(str(exc)) from exc
-    except (RuntimeError, OSError) as exc:
+    except OSError as exc:  # the client's own writes (the manifest, a new group)
+        raise click.ClickException(os_error_text(exc)) from exc
+    except RuntimeError as exc:
         raise click.ClickException(str(exc)) from exc
     if printed > MAX_FAILURE_LINES:
         click.echo(f"... and {printed - MAX_FAILURE_LINES} more failed points (their errors "
