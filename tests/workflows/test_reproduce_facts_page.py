@@ -235,3 +235,17 @@ def test_the_facts_records_spreads_are_those_of_their_curves():
     assert summary["materials"]["paper_material"]["spread_ln_tau"] == pytest.approx(
         np.log(4.0), rel=1e-6)
     assert summary["materials"]["paper_material"]["spread_ln_tau_f_s"] < 1e-9
+
+
+def test_a_degenerate_compaction_fits_rho_inf_is_flagged_not_quoted():
+    # issue 22: at Gamma = 6 the best fit's rho_inf (s.e. 0.0003) was tabled like a
+    # measurement beside a verdict its degeneracy had made 'weak'
+    runs = [{"gamma": g, "n_taps": 10000, "replicas": 4, "rho_end": 0.839, "best": "knight_log",
+             "verdict": v, "delta_aicc": 59.0, "replicas_agreeing": 4, "rho_inf": 0.8325,
+             "rho_inf_stderr": 0.00028, "caveats": c, "degenerate": bool(c)}
+            for g, v, c in ((3.0, "decisive", []),
+                            (6.0, "weak", ["knight_log: the standard error of tau is inf"]))]
+    page = build_html({"compaction": {"runs": runs, "lines": []}}, {})
+    rows = _tables(page)["compaction-runs"]["rows"]
+    assert rows[0][-2:] == ["0.8325", "0.00028"]
+    assert rows[1][-2:] == ["0.8325 degenerate fit: no result", "0.00028 degenerate fit: no result"]

@@ -144,7 +144,9 @@ class CompactionSection:
                         "rho_inf": best.params["rho_inf"],
                         "rho_inf_stderr": best.stderr["rho_inf"],
                         "tau": best.params["tau"], "tau_stderr": best.stderr["tau"],
-                        "caveats": list(r.caveats)})
+                        "caveats": list(r.caveats),
+                        # the best fit's own checks failed: its rho_inf and tau are no result
+                        "degenerate": bool(r.comparison.caveats)})
         return out
 
     @property
@@ -183,7 +185,8 @@ class CompactionSection:
         if c is not None:
             lines.append(
                 f"crossover at f_s = {c.f_s:g} Hz: fractures stop being rare (S_n = {c.s_c:g}) "
-                f"at Gamma = {c.gamma_rare:.3g}, the model's limit is gamma_f = {c.gamma_f:g}: "
+                f"at Gamma = {c.gamma_rare:.3g}, the model's fluid limit (an assumption) is "
+                f"gamma_f = {c.gamma_f:g}: "
                 f"the rare-event regime ends at Gamma = {c.gamma_boundary:.3g} ({c.limit}); "
                 f"tau/tau_0 at gamma_f = {c.tau_ratio_at_gamma_f:.3g}")
         for row in self.rows():
@@ -192,8 +195,9 @@ class CompactionSection:
                 f"parking lot, ratio {row['ratio']:.3g}, {row['n_taps']} taps): best "
                 f"{row['best']}, {row['verdict']} against {row['runner_up']} "
                 f"(dAICc {row['delta_aicc']:.3g}; best on {row['replicas_agreeing']} of "
-                f"{row['replicas']} replicas alone); rho_inf = {row['rho_inf']:.4f} +- "
-                f"{row['rho_inf_stderr']:.2g}"
+                f"{row['replicas']} replicas alone); rho_inf = {row['rho_inf']:.4f} "
+                + ("(a degenerate fit's: no measurement)" if row["degenerate"] else
+                   f"+- {row['rho_inf_stderr']:.2g}")
                 + ("; not decisive: " + "; ".join(row["caveats"]) if row["caveats"] else ""))
         return lines
 

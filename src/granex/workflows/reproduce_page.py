@@ -373,7 +373,9 @@ def _compaction_html(comp: Mapping[str, Any]) -> str:
                 ("rho_inf", "ρ_∞"), ("rho_inf_stderr", "s.e. ρ_∞")]
         parts.append(details_html(f"The {len(runs)} compaction runs, one row each",
                               html_table([c[1] for c in cols],
-                                     [[r.get(k) for k, _ in cols] for r in runs],
+                                     [[Cell(fmt(r.get(k)), "degenerate fit: no result")
+                                       if r.get("degenerate") and k.startswith("rho_inf")
+                                       else r.get(k) for k, _ in cols] for r in runs],
                                      "compaction-runs", name_columns=0)))
     return "".join(parts)
 
