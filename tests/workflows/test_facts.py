@@ -144,6 +144,10 @@ def test_pre64_exponents_of_the_named_materials():
     assert rows["paper_material"]["n"] == pytest.approx(0.548, abs=0.004)
     assert rows["paper_material"]["rms_ln_tau"] == pytest.approx(0.34, abs=0.01)
     assert all(r["inside_published"] for r in rows.values())
+    # the per-cycle material's best collapse misses by more than the criterion: no collapse
+    assert [r["collapses"] for r in rows.values()] == [
+        r["rms_ln_tau"] <= facts.CRITERION_RMS for r in rows.values()]
+    assert not rows["paper_material"]["collapses"] and rows["rate_material"]["collapses"]
 
 
 def test_what_would_tell_the_mechanisms_apart_at_pre64s_range():
@@ -174,13 +178,20 @@ def test_criterion_sentences_follow_their_records():
     assert len(lines) == 2
     assert "default_material follows" in lines[0] and "paper_material does not follow" in lines[0]
     assert "stated by the paper: 113 Hz; assumed: 50, 200 Hz" in lines[0]
-    assert "all inside the published range" in lines[1]
+    assert ("those that collapse (default_material, rate_material) all inside the published "
+            "range") in lines[1]
     assert "paper_material 0.548" in lines[1]
+    assert ("paper_material's best collapse leaves 0.34 in ln tau, above the criterion's 0.1: "
+            "no n collapses it, and its n is no measurement") in lines[1]
     # flip a record: the words flip with it
     crit["default_material"] = {**crit["default_material"], "follows": False}
-    pre["materials"]["paper_material"] = {**pre["materials"]["paper_material"],
-                                          "inside_published": False}
+    pre["materials"]["rate_material"] = {**pre["materials"]["rate_material"],
+                                         "inside_published": False}
     lines = facts.criterion_sentences(crit, pre)
     assert "default_material does not follow" in lines[0]
-    assert "inside the published range: default_material, rate_material" in lines[1]
+    assert "inside the published range: default_material;" in lines[1]
+    pre["materials"]["default_material"] = {**pre["materials"]["default_material"],
+                                            "inside_published": False}
+    assert "none that collapses inside the published range" in facts.criterion_sentences(
+        crit, pre)[1]
     assert facts.criterion_sentences({}, {}) == []

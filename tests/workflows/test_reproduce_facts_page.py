@@ -75,7 +75,8 @@ def _records(follows, inside, seed=3):
            "materials": {n: {"n": float(rng.uniform(0.4, 0.7)),
                              "rms_ln_tau": float(rng.uniform(1e-3, 0.5)),
                              "rms_at_published": rng.uniform(1e-3, 2.0, 2).tolist(),
-                             "inside_published": i} for n, i in zip(NAMES, inside, strict=True)}}
+                             "inside_published": i, "collapses": i}
+                         for n, i in zip(NAMES, inside, strict=True)}}
     return crit, pre
 
 
@@ -112,6 +113,7 @@ def test_the_criterion_and_pre64_tables_show_the_records_numbers():
         assert shown == pytest.approx([rec["n"], rec["rms_ln_tau"], *rec["rms_at_published"]],
                                       rel=1e-3)
         assert row[5] == ("yes" if rec["inside_published"] else "no")
+        assert row[6] == ("yes" if rec["collapses"] else "no")
     assert "inside 0.5–0.6" in tables["facts-pre64"]["head"]
     assert "published n = 0.5–0.6" in html.unescape(page)
 

@@ -220,8 +220,10 @@ def pre64_exponents(materials: Mapping[str, model.ExtremeEventModel] | None = No
     -------
     dict
         ``published`` (the range), ``source``, ``frequencies``, ``upsilon_range`` and per
-        material ``n``, ``rms_ln_tau`` (at ``n``), ``rms_at_published`` (at 0.5 and 0.6) and
-        ``inside_published`` (bool).
+        material ``n``, ``rms_ln_tau`` (at ``n``), ``rms_at_published`` (at 0.5 and 0.6),
+        ``inside_published`` (bool) and ``collapses`` (the rms at ``n`` at most the criterion's
+        :data:`CRITERION_RMS`: otherwise no ``n`` collapses the material, and its ``n`` is no
+        collapse exponent).
     """
     mats = dict(model.named_materials()) if materials is None else dict(materials)
     freqs = sorted(float(f) for f in frequencies)
@@ -234,7 +236,8 @@ def pre64_exponents(materials: Mapping[str, model.ExtremeEventModel] | None = No
         r = fit.collapse_exponent(a, f, np.exp(np.asarray(m.log_tau(a, f), dtype=float)))
         rows[name] = {"n": r.n, "rms_ln_tau": r.rms,
                       "rms_at_published": [r.rms_at(lo), r.rms_at(hi)],
-                      "inside_published": bool(lo <= r.n <= hi)}
+                      "inside_published": bool(lo <= r.n <= hi),
+                      "collapses": bool(r.rms <= CRITERION_RMS)}
     return {"published": [lo, hi],
             "source": "D'Anna & Gremaud, Phys. Rev. E 64, 011306 (2001), f_s = 50-200 Hz",
             "frequencies": freqs, "upsilon_range": [float(u[0]), float(u[-1])],
@@ -273,13 +276,19 @@ def criterion_sentences(criterion: Mapping[str, Mapping[str, Any]],
         rows = pre64["materials"]
         parts = [f"{name} {r['n']:.3f} (collapse rms {r['rms_ln_tau']:.2g})"
                  for name, r in rows.items()]
-        inside = [name for name, r in rows.items() if r["inside_published"]]
-        if len(inside) == len(rows):
-            verdict = "all inside the published range, which therefore does not tell them apart"
+        collapsing = [name for name, r in rows.items() if r.get("collapses", True)]
+        inside = [name for name in collapsing if rows[name]["inside_published"]]
+        if len(collapsing) > 1 and len(inside) == len(collapsing):
+            verdict = (f"those that collapse ({', '.join(collapsing)}) all inside the published "
+                       "range, which therefore does not tell them apart")
         elif inside:
             verdict = f"inside the published range: {', '.join(inside)}"
         else:
-            verdict = "none inside the published range"
+            verdict = "none that collapses inside the published range"
+        verdict += "".join(
+            f"; {name}'s best collapse leaves {r['rms_ln_tau']:.2g} in ln tau, above the "
+            f"criterion's {CRITERION_RMS:g}: no n collapses it, and its n is no measurement"
+            for name, r in rows.items() if not r.get("collapses", True))
         out.append(f"PRE 64's collapse exponent n (tau = h(Gamma^n / (2 pi f_s)); published "
                    f"{plo:g}-{phi:g}, {pre64['source']}): " + ", ".join(parts)
                    + f"; {verdict}.")

@@ -500,10 +500,12 @@ def _criterion_html(facts: Mapping[str, Any]) -> str:
             + f", beside the published n = {esc(fmt(lo))}–{esc(fmt(hi))}:</p>")
         out.append(details_html("PRE 64's exponent, material by material", html_table(
             ["material", "n", "collapse rms (ln τ) at n", f"rms at n = {fmt(lo)}",
-             f"rms at n = {fmt(hi)}", f"inside {fmt(lo)}–{fmt(hi)}"],
+             f"rms at n = {fmt(hi)}", f"inside {fmt(lo)}–{fmt(hi)}",
+             "collapses (rms at n ≤ the criterion's)"],
             [[_MATERIAL_NAMES.get(n, n), r.get("n"), r.get("rms_ln_tau"),
               *r.get("rms_at_published", [None, None]),
-              "yes" if r.get("inside_published") else "no"]
+              "yes" if r.get("inside_published") else "no",
+              "-" if "collapses" not in r else "yes" if r["collapses"] else "no"]
              for n, r in pre["materials"].items()], "facts-pre64")))
     out.append(_degeneracy_html(facts.get("degeneracy") or {}))
     return "".join(out)
