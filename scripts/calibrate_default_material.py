@@ -121,7 +121,9 @@ def main() -> None:
           f"{pre['published'][0]:g}-{pre['published'][1]:g}):")
     for name, r in pre["materials"].items():
         print(f"  {name:18s} n = {r['n']:.3f}, collapse rms {r['rms_ln_tau']:.2g} "
-              f"(at 0.5: {r['rms_at_published'][0]:.2g}, at 0.6: {r['rms_at_published'][1]:.2g})")
+              f"(at 0.5: {r['rms_at_published'][0]:.2g}, at 0.6: {r['rms_at_published'][1]:.2g})"
+              + ("" if r["collapses"] else ": no collapse, n is no measurement"))
+    print("  " + facts.criterion_sentences({}, pre)[0])
     print("\nnamed materials against the criterion:")
     for name, m in model.named_materials().items():
         c = facts.material_criterion(m)
