@@ -7,7 +7,6 @@ import os
 import shutil
 import subprocess
 import sys
-from importlib.resources import files
 from pathlib import Path
 
 import pytest
@@ -15,37 +14,20 @@ from click.testing import CliRunner
 
 from granex import cli
 
-DATA = files("granex") / "data"
-
-
-def _run(*args: str):
-    # click >= 8.2 keeps stderr apart from stdout in the result
-    return CliRunner().invoke(cli.main, list(args), catch_exceptions=False)
-
-
-def _copy(name: str, dest: Path) -> Path:
-    target = dest / name
-    target.write_bytes((DATA / name).read_bytes())
-    return target
-
-
-def _only(directory: Path) -> list[str]:
-    return sorted(p.name for p in directory.iterdir())
-
 
 @pytest.mark.parametrize("command", ["reproduce", "simulate", "analyze", "fit", "model",
                                      "report", "sweep"])
-def test_help_of_each_command_has_an_example(command):
-    res = _run(command, "--help")
+def test_help_of_each_command_has_an_example(run_cli, command):
+    res = run_cli(command, "--help")
     assert res.exit_code == 0, res.output
     assert "Example" in res.output
     assert f"granex {command}" in res.output
 
 
-def test_version_and_group_help():
-    res = _run("--version")
+def test_version_and_group_help(run_cli):
+    res = run_cli("--version")
     assert res.exit_code == 0 and "0.1.0" in res.output
-    res = _run("--help")
+    res = run_cli("--help")
     for command in ("reproduce", "simulate", "analyze", "fit", "model", "report", "sweep"):
         assert command in res.output
 
@@ -63,17 +45,17 @@ def _error(args: list[str]):
     return lines[0]
 
 
-def test_error_missing_file(tmp_path):
+def test_error_missing_file(listing, tmp_path):
     line = _error(["analyze", str(tmp_path / "nothere.csv")])
     assert "no such file" in line and "nothere.csv" in line and "(check the path)" in line
     line = _error(["fit", str(tmp_path / "nothere.csv")])
     assert "no such file" in line
     line = _error(["report", str(tmp_path / "nodir")])
     assert "nodir" in line
-    assert _only(tmp_path) == []
+    assert listing(tmp_path) == []
 
 
-def test_error_malformed_file(tmp_path):
+def test_error_malformed_file(listing, tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("time,theta\n0,1\n0.1,x\n")
     line = _error(["analyze", str(bad)])
@@ -86,10 +68,10 @@ def test_error_malformed_file(tmp_path):
     toml.write_text("[material\na0 = 1")
     line = _error(["simulate", "--material", str(toml), "-o", str(tmp_path / "x.nc")])
     assert "not valid TOML" in line
-    assert _only(tmp_path) == ["bad.csv", "bad.nc", "m.toml"]
+    assert listing(tmp_path) == ["bad.csv", "bad.nc", "m.toml"]
 
 
-def test_error_wrong_column(tmp_path):
+def test_error_wrong_column(listing, tmp_path):
     p = tmp_path / "t.csv"
     p.write_text("a_s,f_s,taux\n1e-6,113,2\n2e-6,113,1\n")
     line = _error(["fit", str(p)])
@@ -99,10 +81,10 @@ def test_error_wrong_column(tmp_path):
     s.write_text("time,theta\n0,1\n1,2\n2,3\n")
     line = _error(["analyze", str(s), "--column", "phi"])
     assert "no column 'phi'" in line
-    assert _only(tmp_path) == ["s.csv", "t.csv"]
+    assert listing(tmp_path) == ["s.csv", "t.csv"]
 
 
-def test_error_unknown_unit_and_out_of_domain(tmp_path):
+def test_error_unknown_unit_and_out_of_domain(copy_data, listing, tmp_path):
     out = tmp_path / "x.nc"
     line = _error(["simulate", "-a", "20xx", "-f", "113Hz", "-d", "1s", "-o", str(out)])
     assert "unknown unit 'xx'" in line and "--amplitude" in line
@@ -118,9 +100,9 @@ def test_error_unknown_unit_and_out_of_domain(tmp_path):
     assert ".nc or .csv" in line
     line = _error(["model", "--upsilon-range", "2e-3", "1e-3", "--out", str(tmp_path / "m")])
     assert "upsilon range" in line
-    line = _error(["analyze", str(_copy("example_series.csv", tmp_path)), "--units", "furlong"])
+    line = _error(["analyze", str(copy_data("example_series.csv", tmp_path)), "--units", "furlong"])
     assert "furlong" in line
-    assert _only(tmp_path) == ["example_series.csv"]
+    assert listing(tmp_path) == ["example_series.csv"]
 
 
 def test_debug_shows_the_traceback(tmp_path):
@@ -134,7 +116,7 @@ def _granex_command() -> list[str]:
     return [exe] if exe else [sys.executable, "-m", "granex.cli"]
 
 
-def test_real_subprocess(tmp_path):
+def test_real_subprocess(copy_data, tmp_path):
     env = {**os.environ, "MPLBACKEND": "Agg"}
     cmd = _granex_command()
     done = subprocess.run([*cmd, "analyze", str(tmp_path / "missing.csv")], capture_output=True,
@@ -143,7 +125,7 @@ def test_real_subprocess(tmp_path):
     assert done.stderr.strip() == (f"granex: error: no such file: "
                                    f"{str(tmp_path / 'missing.csv')!r} (check the path)")
     assert done.stdout == ""
-    table = _copy("example_tau.csv", tmp_path)
+    table = copy_data("example_tau.csv", tmp_path)
     done = subprocess.run([*cmd, "fit", str(table), "--out", str(tmp_path / "f")],
                           capture_output=True, text=True, env=env, timeout=300)
     assert done.returncode == 0, done.stderr
@@ -151,13 +133,13 @@ def test_real_subprocess(tmp_path):
     assert "best:" in done.stdout
 
 
-def test_report_errors_and_rebuild(tmp_path):
+def test_report_errors_and_rebuild(run_cli, listing, tmp_path):
     line = _error(["report", str(tmp_path)])
     assert "has no summary.json" in line and "granex reproduce" in line
     (tmp_path / "summary.json").write_text("{not json")
     line = _error(["report", str(tmp_path)])
     assert "not valid JSON" in line
-    assert _only(tmp_path) == ["summary.json"]
+    assert listing(tmp_path) == ["summary.json"]
     # a minimal summary with one figure: the page inlines it and tabulates the numbers
     from granex import plots
 
@@ -169,14 +151,14 @@ def test_report_errors_and_rebuild(tmp_path):
                          "upsilon0_displacement_nm": 18.769},
                "figures": [{"stem": "fracture_probability", "title": "T", "caption": "C"}]}
     (tmp_path / "summary.json").write_text(json.dumps(summary))
-    res = _run("report", str(tmp_path))
+    res = run_cli("report", str(tmp_path))
     assert res.exit_code == 0, res.output
     page = (tmp_path / "report.html").read_text()
     assert page.count("data:image/png;base64,") == 1
     assert "<td>18.77</td>" in page and "<td>0.00065</td>" in page
 
 
-def test_the_command_works_without_dask(tmp_path):
+def test_the_command_works_without_dask(copy_data, listing, tmp_path):
     # a user without the sweep extra: every command but sweep works, sweep says what to install
     code = (
         "import sys\n"
@@ -190,11 +172,11 @@ def test_the_command_works_without_dask(tmp_path):
                           text=True, env=env, timeout=120)
     assert done.returncode == 0, done.stderr
     assert "sweep" in done.stdout and "reproduce" in done.stdout
-    spec = _copy("example_sweep.toml", tmp_path)
+    spec = copy_data("example_sweep.toml", tmp_path)
     done = subprocess.run([sys.executable, "-c", code, "sweep", str(spec), "--out",
                            str(tmp_path / "store")],
                           capture_output=True, text=True, env=env, timeout=120)
     assert done.returncode == 2
     assert done.stderr.startswith("granex: error: ") and done.stderr.count("\n") == 1
     assert "pip install 'granex[sweep]'" in done.stderr
-    assert _only(tmp_path) == ["example_sweep.toml"]
+    assert listing(tmp_path) == ["example_sweep.toml"]

@@ -14,7 +14,6 @@ import itertools
 import json
 
 import pytest
-from click.testing import CliRunner
 
 from granex import cli, evt, model
 
@@ -46,10 +45,6 @@ def material_flags(coupling: str, parent: str) -> list[str]:
     return flags
 
 
-def _run(*args: str):
-    return CliRunner().invoke(cli.main, list(args), catch_exceptions=False)
-
-
 def test_the_cases_cover_every_registered_coupling_and_parent():
     cases = material_cases()
     assert {c for c, _ in cases} == set(model.COUPLINGS)
@@ -57,10 +52,10 @@ def test_the_cases_cover_every_registered_coupling_and_parent():
 
 
 @pytest.mark.parametrize(("coupling", "parent"), material_cases())
-def test_model_command_takes_every_coupling_and_parent(tmp_path, coupling, parent):
+def test_model_command_takes_every_coupling_and_parent(run_cli, tmp_path, coupling, parent):
     out = tmp_path / "m"
-    res = _run("model", *material_flags(coupling, parent), "-f", "113Hz", "--points", "5",
-               "--out", str(out))
+    res = run_cli("model", *material_flags(coupling, parent), "-f", "113Hz", "--points", "5",
+                  "--out", str(out))
     assert res.exit_code == 0, res.output
     record = json.loads((out / "model.json").read_text())
     material = record["material"]
@@ -70,11 +65,11 @@ def test_model_command_takes_every_coupling_and_parent(tmp_path, coupling, paren
 
 
 @pytest.mark.parametrize(("coupling", "parent"), material_cases())
-def test_simulate_command_takes_every_coupling_and_parent(tmp_path, coupling, parent):
+def test_simulate_command_takes_every_coupling_and_parent(run_cli, tmp_path, coupling, parent):
     xr = pytest.importorskip("xarray")
     path = tmp_path / "s.nc"
-    res = _run("simulate", "-a", "0.6um", "-f", "113Hz", "-d", "1s", "--seed", "1",
-               *material_flags(coupling, parent), "-o", str(path))
+    res = run_cli("simulate", "-a", "0.6um", "-f", "113Hz", "-d", "1s", "--seed", "1",
+                  *material_flags(coupling, parent), "-o", str(path))
     assert res.exit_code == 0, res.output
     ds = xr.load_dataset(path)
     assert ds.sizes["time"] == 113
@@ -92,11 +87,11 @@ def test_every_command_of_the_table_loads_with_its_own_one_line_help():
         assert command.help.splitlines()[0].strip() == short, name
 
 
-def test_model_command_prints_its_json_warnings_on_stderr(tmp_path):
+def test_model_command_prints_its_json_warnings_on_stderr(run_cli, tmp_path):
     # the asymptotic methods leave their validity near the elastic threshold: model.json
     # lists the warnings, stderr says the same, once each
     out = tmp_path / "m"
-    res = _run("model", "--coupling", "walk", "-f", "113Hz", "--points", "5", "--out", str(out))
+    res = run_cli("model", "--coupling", "walk", "-f", "113Hz", "--points", "5", "--out", str(out))
     assert res.exit_code == 0, res.output
     warnings = json.loads((out / "model.json").read_text())["warnings"]
     assert warnings and any("outside its validity" in w for w in warnings)
@@ -104,9 +99,9 @@ def test_model_command_prints_its_json_warnings_on_stderr(tmp_path):
     assert "warning" not in res.stdout.lower()
 
 
-def test_model_command_prints_each_number_with_its_unit(tmp_path):
+def test_model_command_prints_each_number_with_its_unit(run_cli, tmp_path):
     # the paper form tau = A exp[B / (Upsilon - Upsilon0)]: A in s, B and Upsilon0 in m^1/2
-    res = _run("model", "-f", "113Hz", "--points", "5", "--out", str(tmp_path / "m"))
+    res = run_cli("model", "-f", "113Hz", "--points", "5", "--out", str(tmp_path / "m"))
     assert res.exit_code == 0, res.output
     line = res.stdout.splitlines()[0]
     assert " s, B = " in line and " m^1/2, Upsilon0 = " in line, line

@@ -5,8 +5,20 @@ from __future__ import annotations
 import logging
 
 import pytest
+from click.testing import CliRunner
 
 distributed = pytest.importorskip("distributed")
+
+SPEC = """\
+kind = "{kind}"
+root_seed = 1
+output = "store"
+[fixed]
+f_s = 113.0
+[axes]
+a_s = {{ start = 1e-8, stop = 2e-6, num = {num}, log = true }}
+parent = ["gaussian", "laplace"]
+"""
 
 
 @pytest.fixture(scope="session")
@@ -17,3 +29,21 @@ def client():
     with distributed.Client(cluster) as c:
         yield c
     cluster.close()
+
+
+@pytest.fixture(scope="session")
+def sweep_spec():
+    """``sweep_spec(num, kind="model")``: a sweep file's text, ``num`` amplitudes (log-spaced
+    1e-8 .. 2e-6 m) x 2 parents at f_s = 113 Hz, its store ``store`` beside it."""
+    return lambda num, kind="model": SPEC.format(kind=kind, num=num)
+
+
+@pytest.fixture(scope="session")
+def invoke_sweep():
+    """``invoke_sweep(*args)``: ``granex sweep ARGS`` through click's CliRunner."""
+    from granex.sweep import sweep_command
+
+    def invoke(*args):
+        return CliRunner().invoke(sweep_command, [str(a) for a in args], catch_exceptions=False)
+
+    return invoke

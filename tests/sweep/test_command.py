@@ -6,29 +6,13 @@ import dataclasses
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
 from granex import evt, model
-from granex.sweep import open_results, sweep_command
-
-SPEC = """\
-kind = "model"
-root_seed = 1
-output = "store"
-[fixed]
-f_s = 113.0
-[axes]
-a_s = {{ start = 1e-8, stop = 2e-6, num = {num}, log = true }}
-parent = ["gaussian", "laplace"]
-"""
+from granex.sweep import open_results
 
 
-def invoke(*args):
-    return CliRunner().invoke(sweep_command, [str(a) for a in args], catch_exceptions=False)
-
-
-def test_help_shows_the_options_and_an_example():
-    result = invoke("--help")
+def test_help_shows_the_options_and_an_example(invoke_sweep):
+    result = invoke_sweep("--help")
     assert result.exit_code == 0
     for text in ("SPEC", "--scheduler ADDRESS", "--workers", "--out", "--no-progress",
                  "--retry-failed", 'kind = "model"', "a_s = { start = 2e-8",
@@ -43,11 +27,11 @@ def test_help_shows_the_options_and_an_example():
     ('kind = "model"\n[fixed]\nf_s = 1.0\n[axes]\nspin = [1]\n', "unknown axis 'spin'"),
     ('kind = "model"\n[fixed]\nf_s = 1.0\n[axes]\na_s = [1e-7]\n', "no output directory"),
 ])
-def test_spec_errors_are_one_line_and_exit_2(tmp_path, text, message):
+def test_spec_errors_are_one_line_and_exit_2(invoke_sweep, tmp_path, text, message):
     spec = tmp_path / "s.toml"
     if text is not None:
         spec.write_text(text)
-    result = invoke(spec)
+    result = invoke_sweep(spec)
     assert result.exit_code == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1, result.stderr
@@ -55,11 +39,11 @@ def test_spec_errors_are_one_line_and_exit_2(tmp_path, text, message):
     assert result.stdout == ""
 
 
-def test_runs_a_model_sweep_and_resumes(client, tmp_path):
+def test_runs_a_model_sweep_and_resumes(sweep_spec, invoke_sweep, client, tmp_path):
     spec = tmp_path / "fig.toml"
-    spec.write_text(SPEC.format(num=6))
+    spec.write_text(sweep_spec(6))
     address = client.scheduler.address
-    result = invoke(spec, "--scheduler", address, "--no-progress")
+    result = invoke_sweep(spec, "--scheduler", address, "--no-progress")
     assert result.exit_code == 0, result.output
     assert result.stdout.strip() == f"12 points: 12 done, 0 failed, 0 skipped -> {tmp_path}/store"
     assert "dask dashboard" in result.stderr
@@ -75,23 +59,23 @@ def test_runs_a_model_sweep_and_resumes(client, tmp_path):
                                   m.regime(a_s, 113.0))
     assert np.isposinf(ds.log_tau.sel(a_s=1e-8)).all()  # below a0: elastic, tau infinite
 
-    spec.write_text(SPEC.format(num=11))  # 6 old amplitudes are among the 11 new ones
+    spec.write_text(sweep_spec(11))  # 6 old amplitudes are among the 11 new ones
     other = tmp_path / "elsewhere"
-    result = invoke(spec, "--scheduler", address, "--out", other)
+    result = invoke_sweep(spec, "--scheduler", address, "--out", other)
     assert result.exit_code == 0
     assert result.stdout.strip().startswith("22 points: 22 done")
     assert "sweep" in result.stderr  # the progress bar
-    result = invoke(spec, "--scheduler", address, "--no-progress")
+    result = invoke_sweep(spec, "--scheduler", address, "--no-progress")
     assert result.stdout.strip().startswith("22 points: 10 done, 0 failed, 12 skipped")
     np.testing.assert_array_equal(open_results(tmp_path / "store").log_tau,
                                   open_results(other).log_tau)
 
 
-def test_failed_points_give_exit_1_and_one_line_each(client, tmp_path):
+def test_failed_points_give_exit_1_and_one_line_each(invoke_sweep, client, tmp_path):
     spec = tmp_path / "bad.toml"
     spec.write_text('kind = "model"\noutput = "s"\n[fixed]\nf_s = 113.0\nmethod = "magic"\n'
                     '[axes]\na_s = [1e-7, 2e-7]\n')
-    result = invoke(spec, "--scheduler", client.scheduler.address, "--no-progress")
+    result = invoke_sweep(spec, "--scheduler", client.scheduler.address, "--no-progress")
     assert result.exit_code == 1
     assert "2 failed" in result.stdout
     lines = [line for line in result.stderr.splitlines() if not line.startswith("dask dash")]
@@ -107,11 +91,11 @@ def test_failed_points_give_exit_1_and_one_line_each(client, tmp_path):
                for t in ds.traceback.values.ravel())  # the whole traceback is in the store
 
 
-def test_many_failed_points_print_a_bounded_report(client, tmp_path):
+def test_many_failed_points_print_a_bounded_report(invoke_sweep, client, tmp_path):
     spec = tmp_path / "bad.toml"
     spec.write_text('kind = "model"\noutput = "s"\n[fixed]\nf_s = 113.0\nmethod = "magic"\n'
                     '[axes]\na_s = { start = 1e-7, stop = 1e-6, num = 60 }\n')
-    result = invoke(spec, "--scheduler", client.scheduler.address, "--no-progress")
+    result = invoke_sweep(spec, "--scheduler", client.scheduler.address, "--no-progress")
     assert result.exit_code == 1
     lines = result.stderr.splitlines()
     assert sum(line.startswith("failed point a_s=") for line in lines) == 50
@@ -130,13 +114,13 @@ MODEL = 'kind = "model"\n[fixed]\nf_s = 113.0\n[axes]\na_s = [1e-7, 3e-7]\n'
     '[axes]\na_s = {start = 1e-7, stop = 1e-6, num = 100000000}\n',
     'kind = "model"\nreplicates = 100000000\n[fixed]\nf_s = 113.0\n[axes]\na_s = [1e-7]\n',
 ])
-def test_a_huge_grid_is_refused_at_once(tmp_path, text):
+def test_a_huge_grid_is_refused_at_once(invoke_sweep, tmp_path, text):
     import time
 
     spec = tmp_path / "huge.toml"
     spec.write_text(text)
     t0 = time.perf_counter()
-    result = invoke(spec, "--out", tmp_path / "st")
+    result = invoke_sweep(spec, "--out", tmp_path / "st")
     assert time.perf_counter() - t0 < 5
     assert result.exit_code == 2
     assert result.stderr.count("\n") == 1
@@ -144,40 +128,40 @@ def test_a_huge_grid_is_refused_at_once(tmp_path, text):
     assert only(tmp_path) == ["huge.toml"]
 
 
-def test_a_directory_that_is_not_a_store_is_refused(tmp_path):
+def test_a_directory_that_is_not_a_store_is_refused(invoke_sweep, tmp_path):
     spec = tmp_path / "s.toml"
     spec.write_text(MODEL)
     (tmp_path / "st").mkdir()
     mine = tmp_path / "st" / "sweep.json"
     mine.write_text('{"my": "notes"}')
-    result = invoke(spec, "--out", tmp_path / "st", "--workers", "1")
+    result = invoke_sweep(spec, "--out", tmp_path / "st", "--workers", "1")
     assert result.exit_code == 2
     assert "is not a granex sweep store" in result.stderr
     assert result.stderr.count("\n") == 1
     assert mine.read_text() == '{"my": "notes"}' and only(tmp_path / "st") == ["sweep.json"]
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "data.csv").write_text("1,2\n")
-    result = invoke(spec, "--out", tmp_path / "other", "--workers", "1")
+    result = invoke_sweep(spec, "--out", tmp_path / "other", "--workers", "1")
     assert result.exit_code == 2 and "not a granex sweep store" in result.stderr
     assert only(tmp_path / "other") == ["data.csv"]
 
 
-def test_a_granex_01_store_is_refused_with_what_to_do(tmp_path):
+def test_a_granex_01_store_is_refused_with_what_to_do(invoke_sweep, tmp_path):
     spec = tmp_path / "s.toml"
     spec.write_text(MODEL)
     old = tmp_path / "old"
     (old / "points").mkdir(parents=True)
     (old / "sweep.json").write_text('{"format":"granex-sweep-2","points":[]}')
-    result = invoke(spec, "--out", old, "--workers", "1")
+    result = invoke_sweep(spec, "--out", old, "--workers", "1")
     assert result.exit_code == 2
     assert "written by granex 0.1" in result.stderr
     assert "rerun the sweep into a new directory" in result.stderr
 
 
-def test_a_missing_parent_is_refused_like_every_command(tmp_path):
+def test_a_missing_parent_is_refused_like_every_command(invoke_sweep, tmp_path):
     spec = tmp_path / "s.toml"
     spec.write_text(MODEL)
-    result = invoke(spec, "--out", tmp_path / "a" / "b" / "c")
+    result = invoke_sweep(spec, "--out", tmp_path / "a" / "b" / "c")
     assert result.exit_code == 2
     assert "its parent directory" in result.stderr and "does not exist" in result.stderr
     assert only(tmp_path) == ["s.toml"]
@@ -188,27 +172,27 @@ def test_a_missing_parent_is_refused_like_every_command(tmp_path):
     (("--scheduler", "tcp://127.0.0.1:9"), "cannot connect to the Dask scheduler at "
                                              "'tcp://127.0.0.1:9'"),
 ])
-def test_a_failed_start_touches_nothing(tmp_path, monkeypatch, args, message):
+def test_a_failed_start_touches_nothing(invoke_sweep, tmp_path, monkeypatch, args, message):
     from granex.sweep import _run
 
     monkeypatch.setattr(_run, "CONNECT_TIMEOUT", 2.0)
     spec = tmp_path / "s.toml"
     spec.write_text(MODEL)
-    result = invoke(spec, "--out", tmp_path / "st", *args)
+    result = invoke_sweep(spec, "--out", tmp_path / "st", *args)
     assert result.exit_code == 2
     assert result.stderr.count("\n") == 1 and message in result.stderr, result.stderr
     assert only(tmp_path) == ["s.toml"]  # no store, no .lock
     (tmp_path / "st").mkdir()
-    result = invoke(spec, "--out", tmp_path / "st", *args)
+    result = invoke_sweep(spec, "--out", tmp_path / "st", *args)
     assert result.exit_code == 2 and only(tmp_path / "st") == []
 
 
-def test_cleanup_removes_only_what_granex_wrote(client, tmp_path):
+def test_cleanup_removes_only_what_granex_wrote(invoke_sweep, client, tmp_path):
     spec = tmp_path / "s.toml"
     spec.write_text(MODEL)
     address = client.scheduler.address
-    assert invoke(spec, "--out", tmp_path / "st", "--scheduler", address,
-                  "--no-progress").exit_code == 0
+    assert invoke_sweep(spec, "--out", tmp_path / "st", "--scheduler", address,
+                        "--no-progress").exit_code == 0
     store = tmp_path / "st"
     group = next(p for p in store.iterdir() if p.suffix == ".zarr")
     users = [store / ".notes.txt.99998.x.tmp", store / "points" / ".notes.txt.99998.x.tmp",
@@ -221,7 +205,7 @@ def test_cleanup_removes_only_what_granex_wrote(client, tmp_path):
     dead.write_bytes(b'{"format":"granex-sweep-3","granex_version":"0.1')
     partial = group / "log_tau" / "c" / f"0.{'ab' * 16}.partial"
     partial.write_bytes(b"\x28\xb5")
-    result = invoke(spec, "--out", store, "--scheduler", address, "--no-progress")
+    result = invoke_sweep(spec, "--out", store, "--scheduler", address, "--no-progress")
     assert result.exit_code == 0, result.output
     for path in users:
         assert path.read_text() == "my notes", path

@@ -16,24 +16,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
-from granex.sweep import Store, Sweep, open_results, sweep_command
-
-SPEC = """\
-kind = "{kind}"
-root_seed = 1
-output = "store"
-[fixed]
-f_s = 113.0
-[axes]
-a_s = {{ start = 1e-8, stop = 2e-6, num = {num}, log = true }}
-parent = ["gaussian", "laplace"]
-"""
-
-
-def invoke(*args):
-    return CliRunner().invoke(sweep_command, [str(a) for a in args], catch_exceptions=False)
+from granex.sweep import Store, Sweep, open_results
 
 
 def tree(path):
@@ -43,17 +27,18 @@ def tree(path):
 
 
 @pytest.fixture
-def made(client, tmp_path):
+def made(sweep_spec, invoke_sweep, client, tmp_path):
     """A complete store of 11 amplitudes x 2 parents, and its spec file (written for 6)."""
     spec = tmp_path / "s.toml"
-    spec.write_text(SPEC.format(kind="model", num=11))
-    result = invoke(spec, "--scheduler", client.scheduler.address, "--no-progress")
+    spec.write_text(sweep_spec(11))
+    result = invoke_sweep(spec, "--scheduler", client.scheduler.address, "--no-progress")
     assert result.exit_code == 0, result.output
-    spec.write_text(SPEC.format(kind="model", num=6))  # 6 of the 11 amplitudes
+    spec.write_text(sweep_spec(6))  # 6 of the 11 amplitudes
     return spec, tmp_path / "store", client.scheduler.address
 
 
-def test_group_names_in_a_doctored_manifest_are_refused_before_anything(made, tmp_path):
+def test_group_names_in_a_doctored_manifest_are_refused_before_anything(sweep_spec, invoke_sweep,
+                                                                        made, tmp_path):
     spec, store, address = made
     manifest = json.loads((store / "sweep.json").read_text())
     group = store / manifest["group"]["name"]
@@ -61,7 +46,7 @@ def test_group_names_in_a_doctored_manifest_are_refused_before_anything(made, tm
     shutil.copytree(group, victim)
     (victim / "mine.txt").write_text("mine")
     before = tree(victim)
-    spec.write_text(SPEC.format(kind="model", num=21))  # a grown grid: a new group
+    spec.write_text(sweep_spec(21))  # a grown grid: a new group
     old = dict(manifest["group"], name=manifest["group"]["name"])
     entry = {"name": "", "sweep": manifest["sweep"], "granex_version":
              manifest["granex_version"], "schema": old["schema"], "batch_size": 1}
@@ -83,7 +68,7 @@ def test_group_names_in_a_doctored_manifest_are_refused_before_anything(made, tm
     for text, key in doctored:
         (store / "sweep.json").write_text(json.dumps(text))
         stored = tree(store)
-        result = invoke(spec, "--scheduler", address, "--no-progress")
+        result = invoke_sweep(spec, "--scheduler", address, "--no-progress")
         assert result.exit_code == 2, (key, result.output)
         assert result.stderr.count("\n") == 1 and key in result.stderr, result.stderr
         assert "Traceback" not in result.output
@@ -92,28 +77,28 @@ def test_group_names_in_a_doctored_manifest_are_refused_before_anything(made, tm
             open_results(store)
 
 
-def test_a_narrower_grid_is_refused_unless_replace_and_says_how_many_go(made):
+def test_a_narrower_grid_is_refused_unless_replace_and_says_how_many_go(invoke_sweep, made):
     spec, store, address = made
     stored = tree(store)
-    result = invoke(spec, "--scheduler", address, "--no-progress")
+    result = invoke_sweep(spec, "--scheduler", address, "--no-progress")
     assert result.exit_code == 2, result.output
     assert result.stderr.count("\n") == 1
     assert "holds 22 computed points, 10 of which this sweep would delete" in result.stderr
     assert "--replace" in result.stderr
     assert tree(store) == stored
-    result = invoke(spec, "--scheduler", address, "--no-progress", "--replace")
+    result = invoke_sweep(spec, "--scheduler", address, "--no-progress", "--replace")
     assert result.exit_code == 0, result.output
     assert result.stdout.strip().startswith("12 points: 0 done, 0 failed, 12 skipped")
     ds = open_results(store)
     assert ds.sizes["a_s"] == 6 and ds.attrs["n_done"] == 12
 
 
-def test_a_spec_of_another_kind_is_refused_unless_replace(made):
+def test_a_spec_of_another_kind_is_refused_unless_replace(sweep_spec, invoke_sweep, made):
     spec, store, address = made
     stored = tree(store)
-    spec.write_text(SPEC.format(kind="simulate", num=11).replace(
+    spec.write_text(sweep_spec(11, "simulate").replace(
         "[fixed]\n", "[fixed]\nduration = 1.0\n"))
-    result = invoke(spec, "--scheduler", address, "--no-progress")
+    result = invoke_sweep(spec, "--scheduler", address, "--no-progress")
     assert result.exit_code == 2, result.output
     assert ("holds 22 computed points, 22 of which this sweep would delete (they are of kind "
             "'model', this sweep of 'simulate')") in result.stderr
@@ -167,7 +152,8 @@ HOLDER = textwrap.dedent("""
 """)
 
 
-def test_a_run_refused_by_the_lock_never_removes_the_winners_store(client, tmp_path,
+def test_a_run_refused_by_the_lock_never_removes_the_winners_store(sweep_spec, invoke_sweep,
+                                                                   client, tmp_path,
                                                                    monkeypatch):
     """The other run takes the new store's lock (a real process) while this one starts its
     cluster: this one is refused and leaves the other's directory and lock alone."""
@@ -186,9 +172,9 @@ def test_a_run_refused_by_the_lock_never_removes_the_winners_store(client, tmp_p
 
     monkeypatch.setattr(_run, "_check_workers", other_run_starts)
     spec = tmp_path / "s.toml"
-    spec.write_text(SPEC.format(kind="model", num=3))
+    spec.write_text(sweep_spec(3))
     try:
-        result = invoke(spec, "--scheduler", client.scheduler.address, "--no-progress")
+        result = invoke_sweep(spec, "--scheduler", client.scheduler.address, "--no-progress")
         assert result.exit_code == 2
         assert "in use by another sweep run" in result.stderr
         assert store.is_dir() and (store / ".lock").is_file()
@@ -197,16 +183,16 @@ def test_a_run_refused_by_the_lock_never_removes_the_winners_store(client, tmp_p
     finally:
         holder["p"].communicate("\n", timeout=30)
     monkeypatch.undo()
-    result = invoke(spec, "--scheduler", client.scheduler.address, "--no-progress")
+    result = invoke_sweep(spec, "--scheduler", client.scheduler.address, "--no-progress")
     assert result.exit_code == 0 and "6 done" in result.stdout
 
 
 @pytest.mark.slow  # starts two granex processes a few times
-def test_two_sweeps_started_together_on_a_new_store(client, tmp_path):
+def test_two_sweeps_started_together_on_a_new_store(sweep_spec, client, tmp_path):
     """Real processes, started at once: one computes the store, the other is refused, and
     the store is complete (the refused one used to remove the winner's half-built store)."""
     spec = tmp_path / "s.toml"
-    spec.write_text(SPEC.format(kind="model", num=3))
+    spec.write_text(sweep_spec(3))
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
     for attempt in range(2):
         out = tmp_path / f"store{attempt}"
@@ -225,9 +211,10 @@ def test_two_sweeps_started_together_on_a_new_store(client, tmp_path):
         assert ds.attrs["n_done"] == 6, results
 
 
-def test_a_damaged_chunk_is_found_by_the_rerun_and_named_with_the_remedy(made):
+def test_a_damaged_chunk_is_found_by_the_rerun_and_named_with_the_remedy(sweep_spec, invoke_sweep,
+                                                                         made):
     spec, store, address = made
-    spec.write_text(SPEC.format(kind="model", num=11))
+    spec.write_text(sweep_spec(11))
     reference = open_results(store).log_tau.values
     group = next(p for p in store.iterdir() if p.suffix == ".zarr")
     chunk = sorted((group / "log_tau" / "c").rglob("*"))[-1]
@@ -236,27 +223,27 @@ def test_a_damaged_chunk_is_found_by_the_rerun_and_named_with_the_remedy(made):
     for damaged in (good[:8] + bytes([good[8] ^ 0x01]) + good[9:],  # a flipped bit
                     good[: len(good) // 2]):                          # a truncated chunk
         chunk.write_bytes(damaged)
-        result = invoke(spec, "--scheduler", address, "--no-progress")
+        result = invoke_sweep(spec, "--scheduler", address, "--no-progress")
         assert result.exit_code == 2, result.output
         line = result.stderr.strip()
         assert line.count("\n") == 0 and "damaged chunk" in line and str(chunk) in line
         assert "status_code" in line and "rerun to compute its batch again" in line
     status = line.split("remove '")[1].split("'")[0]
     Path(status).unlink()  # the remedy the message gives
-    result = invoke(spec, "--scheduler", address, "--no-progress")
+    result = invoke_sweep(spec, "--scheduler", address, "--no-progress")
     assert result.exit_code == 0, result.output
     np.testing.assert_array_equal(open_results(store).log_tau.values, reference)
     assert chunk.read_bytes() == good
 
 
 @pytest.mark.parametrize("change", ["swap", "delete", "swap whole batches"])
-def test_a_swapped_or_deleted_chunk_is_found_by_the_rerun(made, change):
+def test_a_swapped_or_deleted_chunk_is_found_by_the_rerun(sweep_spec, invoke_sweep, made, change):
     """Issue 29 item 9: chunk files exchanged between two batches, or one removed, decode
     fine (their checksums hold): the rerun finds them by the digests each batch wrote, names
     the chunk and the status chunks to remove; after the remedy the values are the first
     run's again."""
     spec, store, address = made
-    spec.write_text(SPEC.format(kind="model", num=11))
+    spec.write_text(sweep_spec(11))
     reference = open_results(store).log_tau.values
     group = next(p for p in store.iterdir() if p.suffix == ".zarr")
     chunks = sorted(p for p in (group / "log_tau" / "c").rglob("*") if p.is_file())
@@ -276,7 +263,7 @@ def test_a_swapped_or_deleted_chunk_is_found_by_the_rerun(made, change):
                 bx, by = x.read_bytes(), y.read_bytes()
                 x.write_bytes(by)
                 y.write_bytes(bx)
-    result = invoke(spec, "--scheduler", address, "--no-progress")
+    result = invoke_sweep(spec, "--scheduler", address, "--no-progress")
     assert result.exit_code == 2, result.output
     line = result.stderr.strip().splitlines()[-1]  # after the dashboard's address, say
     assert line.startswith("Error: ") and "not the one its batch wrote" in line, line
@@ -286,6 +273,6 @@ def test_a_swapped_or_deleted_chunk_is_found_by_the_rerun(made, change):
     statuses = line.split("remove ")[1].split(" and rerun")[0]
     for status in statuses.split(", "):
         Path(status.strip("'")).unlink()  # the remedy the message gives
-    result = invoke(spec, "--scheduler", address, "--no-progress")
+    result = invoke_sweep(spec, "--scheduler", address, "--no-progress")
     assert result.exit_code == 0, result.output
     np.testing.assert_array_equal(open_results(store).log_tau.values, reference)

@@ -4,31 +4,12 @@ from __future__ import annotations
 
 import json
 import math
-from importlib.resources import files
-from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
 from granex import cli, io
-
-DATA = files("granex") / "data"
-
-
-def _run(*args: str):
-    # click >= 8.2 keeps stderr apart from stdout in the result
-    return CliRunner().invoke(cli.main, list(args), catch_exceptions=False)
-
-
-def _copy(name: str, dest: Path) -> Path:
-    target = dest / name
-    target.write_bytes((DATA / name).read_bytes())
-    return target
-
-
-def _only(directory: Path) -> list[str]:
-    return sorted(p.name for p in directory.iterdir())
 
 
 def _error(args: list[str]):
@@ -41,14 +22,14 @@ def _error(args: list[str]):
     return lines[0]
 
 
-def test_analyze_the_shipped_series(tmp_path):
+def test_analyze_the_shipped_series(run_cli, copy_data, listing, tmp_path):
     from granex import analysis
 
-    series = _copy("example_series.csv", tmp_path)
+    series = copy_data("example_series.csv", tmp_path)
     out = tmp_path / "ana"
-    res = _run("analyze", str(series), "--out", str(out))
+    res = run_cli("analyze", str(series), "--out", str(out))
     assert res.exit_code == 0, res.output
-    assert _only(out) == [".granex-output", "analysis.json", "analysis.nc", "report.html",
+    assert listing(out) == [".granex-output", "analysis.json", "analysis.nc", "report.html",
                           "series.png", "series.svg", "spectrum.png",
                           "spectrum.svg", "structure_factor.png", "structure_factor.svg"]
     rec = json.loads((out / "analysis.json").read_text())
@@ -69,15 +50,15 @@ def test_analyze_the_shipped_series(tmp_path):
     assert "tau_x = 1/(C |theta(f)|^2)" in res.output
 
 
-def test_analyze_npy_needs_and_uses_sample_rate(tmp_path):
+def test_analyze_npy_needs_and_uses_sample_rate(run_cli, listing, tmp_path):
     rng = np.random.default_rng(3)
     x = np.cumsum(rng.normal(size=4096)) * 1e-3   # mrad
     np.save(tmp_path / "w.npy", x)
     res = CliRunner().invoke(cli.main, ["analyze", str(tmp_path / "w.npy")])
     assert res.exit_code == 2
     assert "has no time axis" in res.stderr and "--sample-rate" in res.stderr
-    assert _only(tmp_path) == ["w.npy"]
-    res = _run("analyze", str(tmp_path / "w.npy"), "--sample-rate", "100Hz", "--units", "mrad")
+    assert listing(tmp_path) == ["w.npy"]
+    res = run_cli("analyze", str(tmp_path / "w.npy"), "--sample-rate", "100Hz", "--units", "mrad")
     assert res.exit_code == 0, res.output
     rec = json.loads((tmp_path / "w-analysis" / "analysis.json").read_text())
     assert rec["sample_rate"] == 100.0
@@ -91,17 +72,17 @@ def test_analyze_npy_needs_and_uses_sample_rate(tmp_path):
 
 
 
-def test_simulate_then_analyze_the_netcdf(tmp_path):
+def test_simulate_then_analyze_the_netcdf(run_cli, tmp_path):
     nc = tmp_path / "s.nc"
-    res = _run("simulate", "-a", "0.7um", "-f", "113Hz", "-d", "20min", "--sample-rate",
-               "11.3Hz", "--jump", "1mrad", "--sensor-noise", "0.001mrad", "--seed", "11",
-               "-o", str(nc))
+    res = run_cli("simulate", "-a", "0.7um", "-f", "113Hz", "-d", "20min", "--sample-rate",
+                  "11.3Hz", "--jump", "1mrad", "--sensor-noise", "0.001mrad", "--seed", "11",
+                  "-o", str(nc))
     assert res.exit_code == 0, res.output
     theta = io.read_series(nc)
     assert theta.attrs["jump"] == pytest.approx(1e-3, rel=1e-15)
     assert theta.attrs["sensor_noise"] == pytest.approx(1e-6, rel=1e-15)
     assert theta.attrs["sample_rate"] == pytest.approx(11.3, rel=1e-12)
-    res = _run("analyze", str(nc), "--out", str(tmp_path / "a"))
+    res = run_cli("analyze", str(nc), "--out", str(tmp_path / "a"))
     assert res.exit_code == 0, res.output
     rec = json.loads((tmp_path / "a" / "analysis.json").read_text())
     # D of the jump walk, jump^2 / (2 tau_x), from the structure factor; against the model's
@@ -113,15 +94,15 @@ def test_simulate_then_analyze_the_netcdf(tmp_path):
     assert rec["alpha"] == pytest.approx(2.0, abs=4 * rec["alpha_stderr"])
 
 
-def test_analyze_with_a_jump_calibration_recovers_the_shipped_truth(tmp_path):
+def test_analyze_with_a_jump_calibration_recovers_the_shipped_truth(run_cli, copy_data, tmp_path):
     import re
 
-    series = _copy("example_series.csv", tmp_path)
+    series = copy_data("example_series.csv", tmp_path)
     header = series.read_text()
     tau_true = float(re.search(r"^# tau_x: ([0-9.eE+-]+) s$", header, re.M).group(1))
     jump = float(re.search(r"^# jump: ([0-9.eE+-]+) rad$", header, re.M).group(1))
-    res = _run("analyze", str(series), "--jump", f"{jump * 1e3!r}mrad", "--out",
-               str(tmp_path / "a"))
+    res = run_cli("analyze", str(series), "--jump", f"{jump * 1e3!r}mrad", "--out",
+                  str(tmp_path / "a"))
     assert res.exit_code == 0, res.output
     rec = json.loads((tmp_path / "a" / "analysis.json").read_text())
     # C in the one unit of every granex analyze run (the paper's, --C's): mrad^-2 s
@@ -137,14 +118,14 @@ def test_analyze_with_a_jump_calibration_recovers_the_shipped_truth(tmp_path):
     assert "--C or --jump" in line
 
 
-def test_simulate_then_analyze_with_defaults_recovers_tau(tmp_path):
+def test_simulate_then_analyze_with_defaults_recovers_tau(run_cli, tmp_path):
     # the first case: defaults end to end, C from the file's jump attribute
     nc = tmp_path / "series.nc"
-    res = _run("simulate", "-a", "0.64um", "-f", "113Hz", "-d", "10min", "--seed", "3",
-               "-o", str(nc))
+    res = run_cli("simulate", "-a", "0.64um", "-f", "113Hz", "-d", "10min", "--seed", "3",
+                  "-o", str(nc))
     assert res.exit_code == 0, res.output
     theta = io.read_series(nc)
-    res = _run("analyze", str(nc), "--out", str(tmp_path / "a"))
+    res = run_cli("analyze", str(nc), "--out", str(tmp_path / "a"))
     assert res.exit_code == 0, res.output
     rec = json.loads((tmp_path / "a" / "analysis.json").read_text())
     assert "jump attribute" in rec["calibration"]
@@ -154,10 +135,10 @@ def test_simulate_then_analyze_with_defaults_recovers_tau(tmp_path):
     assert rec["n_jumps"] > 0 and rec["input_units"] == "rad"
 
 
-def test_analysis_warnings_are_one_line_each_and_in_the_json(tmp_path):
+def test_analysis_warnings_are_one_line_each_and_in_the_json(run_cli, tmp_path):
     x = np.random.default_rng(8).normal(0.0, 1e-4, 2**15)  # white noise: no 1/f^2 walk
     np.save(tmp_path / "white.npy", x)
-    res = _run("analyze", str(tmp_path / "white.npy"), "--sample-rate", "1kHz")
+    res = run_cli("analyze", str(tmp_path / "white.npy"), "--sample-rate", "1kHz")
     assert res.exit_code == 0, res.output
     rec = json.loads((tmp_path / "white-analysis" / "analysis.json").read_text())
     codes = [w["code"] for w in rec["warnings"]]

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-from importlib.resources import files
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,33 +10,16 @@ from click.testing import CliRunner
 
 from granex import cli
 
-DATA = files("granex") / "data"
-
-
-def _run(*args: str):
-    # click >= 8.2 keeps stderr apart from stdout in the result
-    return CliRunner().invoke(cli.main, list(args), catch_exceptions=False)
-
-
-def _copy(name: str, dest: Path) -> Path:
-    target = dest / name
-    target.write_bytes((DATA / name).read_bytes())
-    return target
-
-
-def _only(directory: Path) -> list[str]:
-    return sorted(p.name for p in directory.iterdir())
-
 
 @pytest.mark.slow
-def test_fit_the_shipped_tau_table(tmp_path):
+def test_fit_the_shipped_tau_table(run_cli, copy_data, listing, tmp_path):
     from granex import fit
 
-    table = _copy("example_tau.csv", tmp_path)
-    res = _run("fit", str(table), "--fit-kappa")
+    table = copy_data("example_tau.csv", tmp_path)
+    res = run_cli("fit", str(table), "--fit-kappa")
     assert res.exit_code == 0, res.output
     out = tmp_path / "example_tau-fit"
-    assert _only(out) == [".granex-output", "collapse_gamma.png", "collapse_gamma.svg",
+    assert listing(out) == [".granex-output", "collapse_gamma.png", "collapse_gamma.svg",
                           "collapse_upsilon.png",
                           "collapse_upsilon.svg", "fit.json", "report.html", "tau_upsilon.png",
                           "tau_upsilon.svg"]
@@ -61,11 +42,12 @@ def test_fit_the_shipped_tau_table(tmp_path):
 
 
 @pytest.mark.slow
-def test_fit_compares_the_laws_at_each_frequency_and_fits_kappa_by_default(tmp_path):
+def test_fit_compares_the_laws_at_each_frequency_and_fits_kappa_by_default(run_cli, copy_data,
+                                                                          tmp_path):
     from granex import fit
 
-    table = _copy("example_tau.csv", tmp_path)
-    res = _run("fit", str(table), "--out", str(tmp_path / "o"))
+    table = copy_data("example_tau.csv", tmp_path)
+    res = run_cli("fit", str(table), "--out", str(tmp_path / "o"))
     assert res.exit_code == 0, res.output
     rec = json.loads((tmp_path / "o" / "fit.json").read_text())
     raw = np.loadtxt(table, delimiter=",", comments="#", skiprows=3)
@@ -82,13 +64,13 @@ def test_fit_compares_the_laws_at_each_frequency_and_fits_kappa_by_default(tmp_p
     assert "kappa" in rec["collapse"]["free"]
     assert abs(rec["collapse"]["params"]["kappa"]["value"] - 1) < 0.2
     assert "f_s = 113 Hz (7 points): best" in res.output
-    held = _run("fit", str(table), "--no-fit-kappa", "--out", str(tmp_path / "h"))
+    held = run_cli("fit", str(table), "--no-fit-kappa", "--out", str(tmp_path / "h"))
     assert held.exit_code == 0, held.output
     rec_held = json.loads((tmp_path / "h" / "fit.json").read_text())
     assert "kappa" not in rec_held["collapse"]["free"]
 
 
-def test_fit_without_frequencies_skips_the_collapse(tmp_path):
+def test_fit_without_frequencies_skips_the_collapse(run_cli, listing, tmp_path):
     p = tmp_path / "u.csv"
     u = np.linspace(5e-4, 1.5e-3, 12)
     from granex import laws
@@ -96,14 +78,14 @@ def test_fit_without_frequencies_skips_the_collapse(tmp_path):
     tau = np.exp(laws.vft(u, A=1e-3, B=4e-3, upsilon0=1.5e-4))
     p.write_text("upsilon,tau\n" + "".join(f"{a:.17g},{b:.17g}\n" for a, b in zip(u, tau,
                                                                           strict=True)))
-    res = _run("fit", str(p), "--laws", "vft,arrhenius", "--out", str(tmp_path / "o"))
+    res = run_cli("fit", str(p), "--laws", "vft,arrhenius", "--out", str(tmp_path / "o"))
     assert res.exit_code == 0, res.output
     rec = json.loads((tmp_path / "o" / "fit.json").read_text())
     assert "collapse" not in rec
     vft = next(f for f in rec["comparison"]["fits"] if f["law"] == "vft")
     assert vft["params"]["upsilon0"]["value"] == pytest.approx(1.5e-4, rel=1e-6)
-    assert _only(tmp_path / "o") == [".granex-output", "fit.json", "report.html", "tau_upsilon.png",
-                                     "tau_upsilon.svg"]
+    assert listing(tmp_path / "o") == [".granex-output", "fit.json", "report.html",
+                                       "tau_upsilon.png", "tau_upsilon.svg"]
 
 
 # --------------------------------------------------------------------------- user tables
@@ -142,14 +124,14 @@ def _table(path, header, columns):
         ("a_s [nm],tau [ms],tau_err [s]", lambda a, t, s: (a * 1e9, t * 1e3, s * t)),
     ],
 )
-def test_fit_converts_units_in_the_header(tmp_path, header, convert):
+def test_fit_converts_units_in_the_header(run_cli, tmp_path, header, convert):
     # issue 17 C: 'a_s [um], tau [ms]' gave A = 23.6 instead of 0.0236 s
     a_s, tau, sig = _vft_table()
     si = _table(tmp_path / "si.csv", "a_s,tau,sigma_ln_tau", [a_s, tau, sig])
     lab = _table(tmp_path / "lab.csv", header, list(convert(a_s, tau, sig)))
-    res = _run("fit", str(si), "--laws", "vft,arrhenius", "--out", str(tmp_path / "a"))
+    res = run_cli("fit", str(si), "--laws", "vft,arrhenius", "--out", str(tmp_path / "a"))
     assert res.exit_code == 0, res.output
-    res = _run("fit", str(lab), "--laws", "vft,arrhenius", "--out", str(tmp_path / "b"))
+    res = run_cli("fit", str(lab), "--laws", "vft,arrhenius", "--out", str(tmp_path / "b"))
     assert res.exit_code == 0, res.output
     a = _law(json.loads((tmp_path / "a" / "fit.json").read_text())["comparison"], "vft")
     b_rec = json.loads((tmp_path / "b" / "fit.json").read_text())
@@ -162,12 +144,12 @@ def test_fit_converts_units_in_the_header(tmp_path, header, convert):
     assert f"[{b_rec['units']['tau']}]" in res.output
 
 
-def test_fit_ignores_extra_columns_and_says_which(tmp_path):
+def test_fit_ignores_extra_columns_and_says_which(run_cli, tmp_path):
     a_s, tau, sig = _vft_table()
     n = a_s.size
     p = _table(tmp_path / "x.csv", "run,a_s,note,tau,temperature [K],sigma_ln_tau",
                [[str(k) for k in range(n)], a_s, ["ok"] * n, tau, np.full(n, 293.0), sig])
-    res = _run("fit", str(p), "--laws", "vft,arrhenius", "--out", str(tmp_path / "o"))
+    res = run_cli("fit", str(p), "--laws", "vft,arrhenius", "--out", str(tmp_path / "o"))
     assert res.exit_code == 0, res.output
     rec = json.loads((tmp_path / "o" / "fit.json").read_text())
     assert rec["ignored_columns"] == ["run", "note", "temperature [K]"]
@@ -175,7 +157,7 @@ def test_fit_ignores_extra_columns_and_says_which(tmp_path):
     assert rec["n_points"] == n
 
 
-def test_fit_chooses_columns_and_can_drop_the_errors(tmp_path):
+def test_fit_chooses_columns_and_can_drop_the_errors(run_cli, tmp_path):
     from granex import fit
 
     a_s, tau, sig = _vft_table()
@@ -183,8 +165,8 @@ def test_fit_chooses_columns_and_can_drop_the_errors(tmp_path):
                [a_s, tau, tau * 2, sig])
     line = _error(["fit", str(p)])
     assert "no 'tau' column" in line and "--tau-column" in line
-    res = _run("fit", str(p), "--laws", "vft,arrhenius", "--tau-column", "tau_fit",
-               "--error-column", "none", "--out", str(tmp_path / "o"))
+    res = run_cli("fit", str(p), "--laws", "vft,arrhenius", "--tau-column", "tau_fit",
+                  "--error-column", "none", "--out", str(tmp_path / "o"))
     assert res.exit_code == 0, res.output
     rec = json.loads((tmp_path / "o" / "fit.json").read_text())
     ref = fit.compare_laws(np.sqrt(a_s), tau, laws=("vft", "arrhenius"))
@@ -202,7 +184,7 @@ def test_fit_refuses_a_single_amplitude(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
-def test_fit_that_fits_nothing_is_not_called_best_silently(tmp_path):
+def test_fit_that_fits_nothing_is_not_called_best_silently(run_cli, tmp_path):
     from granex import fit
     from granex.errors import PoorFitWarning
 
@@ -210,7 +192,7 @@ def test_fit_that_fits_nothing_is_not_called_best_silently(tmp_path):
     wiggle = 0.6 * np.sin(np.arange(a_s.size) * 2.1)   # no law has this shape
     sig = np.full(a_s.size, 0.02)
     bad = _table(tmp_path / "bad.csv", "a_s,tau,sigma_ln_tau", [a_s, tau * np.exp(wiggle), sig])
-    res = _run("fit", str(bad), "--laws", "vft,arrhenius", "--out", str(tmp_path / "o"))
+    res = run_cli("fit", str(bad), "--laws", "vft,arrhenius", "--out", str(tmp_path / "o"))
     assert res.exit_code == 0, res.output
     rec = json.loads((tmp_path / "o" / "fit.json").read_text())
     comp = rec["comparison"]
@@ -230,7 +212,7 @@ def test_fit_that_fits_nothing_is_not_called_best_silently(tmp_path):
     # the same law with its own scatter fits: no warning
     a_s, tau, sig = _vft_table(noise=0.03)
     good = _table(tmp_path / "good.csv", "a_s,tau,sigma_ln_tau", [a_s, tau, sig])
-    res = _run("fit", str(good), "--laws", "vft,arrhenius", "--out", str(tmp_path / "g"))
+    res = run_cli("fit", str(good), "--laws", "vft,arrhenius", "--out", str(tmp_path / "g"))
     rec = json.loads((tmp_path / "g" / "fit.json").read_text())
     assert rec["comparison"]["best_fits"] is True and rec["comparison"]["p_best"] > 1e-3
     assert "no law fits" not in res.output
@@ -249,9 +231,10 @@ def wf_fit_table(*args, **kwargs):
 
 
 @pytest.mark.slow
-def test_fit_flags_bounds_and_prints_each_frequency_with_its_parameters(tmp_path):
-    table = _copy("example_tau.csv", tmp_path)
-    res = _run("fit", str(table), "--out", str(tmp_path / "o"))
+def test_fit_flags_bounds_and_prints_each_frequency_with_its_parameters(run_cli, copy_data,
+                                                                        tmp_path):
+    table = copy_data("example_tau.csv", tmp_path)
+    res = run_cli("fit", str(table), "--out", str(tmp_path / "o"))
     assert res.exit_code == 0, res.output
     rec = json.loads((tmp_path / "o" / "fit.json").read_text())
     lines = res.output.splitlines()

@@ -44,19 +44,15 @@ def _reference(theta_f: float = 9e-4) -> model.ExtremeEventModel:
                                    coupling="walk", attempt=DEFAULT_ATTEMPT, gamma_f=1.0)
 
 
-def _run(*args: str):
-    return CliRunner().invoke(cli.main, list(args), catch_exceptions=False)
-
-
 def _rows(path):
     with open(path, newline="") as fh:
         return [row for row in csv.reader(fh) if row and not row[0].startswith("#")]
 
 
 @pytest.mark.filterwarnings("ignore::granex.errors.FluidRegimeWarning")
-def test_model_with_the_walk_coupling_through_the_cli(tmp_path):
+def test_model_with_the_walk_coupling_through_the_cli(run_cli, tmp_path):
     # the walk sets N(a_s) itself: the default material's n is dropped, not an error
-    res = _run("model", "--coupling", "walk", "--out", str(tmp_path / "m"))
+    res = run_cli("model", "--coupling", "walk", "--out", str(tmp_path / "m"))
     assert res.exit_code == 0, res.output
     assert "no closed form for coupling 'walk'" in res.output
     rec = json.loads((tmp_path / "m" / "model.json").read_text())
@@ -91,15 +87,15 @@ def test_model_with_the_walk_coupling_through_the_cli(tmp_path):
 
 
 @pytest.mark.filterwarnings("ignore::granex.errors.FluidRegimeWarning")
-def test_file_and_flags_mean_the_same_in_model_simulate_and_sweep(tmp_path):
+def test_file_and_flags_mean_the_same_in_model_simulate_and_sweep(run_cli, tmp_path):
     path = tmp_path / "material.toml"
     path.write_text(MATERIAL)
     ref = _reference()
     a_s, f_s = 0.64e-6, 113.0
 
     # granex model
-    res = _run("model", "--material", str(path), "--theta-f", "0.9mrad", "-f", "113Hz",
-               "--points", "20", "--out", str(tmp_path / "m"))
+    res = run_cli("model", "--material", str(path), "--theta-f", "0.9mrad", "-f", "113Hz",
+                  "--points", "20", "--out", str(tmp_path / "m"))
     assert res.exit_code == 0, res.output
     rec = json.loads((tmp_path / "m" / "model.json").read_text())
     want = {"a0": 20e-9, "theta_el": 6e-5, "theta_f": 9e-4, "n": None,
@@ -118,7 +114,7 @@ def test_file_and_flags_mean_the_same_in_model_simulate_and_sweep(tmp_path):
 
     # granex simulate: the series' metadata is the same material, its tau_x the model's
     nc = tmp_path / "s.nc"
-    res = _run("simulate", "--material", str(path), "--theta-f", "0.9mrad", "-o", str(nc))
+    res = run_cli("simulate", "--material", str(path), "--theta-f", "0.9mrad", "-o", str(nc))
     assert res.exit_code == 0, res.output
     with xr.open_dataset(nc) as ds:
         attrs = dict(ds.attrs)

@@ -4,39 +4,17 @@ from __future__ import annotations
 
 import json
 import math
-from importlib.resources import files
-from pathlib import Path
 
 import pytest
-from click.testing import CliRunner
-
-from granex import cli
-
-DATA = files("granex") / "data"
 
 
-def _run(*args: str):
-    # click >= 8.2 keeps stderr apart from stdout in the result
-    return CliRunner().invoke(cli.main, list(args), catch_exceptions=False)
-
-
-def _copy(name: str, dest: Path) -> Path:
-    target = dest / name
-    target.write_bytes((DATA / name).read_bytes())
-    return target
-
-
-def _only(directory: Path) -> list[str]:
-    return sorted(p.name for p in directory.iterdir())
-
-
-def test_model_curves_match_the_model(tmp_path):
+def test_model_curves_match_the_model(run_cli, listing, tmp_path):
     from granex import model
 
     out = tmp_path / "mod"
-    res = _run("model", "-f", "60Hz,113Hz", "--points", "50", "--out", str(out))
+    res = run_cli("model", "-f", "60Hz,113Hz", "--points", "50", "--out", str(out))
     assert res.exit_code == 0, res.output
-    assert _only(out) == [".granex-output", "model.json",
+    assert listing(out) == [".granex-output", "model.json",
                           "model_curves.csv", "model_frequencies.png",
                           "model_frequencies.svg", "model_methods.png", "model_methods.svg"]
     table = (out / "model_curves.csv").read_text().splitlines()
@@ -60,9 +38,9 @@ def test_model_curves_match_the_model(tmp_path):
     assert "A = " in res.output
 
 
-def test_model_with_a_stretched_parent(tmp_path):
-    res = _run("model", "--parent", "stretched_exponential", "--beta", "0.95", "-f", "113Hz",
-               "--out", str(tmp_path / "se"))
+def test_model_with_a_stretched_parent(run_cli, tmp_path):
+    res = run_cli("model", "--parent", "stretched_exponential", "--beta", "0.95", "-f", "113Hz",
+                  "--out", str(tmp_path / "se"))
     assert res.exit_code == 0, res.output
     rec = json.loads((tmp_path / "se" / "model.json").read_text())
     assert rec["material"]["parent"] == "stretched_exponential"

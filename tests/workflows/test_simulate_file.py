@@ -2,39 +2,18 @@
 
 from __future__ import annotations
 
-from importlib.resources import files
-from pathlib import Path
-
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
-from granex import cli, io
-
-DATA = files("granex") / "data"
+from granex import io
 
 
-def _run(*args: str):
-    # click >= 8.2 keeps stderr apart from stdout in the result
-    return CliRunner().invoke(cli.main, list(args), catch_exceptions=False)
-
-
-def _copy(name: str, dest: Path) -> Path:
-    target = dest / name
-    target.write_bytes((DATA / name).read_bytes())
-    return target
-
-
-def _only(directory: Path) -> list[str]:
-    return sorted(p.name for p in directory.iterdir())
-
-
-def test_simulate_flags_to_netcdf_and_csv(tmp_path):
+def test_simulate_flags_to_netcdf_and_csv(run_cli, listing, tmp_path):
     from granex import model, simulate
 
     out = tmp_path / "s.nc"
-    res = _run("simulate", "-a", "0.64um", "-f", "113Hz", "-d", "30s", "--seed", "7",
-               "-o", str(out))
+    res = run_cli("simulate", "-a", "0.64um", "-f", "113Hz", "-d", "30s", "--seed", "7",
+                  "-o", str(out))
     assert res.exit_code == 0, res.output
     theta = io.read_series(out)
     ref = simulate.vibration(model.default_material(), 0.64e-6, 113.0, 30.0, seed=7)
@@ -44,20 +23,20 @@ def test_simulate_flags_to_netcdf_and_csv(tmp_path):
     assert f"{ref.attrs['n_fractures']} fractures" in res.output
 
     csv_out = tmp_path / "s.csv"
-    res = _run("simulate", "-a", "0.64um", "-f", "113Hz", "-d", "30s", "--seed", "7",
-               "-o", str(csv_out))
+    res = run_cli("simulate", "-a", "0.64um", "-f", "113Hz", "-d", "30s", "--seed", "7",
+                  "-o", str(csv_out))
     assert res.exit_code == 0, res.output
     back = io.read_series(csv_out)
     np.testing.assert_allclose(back.values, ref.values, rtol=1e-12, atol=1e-18)
-    assert _only(tmp_path) == ["s.csv", "s.nc"]
+    assert listing(tmp_path) == ["s.csv", "s.nc"]
 
 
-def test_simulate_from_the_shipped_toml_material(tmp_path):
+def test_simulate_from_the_shipped_toml_material(run_cli, copy_data, tmp_path):
     from granex import model, simulate
 
-    toml = _copy("example_material.toml", tmp_path)
+    toml = copy_data("example_material.toml", tmp_path)
     out = tmp_path / "m.nc"
-    res = _run("simulate", "--material", str(toml), "-o", str(out))
+    res = run_cli("simulate", "--material", str(toml), "-o", str(out))
     assert res.exit_code == 0, res.output
     theta = io.read_series(out)
     m = model.paper_material()
@@ -68,8 +47,8 @@ def test_simulate_from_the_shipped_toml_material(tmp_path):
     assert theta.sizes["time"] == 120 * 113
     # flags override the file
     out2 = tmp_path / "m2.nc"
-    res = _run("simulate", "--material", str(toml), "--duration", "10s", "--theta-f",
-               "1mrad", "-o", str(out2))
+    res = run_cli("simulate", "--material", str(toml), "--duration", "10s", "--theta-f",
+                  "1mrad", "-o", str(out2))
     assert res.exit_code == 0, res.output
     theta2 = io.read_series(out2)
     assert theta2.sizes["time"] == 1130
@@ -79,25 +58,25 @@ def test_simulate_from_the_shipped_toml_material(tmp_path):
     np.testing.assert_allclose(theta2.values, ref.values, rtol=0, atol=0)
 
 
-def test_simulate_refuses_gamma_above_one_unless_allow_fluid(tmp_path):
+def test_simulate_refuses_gamma_above_one_unless_allow_fluid(run_cli, listing, tmp_path):
     """A bare -a 0.6 needs its unit; 0.6m gives Gamma = a (2 pi f)^2 / g ~ 3e4 at 113 Hz,
     where the bed takes off (the weakly vibrated regime of the paper is Gamma < 1); refused
     like granex dem."""
     out = tmp_path / "s.nc"
-    res = _run("simulate", "-a", "0.6", "-f", "113Hz", "-d", "2s", "-o", str(out))
+    res = run_cli("simulate", "-a", "0.6", "-f", "113Hz", "-d", "2s", "-o", str(out))
     lines = res.stderr.strip().splitlines()
     assert res.exit_code == 2 and len(lines) == 1, res.output
     assert "'0.6' has no unit: give one, e.g. 0.6um or 0.6m" in lines[0]
-    res = _run("simulate", "-a", "0.6m", "-f", "113Hz", "-d", "2s", "-o", str(out))
+    res = run_cli("simulate", "-a", "0.6m", "-f", "113Hz", "-d", "2s", "-o", str(out))
     gamma = 0.6 * (2 * np.pi * 113.0) ** 2 / 9.81
     lines = res.stderr.strip().splitlines()
     assert res.exit_code == 2 and len(lines) == 1, res.output
     assert f"Gamma = {gamma:.3g} >= 1" in lines[0] and "--allow-fluid" in lines[0]
-    assert _only(tmp_path) == []
+    assert listing(tmp_path) == []
     a_s = 1.2 * 9.81 / (2 * np.pi * 113.0) ** 2  # Gamma = 1.2
     args = ("simulate", "-a", f"{a_s}m", "-f", "113Hz", "-d", "2s", "--seed", "1", "-o",
             str(out))
-    assert _run(*args).exit_code == 2
-    res = _run(*args, "--allow-fluid")
+    assert run_cli(*args).exit_code == 2
+    res = run_cli(*args, "--allow-fluid")
     assert res.exit_code == 0, res.output
-    assert _only(tmp_path) == ["s.nc"]
+    assert listing(tmp_path) == ["s.nc"]

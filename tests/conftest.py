@@ -1,0 +1,40 @@
+"""Fixtures shared by every test folder: granex's CLI run in-process, the shipped data files."""
+
+from __future__ import annotations
+
+from importlib.resources import files
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from granex import cli
+
+DATA = files("granex") / "data"
+
+
+@pytest.fixture(scope="session")
+def run_cli():
+    """``run_cli(*args)``: ``granex ARGS`` in-process, click's Result (stderr kept apart from
+    stdout by click >= 8.2; exceptions propagate)."""
+    def run(*args):
+        return CliRunner().invoke(cli.main, [str(a) for a in args], catch_exceptions=False)
+
+    return run
+
+
+@pytest.fixture(scope="session")
+def copy_data():
+    """``copy_data(name, dest)``: the shipped data file ``name`` copied into folder ``dest``."""
+    def copy(name: str, dest: Path) -> Path:
+        target = dest / name
+        target.write_bytes((DATA / name).read_bytes())
+        return target
+
+    return copy
+
+
+@pytest.fixture(scope="session")
+def listing():
+    """``listing(folder)``: the sorted names of what ``folder`` holds."""
+    return lambda directory: sorted(p.name for p in Path(directory).iterdir())
