@@ -11,35 +11,18 @@ import math
 import numpy as np
 import pytest
 import xarray as xr
-from scipy import optimize, stats
+from scipy import stats
 
 from granex import model, simulate
 
 F_S = 100.0
 
 
-@pytest.fixture(scope="module")
-def m30() -> model.ExtremeEventModel:
-    return model.ExtremeEventModel(a0=1e-8, theta_el=1e-4, theta_f=1e-3, n=30)
-
-
-def _amplitude_for(m: model.ExtremeEventModel, p: float) -> float:
-    """The amplitude at which the model's fracture probability per cycle is p."""
-    return optimize.brentq(lambda a: m.log_fracture_probability(a) - math.log(p),
-                           m.a0 * 1.0001, 1e3 * m.a0, xtol=1e-20, rtol=1e-13)
-
-
-def _waits(fracture_time: np.ndarray, tau0: float) -> np.ndarray:
-    return np.diff(np.concatenate(([0], np.rint(fracture_time / tau0).astype(np.int64))))
-
-
-
-
 # ------------------------------------------------------------------ tapping and protocols
 
 
-def test_tapping_is_static_between_fractures(m30):
-    a = _amplitude_for(m30, 0.01)
+def test_tapping_is_static_between_fractures(amplitude_for, m30):
+    a = amplitude_for(m30, 0.01)
     taps = simulate.tapping(m30, a, F_S, 20_000, cycles_per_tap=5, seed=4, theta0=1.0)
     assert taps.dims == ("tap",) and taps.size == 20_000
     np.testing.assert_array_equal(taps["tap"].values, np.arange(1, 20_001))
@@ -56,8 +39,8 @@ def test_tapping_is_static_between_fractures(m30):
                            p_tap).pvalue > 1e-3
 
 
-def test_tapping_with_sensor_noise_and_bad_input(m30):
-    a = _amplitude_for(m30, 0.01)
+def test_tapping_with_sensor_noise_and_bad_input(amplitude_for, m30):
+    a = amplitude_for(m30, 0.01)
     noisy = simulate.tapping(m30, a, F_S, 10, sensor_noise=1e-3, seed=1)
     assert np.unique(noisy.values).size == 10
     with pytest.raises(ValueError, match="n_taps"):
@@ -78,9 +61,9 @@ def test_annealing_schedule():
         simulate.annealing_schedule(1e-5, 1e-6, 3, 113.0, 10.0, spacing="log")
 
 
-def test_protocol_carries_the_state_across_steps(m30):
-    a1 = _amplitude_for(m30, 0.05)
-    schedule = [(a1, F_S, 5.0), (_amplitude_for(m30, 0.01), 2 * F_S, 3.0),
+def test_protocol_carries_the_state_across_steps(amplitude_for, m30):
+    a1 = amplitude_for(m30, 0.05)
+    schedule = [(a1, F_S, 5.0), (amplitude_for(m30, 0.01), 2 * F_S, 3.0),
                 (0.5 * m30.a0, F_S, 2.0)]
     da = simulate.protocol(m30, schedule, seed=9, ou_cycles=0.0, theta0=0.3)
     sizes = [500, 600, 200]
@@ -105,9 +88,9 @@ def test_protocol_carries_the_state_across_steps(m30):
 
 
 @pytest.mark.parametrize("method", ["event", "cycle"])
-def test_protocol_chunks_and_single_step(m30, method):
-    a = _amplitude_for(m30, 0.05)
-    schedule = [(a, F_S, 20.0), (_amplitude_for(m30, 0.01), F_S, 10.0)]
+def test_protocol_chunks_and_single_step(amplitude_for, m30, method):
+    a = amplitude_for(m30, 0.05)
+    schedule = [(a, F_S, 20.0), (amplitude_for(m30, 0.01), F_S, 10.0)]
     kw = dict(seed=4, method=method, sensor_noise=1e-5)
     whole = simulate.protocol(m30, schedule, **kw)
     chunked = simulate.protocol(m30, schedule, chunk_size=333, **kw)

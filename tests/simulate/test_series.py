@@ -22,28 +22,11 @@ from granex import model, simulate
 F_S = 100.0
 
 
-@pytest.fixture(scope="module")
-def m30() -> model.ExtremeEventModel:
-    return model.ExtremeEventModel(a0=1e-8, theta_el=1e-4, theta_f=1e-3, n=30)
-
-
-def _amplitude_for(m: model.ExtremeEventModel, p: float) -> float:
-    """The amplitude at which the model's fracture probability per cycle is p."""
-    return optimize.brentq(lambda a: m.log_fracture_probability(a) - math.log(p),
-                           m.a0 * 1.0001, 1e3 * m.a0, xtol=1e-20, rtol=1e-13)
-
-
-def _waits(fracture_time: np.ndarray, tau0: float) -> np.ndarray:
-    return np.diff(np.concatenate(([0], np.rint(fracture_time / tau0).astype(np.int64))))
-
-
-
-
 # ------------------------------------------------------------------ output
 
 
-def test_vibration_output_and_attributes(m30):
-    a = _amplitude_for(m30, 0.01)
+def test_vibration_output_and_attributes(amplitude_for, m30):
+    a = amplitude_for(m30, 0.01)
     da = simulate.vibration(m30, a, F_S, 20.0, seed=5, sensor_noise=1e-6)
     assert isinstance(da, xr.DataArray)
     assert da.name == "theta" and da.dims == ("time",) and da.shape == (2000,)
@@ -69,8 +52,8 @@ def test_vibration_output_and_attributes(m30):
     assert np.all(np.diff(ft) > 0) and ft[0] > 0 and ft[-1] <= 20.0
 
 
-def test_stroboscopic_default_and_other_rates(m30):
-    a = _amplitude_for(m30, 0.01)
+def test_stroboscopic_default_and_other_rates(amplitude_for, m30):
+    a = amplitude_for(m30, 0.01)
     fast = simulate.vibration(m30, a, F_S, 2.0, sample_rate=4 * F_S, seed=1)
     assert fast.size == 800 and fast.attrs["sample_rate"] == 4 * F_S
     slow = simulate.vibration(m30, a, F_S, 2.0, sample_rate=F_S / 10, seed=1)
@@ -79,8 +62,8 @@ def test_stroboscopic_default_and_other_rates(m30):
     assert simulate.vibration(m30, a, F_S, 0.3, sample_rate=10.0, seed=1).size == 3
 
 
-def test_same_seed_same_series_and_seed_none_is_recorded(m30):
-    a = _amplitude_for(m30, 0.05)
+def test_same_seed_same_series_and_seed_none_is_recorded(amplitude_for, m30):
+    a = amplitude_for(m30, 0.05)
     x = simulate.vibration(m30, a, F_S, 10.0, seed=3, sensor_noise=1e-5)
     y = simulate.vibration(m30, a, F_S, 10.0, seed=3, sensor_noise=1e-5)
     xr.testing.assert_identical(x, y)
@@ -94,8 +77,9 @@ def test_same_seed_same_series_and_seed_none_is_recorded(m30):
 
 @pytest.mark.parametrize("method", ["event", "cycle"])
 @pytest.mark.parametrize("chunk_size", [1000, 3333, 20_000])
-def test_iter_vibration_concatenates_to_vibration_bit_for_bit(m30, method, chunk_size):
-    a = _amplitude_for(m30, 0.02)
+def test_iter_vibration_concatenates_to_vibration_bit_for_bit(amplitude_for, m30, method,
+                                                              chunk_size):
+    a = amplitude_for(m30, 0.02)
     kw = dict(seed=17, method=method, sensor_noise=1e-5, theta0=0.1)
     whole = simulate.vibration(m30, a, F_S, 100.0, **kw)
     chunks = list(simulate.iter_vibration(m30, a, F_S, 100.0, chunk_size=chunk_size, **kw))
@@ -109,8 +93,8 @@ def test_iter_vibration_concatenates_to_vibration_bit_for_bit(m30, method, chunk
     np.testing.assert_array_equal(chunked.values, whole.values)
 
 
-def test_chunked_generation_holds_one_chunk_at_a_time(m30):
-    a = _amplitude_for(m30, 0.05)
+def test_chunked_generation_holds_one_chunk_at_a_time(amplitude_for, m30):
+    a = amplitude_for(m30, 0.05)
     n, chunk = 1_000_000, 100_000
     kw = dict(seed=2, sensor_noise=1e-5)
     for _ in simulate.iter_vibration(m30, a, F_S, 1000 / F_S, chunk_size=100, **kw):
@@ -131,8 +115,8 @@ def test_chunked_generation_holds_one_chunk_at_a_time(m30):
     assert math.isfinite(total)
 
 
-def test_vibration_dataset_matches_vibration_and_round_trips_netcdf(m30, tmp_path):
-    a = _amplitude_for(m30, 0.02)
+def test_vibration_dataset_matches_vibration_and_round_trips_netcdf(amplitude_for, m30, tmp_path):
+    a = amplitude_for(m30, 0.02)
     da = simulate.vibration(m30, a, F_S, 50.0, seed=8)
     ds = simulate.vibration_dataset(m30, a, F_S, 50.0, seed=8)
     np.testing.assert_array_equal(ds["theta"].values, da.values)
@@ -174,8 +158,8 @@ def test_elastic_regime_is_a_constant_angle_without_events(m30, tmp_path, method
 # ------------------------------------------------------------------ recovered truth
 
 
-def test_event_and_cycle_methods_agree(m30):
-    a = _amplitude_for(m30, 0.01)
+def test_event_and_cycle_methods_agree(amplitude_for, waits, m30):
+    a = amplitude_for(m30, 0.01)
     ev = simulate.vibration(m30, a, F_S, 400.0, seed=10, method="event")
     cy = simulate.vibration(m30, a, F_S, 400.0, seed=11, method="cycle")
     n_e, n_c = ev.attrs["n_fractures"], cy.attrs["n_fractures"]
@@ -183,8 +167,8 @@ def test_event_and_cycle_methods_agree(m30):
     for count in (n_e, n_c):
         assert stats.binomtest(count, cycles, 0.01).pvalue > 1e-3
     assert stats.binomtest(n_c, n_c + n_e, 0.5).pvalue > 1e-3
-    w_e = _waits(ev.attrs["fracture_time"], 1 / F_S)
-    w_c = _waits(cy.attrs["fracture_time"], 1 / F_S)
+    w_e = waits(ev.attrs["fracture_time"], 1 / F_S)
+    w_c = waits(cy.attrs["fracture_time"], 1 / F_S)
     assert stats.ks_2samp(w_e, w_c).pvalue > 1e-3
     # the waiting times in cycles against the geometric law itself (chi-square on deciles)
     edges = np.unique(np.ceil(stats.geom(0.01).ppf(np.linspace(0, 1, 11)[1:-1])))
@@ -205,8 +189,8 @@ def test_event_rate_matches_the_model(sample_rate):
     assert abs(da.attrs["n_fractures"] - mean) < 4.0 * math.sqrt(mean)
 
 
-def test_msd_slope_and_low_frequency_spectrum_match_d(m30):
-    a = _amplitude_for(m30, 0.1)
+def test_msd_slope_and_low_frequency_spectrum_match_d(amplitude_for, m30):
+    a = amplitude_for(m30, 0.1)
     lags = np.arange(10, 101, 10)  # beyond the OU relaxation (1 cycle), up to 10 tau_x
     slopes, levels = [], []
     for seed in range(4):
@@ -222,19 +206,19 @@ def test_msd_slope_and_low_frequency_spectrum_match_d(m30):
     np.testing.assert_allclose(np.mean(levels), 1.0, rtol=0.045, atol=0)
 
 
-def test_analysis_recovers_d_from_a_simulated_series(m30):
+def test_analysis_recovers_d_from_a_simulated_series(amplitude_for, m30):
     # the interface the sweep and reproduce pipelines use: the DataArray goes straight in
     from granex import analysis
 
-    a = _amplitude_for(m30, 0.1)
+    a = amplitude_for(m30, 0.1)
     da = simulate.vibration(m30, a, F_S, 1e4, seed=1)
     res = analysis.diffusion_coefficient(da, lag_range=(0.1, 1.0))
     assert abs(res.D - da.attrs["D"]) < 4.0 * res.stderr
 
 
-def test_ou_plateau_of_the_msd(m30):
+def test_ou_plateau_of_the_msd(amplitude_for, m30):
     # with fractures rare, the MSD at lags beyond tau_ou is the OU plateau 2 sigma^2
-    a = _amplitude_for(m30, 1e-6)
+    a = amplitude_for(m30, 1e-6)
     da = simulate.vibration(m30, a, F_S, 2000.0, seed=2, ou_cycles=2.0)
     x, sigma = da.values, da.attrs["sigma"]
     lag = 40  # 20 OU times: exp(-20) of the plateau is left to reach

@@ -10,7 +10,6 @@ import warnings
 
 import numpy as np
 import pytest
-from scipy import optimize
 
 from granex import model, simulate
 from granex.errors import FluidRegimeWarning
@@ -19,29 +18,12 @@ from granex.simulate.engine import run_engine
 F_S = 100.0
 
 
-@pytest.fixture(scope="module")
-def m30() -> model.ExtremeEventModel:
-    return model.ExtremeEventModel(a0=1e-8, theta_el=1e-4, theta_f=1e-3, n=30)
-
-
-def _amplitude_for(m: model.ExtremeEventModel, p: float) -> float:
-    """The amplitude at which the model's fracture probability per cycle is p."""
-    return optimize.brentq(lambda a: m.log_fracture_probability(a) - math.log(p),
-                           m.a0 * 1.0001, 1e3 * m.a0, xtol=1e-20, rtol=1e-13)
-
-
-def _waits(fracture_time: np.ndarray, tau0: float) -> np.ndarray:
-    return np.diff(np.concatenate(([0], np.rint(fracture_time / tau0).astype(np.int64))))
-
-
-
-
 # ------------------------------------------------------------------ output
 
 
 @pytest.mark.parametrize("method", ["event", "cycle"])
-def test_vibration_runs_the_engine_of_shaking_engine(m30, method):
-    a = _amplitude_for(m30, 0.02)
+def test_vibration_runs_the_engine_of_shaking_engine(amplitude_for, m30, method):
+    a = amplitude_for(m30, 0.02)
     kw = dict(jump=2e-3, sensor_noise=1e-5, method=method, ou_cycles=3.0)
     da = simulate.vibration(m30, a, F_S, 30.0, sample_rate=2 * F_S, seed=12, theta0=0.1, **kw)
     eng = simulate.shaking_engine(m30, a, F_S, 2 * F_S, **kw)
@@ -67,9 +49,9 @@ def test_fluid_regime_warns(m30):
 # ------------------------------------------------------------------ recovered truth
 
 
-def test_fixed_attempt_time(m30):
+def test_fixed_attempt_time(amplitude_for, m30):
     m = model.ExtremeEventModel(a0=1e-8, theta_el=1e-4, theta_f=1e-3, n=30, attempt=0.05)
-    a = _amplitude_for(m, 0.02)
+    a = amplitude_for(m, 0.02)
     da = simulate.vibration(m, a, F_S, 2000.0, seed=3)
     ft = da.attrs["fracture_time"]
     np.testing.assert_allclose(ft / 0.05, np.rint(ft / 0.05), rtol=0, atol=1e-6)
