@@ -38,3 +38,19 @@ def copy_data():
 def listing():
     """``listing(folder)``: the sorted names of what ``folder`` holds."""
     return lambda directory: sorted(p.name for p in Path(directory).iterdir())
+
+
+@pytest.fixture(scope="session")
+def cli_error():
+    """``cli_error(*args)``: the one line ``granex ARGS`` prints on stderr for a bad input (exit
+    status 2, ``granex: error: ...``, no traceback)."""
+    def error(*args) -> str:
+        res = CliRunner().invoke(cli.main, [str(a) for a in args])
+        assert res.exit_code == 2, (res.output, res.exception)
+        lines = res.stderr.strip().splitlines()
+        assert len(lines) == 1, res.stderr
+        assert lines[0].startswith("granex: error: ")
+        assert "Traceback" not in res.output
+        return lines[0]
+
+    return error

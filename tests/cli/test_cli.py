@@ -35,72 +35,63 @@ def test_version_and_group_help(run_cli):
 # --------------------------------------------------------------------------- errors
 
 
-def _error(args: list[str]):
-    res = CliRunner().invoke(cli.main, args)
-    assert res.exit_code == 2, (res.output, res.exception)
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1, res.stderr
-    assert lines[0].startswith("granex: error: ")
-    assert "Traceback" not in res.output
-    return lines[0]
-
-
-def test_error_missing_file(listing, tmp_path):
-    line = _error(["analyze", str(tmp_path / "nothere.csv")])
+def test_error_missing_file(cli_error, listing, tmp_path):
+    line = cli_error("analyze", str(tmp_path / "nothere.csv"))
     assert "no such file" in line and "nothere.csv" in line and "(check the path)" in line
-    line = _error(["fit", str(tmp_path / "nothere.csv")])
+    line = cli_error("fit", str(tmp_path / "nothere.csv"))
     assert "no such file" in line
-    line = _error(["report", str(tmp_path / "nodir")])
+    line = cli_error("report", str(tmp_path / "nodir"))
     assert "nodir" in line
     assert listing(tmp_path) == []
 
 
-def test_error_malformed_file(listing, tmp_path):
+def test_error_malformed_file(cli_error, listing, tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("time,theta\n0,1\n0.1,x\n")
-    line = _error(["analyze", str(bad)])
+    line = cli_error("analyze", str(bad))
     assert "line 3" in line and "'x' is not a number" in line
     nc = tmp_path / "bad.nc"
     nc.write_bytes(b"\x89HDF garbage")
-    line = _error(["analyze", str(nc)])
+    line = cli_error("analyze", str(nc))
     assert "not a readable netCDF file" in line
     toml = tmp_path / "m.toml"
     toml.write_text("[material\na0 = 1")
-    line = _error(["simulate", "--material", str(toml), "-o", str(tmp_path / "x.nc")])
+    line = cli_error("simulate", "--material", str(toml), "-o", str(tmp_path / "x.nc"))
     assert "not valid TOML" in line
     assert listing(tmp_path) == ["bad.csv", "bad.nc", "m.toml"]
 
 
-def test_error_wrong_column(listing, tmp_path):
+def test_error_wrong_column(cli_error, listing, tmp_path):
     p = tmp_path / "t.csv"
     p.write_text("a_s,f_s,taux\n1e-6,113,2\n2e-6,113,1\n")
-    line = _error(["fit", str(p)])
+    line = cli_error("fit", str(p))
     # an unknown column is ignored, so a misspelt tau column is a missing one, named
     assert "has no 'tau' column (columns: a_s, f_s, taux)" in line and "--tau-column" in line
     s = tmp_path / "s.csv"
     s.write_text("time,theta\n0,1\n1,2\n2,3\n")
-    line = _error(["analyze", str(s), "--column", "phi"])
+    line = cli_error("analyze", str(s), "--column", "phi")
     assert "no column 'phi'" in line
     assert listing(tmp_path) == ["s.csv", "t.csv"]
 
 
-def test_error_unknown_unit_and_out_of_domain(copy_data, listing, tmp_path):
+def test_error_unknown_unit_and_out_of_domain(cli_error, copy_data, listing, tmp_path):
     out = tmp_path / "x.nc"
-    line = _error(["simulate", "-a", "20xx", "-f", "113Hz", "-d", "1s", "-o", str(out)])
+    line = cli_error("simulate", "-a", "20xx", "-f", "113Hz", "-d", "1s", "-o", str(out))
     assert "unknown unit 'xx'" in line and "--amplitude" in line
-    line = _error(["simulate", "-a", "1um", "-f", "113s", "-d", "1s", "-o", str(out)])
+    line = cli_error("simulate", "-a", "1um", "-f", "113s", "-d", "1s", "-o", str(out))
     assert "is a time" in line
-    line = _error(["simulate", "-a", "-1um", "-f", "113Hz", "-d", "1s", "-o", str(out)])
+    line = cli_error("simulate", "-a", "-1um", "-f", "113Hz", "-d", "1s", "-o", str(out))
     assert "must be >= 0" in line
-    line = _error(["simulate", "-a", "1um", "-f", "113Hz", "-d", "1s", "--n-fluctuations", "0",
-                   "-o", str(out)])
+    line = cli_error("simulate", "-a", "1um", "-f", "113Hz", "-d", "1s", "--n-fluctuations", "0",
+                     "-o", str(out))
     assert line.startswith("granex: error: ") and "n" in line
-    line = _error(["simulate", "-a", "1um", "-f", "113Hz", "-d", "1s", "-o",
-                   str(tmp_path / "x.txt")])
+    line = cli_error("simulate", "-a", "1um", "-f", "113Hz", "-d", "1s", "-o",
+                     str(tmp_path / "x.txt"))
     assert ".nc or .csv" in line
-    line = _error(["model", "--upsilon-range", "2e-3", "1e-3", "--out", str(tmp_path / "m")])
+    line = cli_error("model", "--upsilon-range", "2e-3", "1e-3", "--out", str(tmp_path / "m"))
     assert "upsilon range" in line
-    line = _error(["analyze", str(copy_data("example_series.csv", tmp_path)), "--units", "furlong"])
+    line = cli_error("analyze", str(copy_data("example_series.csv", tmp_path)), "--units",
+                     "furlong")
     assert "furlong" in line
     assert listing(tmp_path) == ["example_series.csv"]
 
@@ -133,11 +124,11 @@ def test_real_subprocess(copy_data, tmp_path):
     assert "best:" in done.stdout
 
 
-def test_report_errors_and_rebuild(run_cli, listing, tmp_path):
-    line = _error(["report", str(tmp_path)])
+def test_report_errors_and_rebuild(cli_error, run_cli, listing, tmp_path):
+    line = cli_error("report", str(tmp_path))
     assert "has no summary.json" in line and "granex reproduce" in line
     (tmp_path / "summary.json").write_text("{not json")
-    line = _error(["report", str(tmp_path)])
+    line = cli_error("report", str(tmp_path))
     assert "not valid JSON" in line
     assert listing(tmp_path) == ["summary.json"]
     # a minimal summary with one figure: the page inlines it and tabulates the numbers

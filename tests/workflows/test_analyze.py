@@ -12,16 +12,6 @@ from click.testing import CliRunner
 from granex import cli, io
 
 
-def _error(args: list[str]):
-    res = CliRunner().invoke(cli.main, args)
-    assert res.exit_code == 2, (res.output, res.exception)
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1, res.stderr
-    assert lines[0].startswith("granex: error: ")
-    assert "Traceback" not in res.output
-    return lines[0]
-
-
 def test_analyze_the_shipped_series(run_cli, copy_data, listing, tmp_path):
     from granex import analysis
 
@@ -94,7 +84,8 @@ def test_simulate_then_analyze_the_netcdf(run_cli, tmp_path):
     assert rec["alpha"] == pytest.approx(2.0, abs=4 * rec["alpha_stderr"])
 
 
-def test_analyze_with_a_jump_calibration_recovers_the_shipped_truth(run_cli, copy_data, tmp_path):
+def test_analyze_with_a_jump_calibration_recovers_the_shipped_truth(cli_error, run_cli, copy_data,
+                                                                   tmp_path):
     import re
 
     series = copy_data("example_series.csv", tmp_path)
@@ -114,7 +105,7 @@ def test_analyze_with_a_jump_calibration_recovers_the_shipped_truth(run_cli, cop
     n = rec["n_samples"] / rec["sample_rate"] / tau_true
     err = math.sqrt((rec["tau_x_stderr"] / rec["tau_x"]) ** 2 + 3.0 / n)
     assert abs(math.log(rec["tau_x"] / tau_true)) < 3 * err
-    line = _error(["analyze", str(series), "--jump", "1mrad", "--C", "9000"])
+    line = cli_error("analyze", str(series), "--jump", "1mrad", "--C", "9000")
     assert "--C or --jump" in line
 
 

@@ -50,16 +50,6 @@ def _run(*args):
     return res
 
 
-def _error(*args):
-    res = CliRunner().invoke(cli.main, [str(a) for a in args])
-    assert res.exit_code == 2, (res.output, res.exception)
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1, res.stderr
-    assert lines[0].startswith("granex: error: ")
-    assert "Traceback" not in res.output
-    return lines[0]
-
-
 def test_teff_command_gives_the_temperature(files, tmp_path):
     out = tmp_path / "teff"
     res = _run("teff", files / "rec.nc", "--chi", files / "chi.csv", "--out", out)
@@ -147,16 +137,16 @@ def test_teff_default_band_leaves_out_the_resonance(files, osc):
     assert with_res.value == pytest.approx(T, abs=3 * with_res.stderr)
 
 
-def test_susceptibility_commands_fail_in_one_line(files):
-    assert "no loss" in _error("teff", files / "rec.nc", "--chi", files / "elastic.csv")
-    assert "no loss" in _error("chi", files / "flat.csv")
-    assert "neither chi" in _error("chi", files / "nocol.csv")
-    assert "drive_frequency" in _error("chi", files / "flat.csv", "--drive-frequency", "1Hz")
-    assert "outside the susceptibility" in _error(
+def test_susceptibility_commands_fail_in_one_line(cli_error, files):
+    assert "no loss" in cli_error("teff", files / "rec.nc", "--chi", files / "elastic.csv")
+    assert "no loss" in cli_error("chi", files / "flat.csv")
+    assert "neither chi" in cli_error("chi", files / "nocol.csv")
+    assert "drive_frequency" in cli_error("chi", files / "flat.csv", "--drive-frequency", "1Hz")
+    assert "outside the susceptibility" in cli_error(
         "teff", files / "rec.nc", "--chi", files / "scan.csv", "--band", "50Hz", "60Hz")
-    assert "no such file" in _error("teff", files / "missing.nc", "--chi", files / "chi.csv")
-    assert "--chi" in _error("teff", files / "rec.nc")
-    assert "a loss-factor table" in _error("teff", files / "rec.nc", "--chi", files / "flat.csv")
+    assert "no such file" in cli_error("teff", files / "missing.nc", "--chi", files / "chi.csv")
+    assert "--chi" in cli_error("teff", files / "rec.nc")
+    assert "a loss-factor table" in cli_error("teff", files / "rec.nc", "--chi", files / "flat.csv")
 
 
 def test_teff_command_leaves_out_a_drive_line(files):
