@@ -6,9 +6,6 @@ import json
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
-
-from granex import cli
 
 
 @pytest.mark.slow
@@ -157,13 +154,13 @@ def test_fit_ignores_extra_columns_and_says_which(run_cli, tmp_path):
     assert rec["n_points"] == n
 
 
-def test_fit_chooses_columns_and_can_drop_the_errors(run_cli, tmp_path):
+def test_fit_chooses_columns_and_can_drop_the_errors(cli_error, run_cli, tmp_path):
     from granex import fit
 
     a_s, tau, sig = _vft_table()
     p = _table(tmp_path / "c.csv", "a_s,tau_fit,tau_true,err",
                [a_s, tau, tau * 2, sig])
-    line = _error(["fit", str(p)])
+    line = cli_error("fit", str(p))
     assert "no 'tau' column" in line and "--tau-column" in line
     res = run_cli("fit", str(p), "--laws", "vft,arrhenius", "--tau-column", "tau_fit",
                   "--error-column", "none", "--out", str(tmp_path / "o"))
@@ -175,11 +172,11 @@ def test_fit_chooses_columns_and_can_drop_the_errors(run_cli, tmp_path):
     assert "sigma_ln_tau" not in rec["columns"] and "tau_err" not in rec["columns"]
 
 
-def test_fit_refuses_a_single_amplitude(tmp_path):
+def test_fit_refuses_a_single_amplitude(cli_error, tmp_path):
     # issue 17 C: rows sharing one a_s reported success with every error infinite
     p = _table(tmp_path / "one.csv", "a_s,f_s,tau", [[1e-6] * 4, [30, 60, 90, 113],
                                                      [4.0, 2.0, 1.3, 1.0]])
-    line = _error(["fit", str(p), "--out", str(tmp_path / "o")])
+    line = cli_error("fit", str(p), "--out", str(tmp_path / "o"))
     assert "every row has the same amplitude" in line
     assert not (tmp_path / "o").exists()
 
@@ -260,9 +257,3 @@ def test_fit_flags_bounds_and_prints_each_frequency_with_its_parameters(run_cli,
         assert f"f_s = {p['f_s']:g} Hz ({p['n_points']} points): best {p['best']}" in res.output
 
 
-def _error(args):
-    res = CliRunner().invoke(cli.main, args)
-    assert res.exit_code == 2, (res.output, res.exception)
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("granex: error: "), res.stderr
-    return lines[0]
