@@ -44,6 +44,7 @@ __all__ = [
     "plot_model_curves",
     "plot_compaction",
     "plot_diffusion",
+    "plot_sweep",
     "plot_loss_peak",
     "plot_teff",
     "plot_analysis",
@@ -643,3 +644,57 @@ def plot_fit(res: Any, ax: Any = None, *, groups: ArrayLike | None = None):
 def plot_comparison(comparison: Any, ax: Any = None, *, groups: ArrayLike | None = None):
     """``Comparison.plot()``: the data with every fitted law (of tau: the best one thick)."""
     return _plot_fits(dict(comparison.fits), ax, groups, comparison.best)
+
+
+def plot_sweep(values: Any, x: str, ax: Any = None, *, max_lines: int = 8):
+    """One result of a sweep (an xarray.DataArray over the sweep's axes and ``replicate``, as
+    :func:`granex.sweep.open_results` gives it) against the axis ``x``.
+
+    The mean over replicates is drawn (error bars: their standard error, with more than one),
+    one line per value of the next axis (its first ``max_lines`` values), every further axis
+    at its first value (named in the title). Non-finite means (an infinite or failed
+    replicate) are not drawn; an axis is logarithmic when its values are > 0 and span two
+    decades or more. Labels carry the ``units`` attributes.
+    """
+    fig, ax = _axes(ax)
+    v = values
+    n_rep = v.sizes.get("replicate", 1)
+    with np.errstate(invalid="ignore"):  # a point with an infinite or failed replicate: NaN
+        mean = v.mean("replicate", skipna=False) if "replicate" in v.dims else v
+        se = (v.std("replicate", ddof=1, skipna=False) / math.sqrt(n_rep) if n_rep > 1
+              else None)
+    others = [d for d in mean.dims if d != x]
+    at = {d: mean[d].values[0] for d in others[1:]}
+    mean = mean.isel({d: 0 for d in others[1:]})
+    se = None if se is None else se.isel({d: 0 for d in others[1:]})
+    unit = f" {mean[others[0]].attrs['units']}" if others and mean[others[0]].attrs.get(
+        "units") else ""
+    lines = [(None, {})] if not others else [
+        (f"{others[0]} = {val:.4g}{unit}" if isinstance(val, (float, np.floating)) else
+         f"{others[0]} = {val}", {others[0]: i})
+        for i, val in enumerate(mean[others[0]].values[:max_lines])]
+    xs = np.asarray(mean[x].values, dtype=float)
+    shown = []
+    for j, (label, sel) in enumerate(lines):
+        y = np.asarray(mean.isel(sel).values, dtype=float)
+        y = np.where(np.isfinite(y), y, np.nan)
+        shown.append(y)
+        err = None if se is None else np.asarray(se.isel(sel).values, dtype=float)
+        ax.errorbar(xs, y, yerr=err, fmt=_MARKERS[j % len(_MARKERS)] + "-", ms=3, lw=1,
+                    capsize=2, label=label)
+    finite = np.concatenate(shown)[np.isfinite(np.concatenate(shown))]
+    for vals, setter in ((xs, ax.set_xscale), (finite, ax.set_yscale)):
+        if vals.size and vals.min() > 0 and vals.max() >= 100 * vals.min():
+            setter("log")
+
+    def label(name: str, attrs: Mapping[str, Any]) -> str:
+        unit = attrs.get("units")
+        return f"{name} [{unit}]" if unit else f"{name} (no unit recorded)"
+
+    ax.set_xlabel(label(x, mean[x].attrs))
+    ax.set_ylabel(label(str(v.name), v.attrs))
+    if at:
+        ax.set_title(", ".join(f"{d} = {val}" for d, val in at.items()), fontsize="medium")
+    if others:
+        ax.legend(loc="best", fontsize="small")
+    return fig, ax

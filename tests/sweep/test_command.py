@@ -61,8 +61,13 @@ def test_runs_a_model_sweep_and_resumes(client, tmp_path):
     address = client.scheduler.address
     result = invoke(spec, "--scheduler", address, "--no-progress")
     assert result.exit_code == 0, result.output
-    assert result.stdout.strip() == f"12 points: 12 done, 0 failed, 0 skipped -> {tmp_path}/store"
+    assert result.stdout.strip().splitlines() == [
+        f"12 points: 12 done, 0 failed, 0 skipped -> {tmp_path}/store",
+        f"report: {tmp_path}/store/report/report.html"]
     assert "dask dashboard" in result.stderr
+    page = (tmp_path / "store" / "report" / "report.html").read_text(encoding="utf-8")
+    assert "granex sweep: model" in page and "12 points done, 0 failed, 0 missing" in page
+    assert (tmp_path / "store" / "report" / "sweep_log_tau.png").is_file()
 
     ds = open_results(tmp_path / "store")
     # the spec's gaussian points: the default material with its parent swapped

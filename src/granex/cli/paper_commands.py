@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from pathlib import Path
 
 import click
 
@@ -52,10 +53,16 @@ def reproduce(out: str, quick: bool, seed: int, no_progress: bool, force: bool) 
 @click.command()
 @click.argument("directory", type=click.Path(file_okay=False))
 def report(directory: str) -> None:
-    """Rebuild DIRECTORY/report.html from a results folder (summary.json and figures).
+    """Rebuild DIRECTORY/report.html from a results folder (summary.json and figures), or
+    STORE/report/report.html of a sweep store.
 
     \b
     Example:
       granex report granex-results
     """
+    if (Path(directory) / "sweep.json").is_file():
+        from granex.workflows.sweep_page import write_sweep_report  # lazy: zarr, matplotlib
+
+        click.echo(f"wrote {write_sweep_report(directory)}")
+        return
     click.echo(f"wrote {report_workflow.write_report(directory)}")

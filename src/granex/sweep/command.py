@@ -136,5 +136,18 @@ def sweep_command(spec: Path, scheduler: str | None, n_workers: int, memory_limi
         click.echo(f"... and {printed - MAX_FAILURE_LINES} more failed points (their errors "
                    "and tracebacks are in the store: open_results(DIR).error)", err=True)
     click.echo(str(summary))
+    _write_report(summary.store)
     if summary.failed or summary.lost:
         raise click.exceptions.Exit(1)
+
+
+def _write_report(store: str) -> None:
+    """STORE/report/report.html; a page that cannot be written is a warning (the results are
+    stored)."""
+    from granex.errors import InputFileError
+    from granex.workflows.sweep_page import write_sweep_report  # lazy: matplotlib
+
+    try:
+        click.echo(f"report: {write_sweep_report(store)}")
+    except (InputFileError, ValueError, OSError) as exc:
+        click.echo(f"granex: warning: the sweep's report was not written: {exc}", err=True)

@@ -79,11 +79,13 @@ def write_page(directory: str | os.PathLike, text: str) -> Path:
 def write_report(directory: str | os.PathLike) -> Path:
     """Build ``DIRECTORY/report.html`` from ``DIRECTORY/summary.json`` and its PNG figures.
 
-    A folder of ``granex analyze`` (``analysis.json``) or ``granex fit`` (``fit.json``) is
-    rebuilt with its own page. The page is written by the output-folder rules
-    (:func:`granex.io.output_directory`): a ``report.html`` granex did not write (one the
-    folder's marker does not list) is never replaced, an interrupted commit into the folder
-    is finished before the results are read, and the marker lists the page.
+    A folder of ``granex analyze`` (``analysis.json``), ``granex fit`` (``fit.json``) or
+    ``granex model`` (``model.json``) is rebuilt with its own page (a sweep store's is
+    :func:`granex.workflows.sweep_page.write_sweep_report`'s). The page is written by the
+    output-folder rules (:func:`granex.io.output_directory`): a ``report.html`` granex did
+    not write (one the folder's marker does not list) is never replaced, an interrupted
+    commit into the folder is finished before the results are read, and the marker lists
+    the page.
 
     Raises
     ------
