@@ -98,6 +98,8 @@ class ModelPage:
         c["f_s"] = TextInput(title="frequency f_s [Hz]", width=135, css_classes=["granex-f_s"])
         c["gamma"] = TextInput(title="Gamma = a_s (2 pi f_s)^2 / g", width=135,
                                css_classes=["granex-gamma"])
+        for key, widget in c.items():  # a class per control: what a page test finds it by
+            widget.css_classes = [f"granex-{key}"]
         self.controls = c
         self.status = Div(text=status_html("ready"), width=280, css_classes=["granex-status"])
         self.numbers = Div(text="", width=320, css_classes=["granex-model-numbers"],
@@ -147,8 +149,10 @@ class ModelPage:
         self.fig_gamma = g
         self._freq_lines: dict[str, Any] = {}
         self.s_src = ColumnDataSource({"x_f": [], "exact": [], "gumbel": [], "paper": []})
+        # the paper's form exceeds 1 where it is invalid: the axis stops at 3
+        self.s_range = Range1d(1e-30, 3.0)
         s = figure(title="S_n per cycle: exact vs asymptotic", y_axis_type="log",
-                   x_axis_type="log", x_axis_label="x_f = theta_f / sigma",
+                   x_axis_type="log", y_range=self.s_range, x_axis_label="x_f = theta_f / sigma",
                    y_axis_label="S_n", **opts)
         for k, label, color, dash in (("exact", "exact 1 - F^n", "#1f77b4", "solid"),
                                       ("gumbel", "Gumbel limit", "#2ca02c", "dashed"),
@@ -345,6 +349,9 @@ class ModelPage:
         self._sync_frequency_lines(labels)
         self.paper_src.data = view.paper_curve
         self.s_src.data = view.s_curves
+        exact = view.s_curves["exact"][np.isfinite(view.s_curves["exact"])]
+        if exact.size:
+            self.s_range.start = max(float(exact.min()) / 3.0, 1e-300)
         p = view.point
         tau = p["tau"] if p["tau"] is not None and math.isfinite(p["tau"]) else math.nan
         self.point_src.data = {"upsilon": [p["upsilon"]], "tau": [tau],
@@ -356,7 +363,9 @@ class ModelPage:
             keep = reg["regime"] == k
             src.data = {e: reg[e][keep] for e in ("left", "right", "bottom", "top")}
         self._clip_tau_range(data, labels)
-        self.numbers.text = rows_html(view.rows, f"{self.controls['preset'].value}")
+        name = self.controls["preset"].value
+        self.numbers.text = rows_html(view.rows, "custom material" if name == "custom"
+                                      else f"{name} (granex.model.{name})")
         self.notes.text = warnings_html(view.warnings)
 
     def _clip_tau_range(self, data: dict[str, np.ndarray], labels: list[str]) -> None:

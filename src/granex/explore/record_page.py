@@ -24,7 +24,8 @@ from bokeh.models import (
     ColumnDataSource,
     Div,
     FileInput,
-    RadioButtonGroup,
+    PrintfTickFormatter,
+    RadioGroup,
     Range1d,
     Select,
     TextInput,
@@ -39,7 +40,6 @@ from granex.units import ANGLE_UNITS, REFERENCE_FREQUENCY
 __all__ = ["RecordPage"]
 
 _ACCEPT = ".csv,.txt,.tsv,.npy,.nc"
-_LABELS = ("as granex analyze", "paper's C", "from a jump", "your C")
 
 
 def _optional(widget: TextInput, name: str, factor: float = 1.0) -> float | None:
@@ -104,14 +104,16 @@ class RecordPage:
         c["fmin"] = TextInput(title="band fmin [Hz]", width=135, css_classes=["granex-fmin"])
         c["fmax"] = TextInput(title="band fmax [Hz]", width=135, css_classes=["granex-fmax"])
         c["blind"] = Button(label="blind band (chosen from the data)", width=280)
-        c["calibration"] = RadioButtonGroup(labels=list(_LABELS), active=0, width=280,
-                                            css_classes=["granex-calibration"])
+        c["calibration"] = RadioGroup(labels=list(rv.CALIBRATIONS.values()), active=0,
+                                      width=280)
         c["jump"] = TextInput(title="rms jump [mrad]", width=135, css_classes=["granex-jump"])
         c["C"] = TextInput(title=f"C [{rv.C_UNIT}]", width=135, css_classes=["granex-C"])
         c["out"] = TextInput(title="export: output folder", width=280,
                              css_classes=["granex-out"])
         c["export"] = Button(label="write analysis.json (granex analyze's folder)", width=280,
                              button_type="primary", css_classes=["granex-export"])
+        for key, widget in c.items():  # a class per control: what a page test finds it by
+            widget.css_classes = [f"granex-{key}"]
         self.controls = c
         self.source = Div(text="<i>no record loaded</i>", width=280)
         self.status = Div(text=status_html("load a record"), width=280,
@@ -175,6 +177,7 @@ class RecordPage:
         self.lag_box = BoxAnnotation(left=None, right=None, fill_color="#9ecae1",
                                      fill_alpha=0.3, visible=False)
         s.add_layout(self.lag_box)
+        s.yaxis.formatter = PrintfTickFormatter(format="%.1e")
         s.legend.location = "top_left"
         s.legend.label_text_font_size = "10px"
         self.fig_s = s
@@ -219,6 +222,14 @@ class RecordPage:
 
     def _loaded(self) -> None:
         self.band = None
+        self.view = None  # nothing of the previous record stays on show
+        self.numbers.text = self.notes.text = ""
+        self.fig_spec.visible = self.fig_s.visible = False
+        self._syncing = True
+        try:  # the band of the new record is its own blind one
+            self.controls["fmin"].value = self.controls["fmax"].value = ""
+        finally:
+            self._syncing = False
         self.source.text = f"record: <code>{self.path.name}</code>"
         self.controls["out"].value = str(Path.cwd() / f"{self.path.stem}-analysis")
         self.schedule("analysing ...")

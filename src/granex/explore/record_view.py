@@ -30,10 +30,10 @@ __all__ = ["CALIBRATIONS", "C_UNIT", "EXAMPLE", "RecordView", "calibration_argum
 
 #: The C box's choices -> what each one means (the first is ``granex analyze``'s default).
 CALIBRATIONS: dict[str, str] = {
-    "analyze": "as granex analyze: the file's stated jump, else the paper's C",
-    "paper": f"the paper's C = 2 pi 1500 = {PAPER_C:.5g} mrad^-2 s",
-    "jump": "from a known rms fracture jump: C = 2 pi^2 f_ref^2 / jump^2",
-    "value": "your value of C [mrad^-2 s]",
+    "analyze": "as granex analyze (file's jump, else paper)",
+    "paper": f"the paper's, 2 pi 1500 = {PAPER_C:.5g} mrad^-2 s",
+    "jump": "from a jump: 2 pi^2 f_ref^2 / jump^2",
+    "value": "your value [mrad^-2 s]",
 }
 #: The unit of C in the page (and of ``granex analyze --C``).
 C_UNIT = "mrad^-2 s"
