@@ -247,3 +247,86 @@ def test_a_damaged_chunk_is_found_by_the_rerun_and_named_with_the_remedy(made):
     assert result.exit_code == 0, result.output
     np.testing.assert_array_equal(open_results(store).log_tau.values, reference)
     assert chunk.read_bytes() == good
+
+
+@pytest.mark.parametrize("change", ["swap", "delete", "swap whole batches"])
+def test_a_swapped_or_deleted_chunk_is_found_by_the_rerun(made, change):
+    """Issue 29 item 9: chunk files exchanged between two batches, or one removed, decode
+    fine (their checksums hold): the rerun finds them by the digests each batch wrote, names
+    the chunk and the status chunks to remove; after the remedy the values are the first
+    run's again."""
+    spec, store, address = made
+    spec.write_text(SPEC.format(kind="model", num=11))
+    reference = open_results(store).log_tau.values
+    group = next(p for p in store.iterdir() if p.suffix == ".zarr")
+    chunks = sorted(p for p in (group / "log_tau" / "c").rglob("*") if p.is_file())
+    first, last = chunks[0], chunks[-1]
+    a, b = first.read_bytes(), last.read_bytes()
+    assert a != b
+    if change == "swap":
+        first.write_bytes(b)
+        last.write_bytes(a)
+    elif change == "delete":
+        last.unlink()
+    else:  # every array's chunk of the two batches, status and digests included
+        for array in group.iterdir():
+            x, y = (array / first.relative_to(group / "log_tau"),
+                    array / last.relative_to(group / "log_tau"))
+            if array.is_dir() and x.is_file() and y.is_file():
+                bx, by = x.read_bytes(), y.read_bytes()
+                x.write_bytes(by)
+                y.write_bytes(bx)
+    result = invoke(spec, "--scheduler", address, "--no-progress")
+    assert result.exit_code == 2, result.output
+    line = result.stderr.strip().splitlines()[-1]  # after the dashboard's address, say
+    assert line.startswith("Error: ") and "not the one its batch wrote" in line, line
+    named = first if change != "delete" else last
+    assert f"chunk {str(named)!r}" in line or (change != "delete" and str(last) in line), line
+    assert "rerun to compute" in line
+    statuses = line.split("remove ")[1].split(" and rerun")[0]
+    for status in statuses.split(", "):
+        Path(status.strip("'")).unlink()  # the remedy the message gives
+    result = invoke(spec, "--scheduler", address, "--no-progress")
+    assert result.exit_code == 0, result.output
+    np.testing.assert_array_equal(open_results(store).log_tau.values, reference)
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 256 kB tmpfs (root only; skipped where it cannot be mounted), unmounted after."""
+    where = tmp_path / "disk"
+    where.mkdir()
+    mount = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(where)],
+                           capture_output=True, text=True)
+    if mount.returncode:
+        pytest.skip(f"cannot mount a tmpfs here: {mount.stderr.strip()}")
+    yield where
+    subprocess.run(["umount", "-l", str(where)], check=False)
+
+
+@pytest.mark.slow  # mounts a filesystem; a sweep of 100 batches
+def test_a_full_disk_stops_the_sweep_at_the_first_failed_write(client, small_disk, tmp_path):
+    """Issue 29 item 14: the first batch refused by a full disk ends the run (it used to
+    compute every remaining batch and lose each), naming the file and the remedy without
+    errno text; after space is made, a rerun completes the store with the values of a store
+    written on a roomy disk."""
+    spec = tmp_path / "s.toml"
+    spec.write_text(SPEC.format(kind="model", num=200))
+    args = ["--scheduler", client.scheduler.address, "--no-progress", "--batch-size", "4"]
+    result = invoke(spec, "--out", small_disk / "store", *args)
+    assert result.exit_code == 1, result.output
+    err = result.stderr.strip().splitlines()
+    assert err[-1].startswith("Error: the sweep stopped: writing "), err[-1]
+    assert f"{small_disk / 'store'}" in err[-1] and "[Errno" not in err[-1]
+    assert "no space is left on the device; free space there, or write elsewhere" in err[-1]
+    assert "are kept, and a rerun computes the rest" in err[-1]
+    lost = [line for line in err if line.startswith("lost batch")]
+    assert 1 <= len(lost) <= 20, len(lost)  # the batches in flight, not the 100 of the grid
+    remount = subprocess.run(["mount", "-o", "remount,size=8m", str(small_disk)])
+    assert remount.returncode == 0
+    result = invoke(spec, "--out", small_disk / "store", *args)
+    assert result.exit_code == 0, result.output
+    assert invoke(spec, "--out", tmp_path / "roomy", *args).exit_code == 0
+    ours, roomy = open_results(small_disk / "store"), open_results(tmp_path / "roomy")
+    assert ours.attrs["n_done"] == roomy.attrs["n_done"] == 400
+    np.testing.assert_array_equal(ours.log_tau.values, roomy.log_tau.values)
