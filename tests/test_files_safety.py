@@ -295,6 +295,6 @@ def test_report_refuses_a_figure_linked_outside_its_folder(tmp_path):
 
 def test_report_inlines_a_figure_inside_its_folder(tmp_path):
     d = _results(tmp_path, [{"stem": "fig", "title": "t", "caption": "c"}])
-    (d / "fig.png").write_bytes(b"\x89PNG inside")
+    (d / "fig.png").write_bytes(b"\x89PNG\r\n\x1a\n inside")  # a PNG signature
     assert _run(["report", d]).exit_code == 0
     assert "data:image/png;base64," in (d / "report.html").read_text()

@@ -438,6 +438,7 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
     if done_already is not None:  # nothing to compute: no cluster to start
         return SweepSummary(total=total, done=0, failed=0, skipped=total, lost=0,
                             store=str(Path(target)), batch_size=done_already)
+    store.check_writable()  # points to compute: before a cluster starts
     with _client(scheduler, n_workers, memory_limit, sweep.cluster) as client:
         _check_workers(client, version)
         dashboard = _dashboard(client)

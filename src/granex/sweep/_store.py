@@ -175,6 +175,21 @@ class Store:
                              "output directory")
         self.read_manifest()  # refuses foreign, damaged and 0.1 manifests
 
+    def check_writable(self) -> None:
+        """Refuse (ValueError) a store that cannot be written (a read-only file system, no
+        permission), before any work: the message names it and what to do."""
+        where = self.path if self.path.exists() else (
+            self.path.parent if str(self.path.parent) else Path("."))
+        if os.access(where, os.W_OK):
+            return
+        try:
+            read_only = bool(os.statvfs(where).f_flag & os.ST_RDONLY)
+        except OSError:
+            read_only = False
+        why = "its file system is read-only" if read_only else "permission is denied"
+        raise ValueError(f"the store {str(self.path)!r} cannot be written ({why} in "
+                         f"{str(where)!r}): give another output (--out), or make it writable")
+
     def create(self) -> bool:
         """Create the store directory (its parent must exist); whether this call made it."""
         try:

@@ -104,6 +104,7 @@ def check_output(output: str | os.PathLike) -> None:
     """
     path = Path(output)
     parent = path.parent if str(path.parent) else Path(".")
+    io.check_output_name(path, "output file")  # UTF-8, not too long, not a link
     if path.is_dir():
         raise InputFileError(f"output {str(path)!r} is a directory", "give a file name")
     if not parent.is_dir():

@@ -26,6 +26,7 @@ from granex.io.write.folders import (
     OUTPUT_MARKER,
     OutputDirectory,
     check_output_directory,
+    check_output_name,
     output_directory,
 )
 from granex.io.write.temporaries import atomic_path, clean_stale_temporaries, staged_outputs
@@ -35,6 +36,7 @@ __all__ = [
     "OutputDirectory",
     "atomic_path",
     "check_output_directory",
+    "check_output_name",
     "clean_stale_temporaries",
     "netcdf_engine",
     "output_directory",

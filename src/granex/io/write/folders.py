@@ -30,7 +30,52 @@ from granex.io.write._registry import register
 from granex.io.write.files import write_bytes
 from granex.io.write.temporaries import clean_once, current_umask, unwritable
 
-__all__ = ["OUTPUT_MARKER", "OutputDirectory", "check_output_directory", "output_directory"]
+__all__ = ["OUTPUT_MARKER", "OutputDirectory", "check_output_directory", "check_output_name",
+           "output_directory"]
+
+#: bytes a temporary's name adds to its destination's (``.NAME.<pid>.<8 random>.tmp``)
+TEMPORARY_EXTRA = 22
+
+
+def check_output_name(path: str | os.PathLike, what: str = "output") -> None:
+    """Refuse, before any work, an output path that cannot be written as given.
+
+    Its text must be UTF-8 (it is written into granex's JSON records), its last name short
+    enough for the folder's file system with granex's temporary (:data:`TEMPORARY_EXTRA`
+    bytes more), and it must not be a symbolic link (a dangling one included): granex
+    replaces its outputs by renaming, which would replace the link, not what it points to.
+
+    Raises
+    ------
+    granex.errors.InputFileError
+        Naming the path, the problem and what to give instead.
+    """
+    dest = Path(path)
+    try:
+        str(dest).encode("utf-8")
+    except UnicodeEncodeError:
+        raise InputFileError(f"the {what} path {os.fsencode(dest)!r} is not UTF-8 text",
+                             "give a name in UTF-8 characters") from None
+    parent = dest.parent if str(dest.parent) else Path(".")
+    try:
+        limit = os.pathconf(parent, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        limit = 255
+    size = len(os.fsencode(dest.name))
+    if size + TEMPORARY_EXTRA > limit:
+        raise InputFileError(
+            f"the {what} name {dest.name[:24]!r}... is {size} bytes; with the "
+            f"{TEMPORARY_EXTRA} bytes of granex's temporary it exceeds the {limit} a name may "
+            f"have in {str(parent)!r}", f"give a name of at most {limit - TEMPORARY_EXTRA} "
+            "bytes")
+    if dest.is_symlink():
+        target = os.readlink(dest)
+        if dest.exists():
+            raise InputFileError(f"the {what} {str(dest)!r} is a symbolic link (to {target!r})",
+                                 f"give what it points to ({str(dest.resolve())!r}) or another "
+                                 "name: granex replaces its outputs, not the links to them")
+        raise InputFileError(f"the {what} {str(dest)!r} is a symbolic link to {target!r}, "
+                             "which does not exist", f"remove the link, or give another {what}")
 
 
 # --------------------------------------------------------------------------- output folders
@@ -100,6 +145,7 @@ def check_output_directory(path: str | os.PathLike, *, force: bool = False,
         raise InputFileError(f"refusing to write results into the file system root "
                              f"{str(dest.resolve())!r}",
                              "give a folder for them, e.g. --out results")
+    check_output_name(dest, "output folder")
     if dest.exists() and not dest.is_dir():
         raise FileExistsError(f"{str(dest)!r} exists and is not a directory")
     parent = dest.parent if str(dest.parent) else Path(".")
