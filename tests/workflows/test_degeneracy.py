@@ -18,6 +18,7 @@ from scipy.optimize import least_squares
 
 from granex import evt, laws, model
 from granex.workflows import facts
+from granex.workflows.page import fmt
 from granex.workflows.reproduce_page import build_html
 
 THETA_EL = 1e-5  # rad: only theta_f/theta_el enters tau
@@ -144,4 +145,14 @@ def test_reproduce_reports_the_profiles_of_a_direct_computation(quick_results):
         assert deg["profiles"][name]["range"] == p["range"]
     assert deg["sentence"] == facts.degeneracy_sentence(direct)
     assert deg["sentence"] in output
-    assert deg["sentence"] in html.unescape((out / "report.html").read_text())
+    page = html.unescape((out / "report.html").read_text())
+    assert deg["sentence"] in page
+    # the page's folded table: one row per held value, each rms as summary.json has it
+    body = page[page.index('id="facts-degeneracy"'):]
+    body = body[:body.index("</table>")]
+    rows = body.split("<tr>")[2:]
+    values = [(n, v, r) for n, p in deg["profiles"].items()
+              for v, r in zip(p["values"], p["rms_ln_tau"], strict=True)]
+    assert len(rows) == len(values)
+    for row, (n, v, r) in zip(rows, values, strict=True):
+        assert f">{n}</td>" in row and f"<td>{fmt(r)}</td>" in row, (row, n, v)
