@@ -291,7 +291,9 @@ def test_a_failed_run_leaves_nothing(tmp_path, monkeypatch):
     out = tmp_path / "res"
     res = CliRunner().invoke(cli.main, ["reproduce", "--quick", "--out", str(out)])
     assert res.exit_code == 2
-    assert res.stderr.strip() == "granex: error: [Errno 28] No space left on device"
+    # one line naming the problem and what to do (the OSError's wording is granex.errors')
+    assert res.stderr.strip() == ("granex: error: writing failed: no space is left on the "
+                                  "device; free space there, or write elsewhere")
     assert list(tmp_path.iterdir()) == []
 
 
