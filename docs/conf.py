@@ -19,7 +19,6 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "numpydoc",  # the numpy-style docstrings
-    "sphinx.ext.viewcode",
 ]
 
 exclude_patterns = ["_build", "**.ipynb_checkpoints", "check_site.py"]
@@ -54,6 +53,7 @@ html_theme_options = {
     "footer_start": ["copyright"],
     "footer_end": [],
 }
+html_context = {"default_mode": "light"}  # the figures are drawn on white
 html_show_sourcelink = False
 html_last_updated_fmt = None
 

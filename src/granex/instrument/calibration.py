@@ -1,36 +1,8 @@
 """The calibration ``1 / |theta(f)|^2 = C tau_x``: C predicted by the instrument, and measured.
 
-Prediction
-----------
-For ``1/tau << omega << omega_0`` the medium's Maxwell arm gives
-``|Im chi| = k_g / (omega tau (K + k_g)^2)``, and the FDT noise at temperature T (``k_B T`` [J])
-is ``S1(f) = 4 T |Im chi| / omega = 4 T k_g / (omega^2 tau (K + k_g)^2)``. So
-
-    1 / S1(f_ref) = C tau,    C = omega_ref^2 (K + k_g)^2 / (4 T k_g)    [rad^-2 s^-2 ...]
-
-with ``omega_ref = 2 pi f_ref`` the reference frequency where the level is read (C holds at that
-frequency only: it goes as ``f_ref^2``; ``C / f_ref^2`` is the frequency-free constant of the
-amplitude ``f^2 S1``). For the noise of the configurational jumps of rms ``J`` (one per tau),
-``T = T_J = k_g J^2 / 2`` and
-
-    C = omega_ref^2 (1 + Delta)^2 / (2 Delta^2 J^2),      Delta = k_g / K:
-
-C depends on the medium's stiffness ratio and on the jump, not on K, I or tau.
-
-Units (those of :func:`granex.analysis.relaxation_time`): with ``C_units="mrad^-2 s"`` (the
-paper's), ``tau [s] = 1 / (C * level [mrad^2/Hz])``; with ``"rad^-2 s"`` the level is in
-rad^2/Hz, so the same C is 1e6 times larger in "rad^-2 s".
-
-Measurement (what the paper did)
---------------------------------
-At fixed drive frequency f_p, a scan of the shaking amplitude moves tau_x(a_s) through the
-loss peak; the Zener fit of tan(phi)(a_s) (:func:`granex.instrument.fit_loss_peak`) gives the
-peak amplitude a_p where ``omega_p tau = (1 + Delta)^(-1/2)``; the noise level at f_ref there
-(``ln S1`` quadratic in ``ln a_s`` through the 5 scan points nearest the peak: ``ln tau_x`` is
-concave in ``ln a_s`` there, and a straight line through its chord reads the level several per
-cent low) gives ``C = 1 / (tau(a_p) S1(f_ref; a_p))`` (:func:`calibrate_C`). A peak fitted
-outside the scanned range is an extrapolation: ``ScanCalibration.peak_in_range`` says so.
-:func:`simulated_calibration` runs that experiment on a simulated material.
+The prediction (the Maxwell arm's FDT noise, ``C = omega_ref^2 (1 + Delta)^2 / (2 Delta^2 J^2)``
+for jumps of rms J) and the paper's measurement protocol (a loss-peak scan over a_s, the level
+at f_ref at the peak): docs/notes/calibration.md (the documentation site).
 """
 
 from __future__ import annotations
