@@ -131,3 +131,35 @@ def test_model_page_shows_the_record_and_a_true_caption(tmp_path):
         (out / "report.html").unlink()
         rep.write_report(out)
         assert (out / "report.html").read_text(encoding="utf-8") == text
+
+
+def test_model_curves_display_and_plot_their_numbers():
+    """``ModelCurves``: its HTML reads back the record, ``.plot()`` draws the table's curves."""
+    import re
+
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from granex import model, plots
+    from granex.workflows.model_curves import model_curves
+
+    plots.use_file_backend()
+    m = model.default_material()
+    curves = model_curves(m, (60.0, 113.0), points=40)
+    text = curves._repr_html_()
+    rows = [re.findall(r"<td>(.*?)</td>", r) for r in text.split("<tr>")[2:]]
+    A, B, u0 = m.vft_parameters(113.0)
+    assert rows[1][0] == "113 Hz" and float(rows[1][1]) == pytest.approx(A, rel=6e-4)
+    assert float(rows[1][3]) == pytest.approx(u0, rel=6e-4)
+    fig, ax = curves.plot(which="frequencies")
+    table = curves.table
+    f = np.asarray(table["f_s"])
+    for line, freq in zip(ax.lines, (60.0, 113.0), strict=True):
+        lt = np.asarray(table["ln_tau_exact"])[f == freq]
+        u = np.asarray(table["upsilon"])[f == freq]
+        keep = np.isfinite(lt) & (lt <= math.log(1e12))
+        np.testing.assert_allclose(line.get_xdata(), u[keep])
+        np.testing.assert_allclose(np.log(line.get_ydata()), lt[keep], rtol=1e-12)
+    rec, _, figs = curves  # unpacks as before
+    assert rec is curves.record and set(figs) == {"model_methods", "model_frequencies"}
+    plt.close("all")

@@ -10,17 +10,19 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping, Sequence
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Literal
 
 import numpy as np
 
 from granex import fit, io, laws, plots, units
+from granex._repr import result_html
 from granex.model import ExtremeEventModel
 from granex.workflows import report as rep
 from granex.workflows._support import clip_tau_axis, quiet, rare_event_range, replaced_note
 from granex.workflows.records import material_record
 
-__all__ = ["DEFAULT_FREQUENCIES", "model_curves", "write_model", "model_text"]
+__all__ = ["DEFAULT_FREQUENCIES", "ModelCurves", "model_curves", "write_model", "model_text"]
 
 #: forcing frequencies of ``granex model`` when none is given [Hz]
 DEFAULT_FREQUENCIES: tuple[float, ...] = (30.0, 60.0, 113.0)
@@ -28,7 +30,8 @@ DEFAULT_FREQUENCIES: tuple[float, ...] = (30.0, 60.0, 113.0)
 
 def model_curves(m: ExtremeEventModel, frequencies: Sequence[float],
                  upsilon_range: tuple[float, float] | None = None, points: int = 200):
-    """tau_x(Upsilon) by method for ``granex model``: (record, table, figures).
+    """tau_x(Upsilon) by method for ``granex model``: a :class:`ModelCurves`, which unpacks
+    as (record, table, figures).
 
     ``record`` is JSON-ready (material, paper-form parameters per frequency, the effective
     VFT-p exponent of the exact curve, regime limits); ``table`` a tidy mapping of columns (one
@@ -85,29 +88,86 @@ def model_curves(m: ExtremeEventModel, frequencies: Sequence[float],
                                    "p": eff.p, "rms": eff.rms, "f_s": f_top}
     except (ValueError, RuntimeError) as exc:  # reported, not fatal: the curves stand alone
         record["effective_vft"] = {"error": str(exc)}
-    figures = {}
-    regime, lt = per_f[f_top]
     # the paper's Fig. 1b range is shaded; with the default grid (up to Gamma = 1 at every
     # frequency, 1.2 x) the axes show up to just beyond it, so that range fills most of the
     # axis instead of a fifth of it (the CSV keeps the whole grid)
     span = laws.PAPER_FIG1B_UPSILON_RANGE
     x_hi = min(hi, 1.15 * span[1]) if default_range and hi > 1.15 * span[1] else hi
-    limit = float(units.upsilon_from_gamma(m.gamma_f, f_top))
-    fig, ax = plots.plot_model_curves(
-        u, {"exact 1 − Fⁿ": lt["exact"], "Gumbel limit": lt["gumbel"],
-            "exponential tail (paper)": lt["paper"]},
-        regimes=np.where(u <= x_hi, regime, ""), span=span)
-    ax.set_title(f"{f_top:g} Hz" + (f" (fluid above Υ = {limit * 1e3:.3g}·10⁻³ m^1/2, off "
-                                    "the axis)" if limit > x_hi else ""), fontsize="medium")
-    ax.set_xlim(lo, x_hi)
-    clip_tau_axis(ax, lt["exact"])
-    figures["model_methods"] = fig
-    fig, ax = plots.plot_model_curves(u, {f"{f:g} Hz": per_f[f][1]["exact"]
-                                          for f in frequencies}, span=span)
-    ax.set_xlim(lo, x_hi)
-    clip_tau_axis(ax, per_f[f_top][1]["exact"])
-    figures["model_frequencies"] = fig
-    return record, cols, figures
+    return ModelCurves(record, cols, u, per_f, (lo, x_hi))
+
+
+@dataclass(frozen=True, eq=False)
+class ModelCurves:
+    """What :func:`model_curves` computes; unpacks as ``record, table, figures``.
+
+    Attributes
+    ----------
+    record : dict
+        JSON-ready (``model.json``).
+    table : dict
+        Tidy columns (``model_curves.csv``).
+    upsilon : ndarray, shape (m,)
+        The grid [m^1/2].
+    curves : mapping
+        f_s [Hz] -> (regime (m,), {method: ln tau_x (m,) [ln s]}).
+    x_range : (low, high)
+        The abscissa the figures show [m^1/2].
+    """
+
+    record: dict[str, Any]
+    table: dict[str, list[Any]]
+    upsilon: np.ndarray
+    curves: Mapping[float, tuple[np.ndarray, dict[str, np.ndarray]]]
+    x_range: tuple[float, float]
+
+    def __iter__(self):
+        return iter((self.record, self.table, self.figures()))
+
+    def figures(self) -> dict[str, Any]:
+        """The files' figures, by stem (:data:`granex.workflows.report.MODEL_FIGURES`)."""
+        return {"model_methods": self.plot()[0],
+                "model_frequencies": self.plot(which="frequencies")[0]}
+
+    def plot(self, ax: Any = None, *, which: Literal["methods", "frequencies"] = "methods"):
+        """tau_x(Upsilon) by method at the highest frequency (its regimes shaded), or the
+        exact curve at each frequency; the paper's Fig. 1b range shaded. Returns (fig, ax)."""
+        u, lo, x_hi = self.upsilon, *self.x_range
+        f_top = max(self.curves)
+        regime, lt = self.curves[f_top]
+        span = laws.PAPER_FIG1B_UPSILON_RANGE
+        if which == "methods":
+            fig, ax = plots.plot_model_curves(
+                u, {"exact 1 − Fⁿ": lt["exact"], "Gumbel limit": lt["gumbel"],
+                    "exponential tail (paper)": lt["paper"]}, ax,
+                regimes=np.where(u <= x_hi, regime, ""), span=span)
+            limit = self.record["gamma1_upsilon"][f"{f_top:g}"]
+            ax.set_title(f"{f_top:g} Hz" + (f" (fluid above Υ = {limit * 1e3:.3g}·10⁻³ m^1/2, "
+                                            "off the axis)" if limit > x_hi else ""),
+                         fontsize="medium")
+        else:
+            fig, ax = plots.plot_model_curves(
+                u, {f"{f:g} Hz": c[1]["exact"] for f, c in self.curves.items()}, ax, span=span)
+        ax.set_xlim(lo, x_hi)
+        clip_tau_axis(ax, lt["exact"])
+        return fig, ax
+
+    def _repr_html_(self) -> str:
+        """The paper's form at each frequency and the effective VFT-p of the exact curve."""
+        r = self.record
+        rows = [(f"{f} Hz", v.get("A"), v.get("B"), v.get("upsilon0"), r["gamma1_upsilon"][f])
+                for f, v in r["vft_parameters_by_frequency"].items()]
+        eff = r["effective_vft"]
+        notes = ([f"effective VFT-p of the exact curve at {eff['f_s']:g} Hz: A = {eff['A']:.4g}"
+                  f" s, B = {eff['B']:.4g}, Upsilon0 = {eff['upsilon0']:.4g} m^1/2, p = "
+                  f"{eff['p']:.4g} (rms {eff['rms']:.3g} in ln tau)"] if "error" not in eff
+                 else [f"no effective VFT-p: {eff['error']}"])
+        notes += [f"{f} Hz: {v['note']}" for f, v in r["vft_parameters_by_frequency"].items()
+                  if v.get("note")]
+        return result_html(
+            f"ModelCurves: {r['material']['parent']} parent, coupling "
+            f"{r['material']['coupling']}",
+            ("f_s", "A [s]", "B [m^1/2]", "Upsilon0 [m^1/2]", "Gamma = 1 at Upsilon [m^1/2]"),
+            rows, notes + [f"warning: {w}" for w in r["warnings"]])
 
 
 def _spread(curves: Sequence[np.ndarray]) -> float | None:
@@ -212,7 +272,7 @@ def write_model(m: ExtremeEventModel, out: str | os.PathLike,
     """
     io.check_output_directory(out, force=force)
     freqs = tuple(frequencies) if frequencies else DEFAULT_FREQUENCIES
-    rec, table, figures = model_curves(m, freqs, upsilon_range, points)
+    rec, table, figures = model_curves(m, freqs, upsilon_range, points)  # figures drawn
     plots.use_file_backend()
     with io.output_directory(out, force=force, command="model") as tmp:
         io.write_csv(tmp / "model_curves.csv", table)
