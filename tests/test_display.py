@@ -207,3 +207,15 @@ def test_png_reads_on_a_laptop(tmp_path):
     png, svg = plots.save_figure(fig, tmp_path / "f")
     width, height = struct.unpack(">II", png.read_bytes()[16:24])
     assert (width, height) == (800, 576) and svg.suffix == ".svg"
+
+
+def test_sweep_summary_html_shows_its_counts_escaped():
+    from granex.sweep import SweepSummary
+
+    s = SweepSummary(total=12, done=9, failed=1, skipped=2, lost=0, store="/x/<s>",
+                     failures=[("a_s=1e-07", "ValueError: <bad> & worse")])
+    t = _Table(s._repr_html_())
+    assert {r[0]: int(r[1]) for r in t.rows} == {"total": 12, "done": 9, "failed": 1,
+                                                 "skipped": 2, "lost": 0}
+    assert "/x/<s>" in t.caption and "ValueError: <bad> & worse" in t.notes[0]
+    assert "<bad>" not in s._repr_html_()

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 import granex
+from granex._repr import result_html
 from granex.sweep._batch import (
     PROBE_POINTS,
     BatchPlan,
@@ -95,6 +96,13 @@ class SweepSummary:
     def complete(self) -> bool:
         """Whether every point of the sweep is now in the store (done or failed)."""
         return self.done + self.failed + self.skipped == self.total
+
+    def _repr_html_(self) -> str:
+        """The counts, the store and the first failures."""
+        rows = [(k, getattr(self, k)) for k in ("total", "done", "failed", "skipped", "lost")]
+        return result_html(f"SweepSummary: {self.store}", ("points", "count"), rows,
+                           [f"failed {where}: {err}" for where, err in self.failures[:5]]
+                           + ([f"dashboard: {self.dashboard}"] if self.dashboard else []))
 
     def __str__(self) -> str:
         text = (f"{self.total} points: {self.done} done, {self.failed} failed, "
