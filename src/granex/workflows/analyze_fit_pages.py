@@ -158,9 +158,12 @@ def fit_html(record: Mapping[str, Any], images: Mapping[str, bytes],
     sections.append(Section("laws", heading, body + fig_html))
     by_f = record.get("comparison_by_frequency", [])
     if by_f:
+        verdicts = "; ".join(f"{fmt(c['f_s'])} Hz: {c.get('best')}, {c.get('verdict')}"
+                             for c in by_f)
         body = figures_html(figure_html(
-            "fits_by_frequency", "Each frequency's best law", "τ_x at each frequency with the "
-            "law that ranks first there, drawn in that frequency's colour.", images))
+            "fits_by_frequency", "The law ranked first at each frequency", "τ_x at each "
+            "frequency with the law of smallest AICc there, drawn in that frequency's colour "
+            f"(verdict against the runner-up: {verdicts}).", images))
         body += "".join(details_html(f"f_s = {fmt(c['f_s'])} Hz: best {c.get('best')}, "
                                      f"verdict {c.get('verdict')}",
                                      _comparison_html(c, f"f{fmt(c['f_s'])}")) for c in by_f)
@@ -170,6 +173,9 @@ def fit_html(record: Mapping[str, Any], images: Mapping[str, bytes],
         rows = [[SYMBOL.get(k, k), v.get("value"), param_cell(v)]
                 for k, v in col.get("params", {}).items()]
         rows.append(["μ/λ", col.get("mu_over_lambda"), col.get("mu_over_lambda_stderr")])
+        at = [SYMBOL.get(k, k) for k, v in col.get("params", {}).items() if v.get("at_bound")]
+        bound = (f" (its {', '.join(at)} at a bound of the fit: the curve describes the "
+                 "points, it does not estimate that parameter)" if at else "")
         body = ("<p>Fit of τ_x = g(a_s<sup>λ</sup> ω_s<sup>μ</sup>) f_s<sup>−κ</sup>: μ/λ = 0 "
                 "if Υ = √a_s is the control parameter, 2 if Γ is; κ = 1 for one attempt per "
                 "cycle.</p>"
@@ -180,7 +186,7 @@ def fit_html(record: Mapping[str, Any], images: Mapping[str, bytes],
                           ["Γ (μ/λ = 2)", col.get("spread_gamma")]], "collapse-quality")
                 + figures_html(figure_html("collapse_upsilon", "Collapse against Υ", "τ_x of every "
                                    "frequency against Υ = √a_s, with the free collapse's law "
-                                   "at each frequency.", images),
+                                   "at each frequency" + bound + ".", images),
                            figure_html("collapse_gamma", "The same data against Γ", "τ_x of every "
                                    "frequency against Γ = a_s ω² / g.", images)))
         sections.append(Section("collapse", "Υ or Γ: the collapse test", body))
