@@ -135,9 +135,8 @@ def test_the_model_view_renders_and_follows_the_amplitude(driver):
     box.send_keys("1000", Keys.ENTER)
     expected = model.paper_material().tau(1e-6, 113.0)  # 1000 nm, the default 113 Hz
     shown = _wait(lambda: (v := _number(driver, "granex-model-numbers", "tau_x_exact"))
-                  and float(v) == pytest.approx(expected, rel=1e-12) and v,
-                  what="tau_x at 1000 nm")
-    assert float(shown) == pytest.approx(expected, rel=1e-12)  # nm -> m rounds in the last bit
+                  and float(v) == expected and v, what="tau_x at 1000 nm")
+    assert float(shown) == expected
     assert _status(driver, "granex-status")[0] == "info"
 
 

@@ -51,7 +51,7 @@ def test_gamma_sets_the_amplitude_and_the_slider_too(pages):
     slider = page.controls["a_slider"]
     slider.value = 2.5  # what the browser sends on release: the value, then value_throttled
     slider.trigger("value_throttled", None, 2.5)
-    assert page.a_s == pytest.approx(10**2.5 * 1e-9, rel=1e-12)
+    assert page.a_s == pytest.approx(10**2.5 / 1e9, rel=1e-15)
     assert float(_shown(page.numbers.text, "a_s")) == page.a_s
 
 
@@ -63,7 +63,7 @@ def test_a_preset_fills_the_controls_with_its_values(pages):
     assert c["coupling"].value == "rate" and c["n"].disabled and not c["rate"].disabled
     assert float(c["rate"].value) == pytest.approx(m.rate, rel=1e-5)
     assert float(c["a0"].value) == pytest.approx(m.a0 * 1e9, rel=1e-5)
-    assert page.view.value("tau_x_exact") == pytest.approx(m.tau(page.a_s, page.f_s), rel=1e-4)
+    assert page.view.value("tau_x_exact") == m.tau(page.a_s, page.f_s)  # the preset itself
     c["theta_f"].value = "0.05"  # an edit makes the material custom
     assert c["preset"].value == "custom"
 
@@ -112,3 +112,34 @@ def test_numbers_show_their_units():
 
     table = rows_html([Row("tau", "tau_x", 0.5, "s")])
     assert 'data-key="tau" data-value="0.5">0.5 s<' in table
+
+
+def test_an_update_in_a_session_says_computing_first_then_computes_on_the_next_tick():
+    from granex.explore.model_page import ModelPage
+
+    doc = Document()
+    page = ModelPage(doc)
+    doc._session_context = lambda: object()  # as in a server session: callbacks are deferred
+    before = page.view
+    page.controls["a_s"].value = "900"
+    assert "computing" in page.status.text and page.view is before  # shown before the work
+    (tick,) = doc.session_callbacks
+    tick.callback()
+    assert page.view is not before and "ready: 900 nm" in page.status.text
+    assert page.view.value("tau_x_exact") == model.paper_material().tau(9e-7, 113.0)
+
+
+def test_the_page_exports_the_folder_granex_analyze_writes(tmp_path):
+    import json
+
+    from granex.explore.record_page import RecordPage
+    from granex.workflows.analyze import analyze_file
+
+    page = RecordPage(Document(), example_path())
+    page.controls["out"].value = str(tmp_path / "page")
+    page._on_export()  # the export button's on_click callback
+    assert "wrote" in page.status.text, page.status.text
+    theirs = analyze_file(example_path(), out=tmp_path / "cli").record
+    mine = json.loads((tmp_path / "page" / "analysis.json").read_text())
+    assert mine == json.loads((tmp_path / "cli" / "analysis.json").read_text())
+    assert mine["tau_x"] == theirs["tau_x"] == float(_shown(page.numbers.text, "tau_x"))

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import os
+import signal
 import sys
 from typing import Any
 
@@ -66,9 +67,15 @@ def serve(record: str | os.PathLike | None = None, *, port: int = DEFAULT_PORT,
     print(f"granex explore: serving {url} (Ctrl-C to stop)", file=sys.stderr, flush=True)
     if open_browser:
         server.io_loop.add_callback(server.show, "/")
+    # SIGTERM stops the server as Ctrl-C does (there is no output to clean up); the handler
+    # before it comes back after
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame:
+                             server.io_loop.add_callback_from_signal(server.io_loop.stop))
     try:
         server.io_loop.start()
     except KeyboardInterrupt:
-        print("granex explore: stopped", file=sys.stderr)
+        pass
     finally:
+        signal.signal(signal.SIGTERM, previous)
         server.stop()
+        print("granex explore: stopped", file=sys.stderr)

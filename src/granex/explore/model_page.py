@@ -64,7 +64,8 @@ def _number(widget: TextInput, name: str, factor: float = 1.0, *,
         raise ValueError(f"{name} must be a number, got {text!r}") from None
     if not math.isfinite(v):
         raise ValueError(f"{name} must be finite, got {text!r}")
-    return v * factor
+    # nm -> m as v / 1e9, not v * 1e-9: 1000 nm is then exactly 1e-6 m
+    return v * factor if factor >= 1 else v / round(1 / factor)
 
 
 def _fmt(v: float | None) -> str:
@@ -223,8 +224,12 @@ class ModelPage:
             self._syncing = False
 
     def material(self) -> ExtremeEventModel:
-        """The model of the material controls (ValueError naming a bad field)."""
+        """The model of the material controls (ValueError naming a bad field): a preset's own
+        model while no control was edited (the fields show its values rounded), else the one
+        built from the fields as shown."""
         c = self.controls
+        if c["preset"].value in self.presets:
+            return self.presets[c["preset"].value]
         parent = c["parent"].value
         shape = _SHAPES.get(parent)
         params: dict[str, Any] = {"parent": parent, "coupling": c["coupling"].value}
@@ -287,7 +292,7 @@ class ModelPage:
         if name == "a_s":
             a = _number(c["a_s"], "amplitude a_s [nm]", 1e-9)
         elif name == "a_slider":
-            a = 10.0 ** float(c["a_slider"].value) * 1e-9
+            a = 10.0 ** float(c["a_slider"].value) / 1e9
         elif name == "gamma":
             gam = _number(c["gamma"], "Gamma")
             if not gam > 0:
