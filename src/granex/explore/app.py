@@ -18,6 +18,7 @@ from bokeh.layouts import column
 from bokeh.models import Div, TabPanel, Tabs
 
 from granex import __version__
+from granex.errors import InputFileError
 from granex.explore import DEFAULT_PORT
 from granex.explore.model_page import ModelPage
 from granex.explore.record_page import RecordPage
@@ -60,8 +61,12 @@ def serve(record: str | os.PathLike | None = None, *, port: int = DEFAULT_PORT,
         io.check_input_file(record, what="record")
     app = Application(FunctionHandler(functools.partial(make_document, record=record)))
     origins = [f"{address}:{port}"] + ([f"localhost:{port}"] if address == "127.0.0.1" else [])
-    server = Server({"/": app}, address=address, port=port, allow_websocket_origin=origins,
-                    num_procs=1)
+    try:
+        server = Server({"/": app}, address=address, port=port,
+                        allow_websocket_origin=origins, num_procs=1)
+    except OSError as exc:  # the port is taken (or not ours to bind)
+        raise InputFileError(f"cannot serve on {address}:{port}: {exc.strerror or exc}",
+                             "give another --port") from exc
     server.start()
     url = f"http://{address}:{port}/"
     print(f"granex explore: serving {url} (Ctrl-C to stop)", file=sys.stderr, flush=True)
