@@ -177,7 +177,8 @@ class ModelPage:
             fig.legend.label_text_font_size = "10px"
             fig.legend.background_fill_alpha = 0.7
         f.legend.location = "top_right"
-        s.legend.location = r.legend.location = "bottom_left"
+        # the map's legend where the point seldom is (saturated/fluid, high a_s, low f_s)
+        s.legend.location, r.legend.location = "bottom_left", "bottom_right"
 
     # ------------------------------------------------------------------ values <-> controls
 
