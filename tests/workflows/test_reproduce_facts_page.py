@@ -75,7 +75,8 @@ def _records(follows, inside, seed=3):
            "materials": {n: {"n": float(rng.uniform(0.4, 0.7)),
                              "rms_ln_tau": float(rng.uniform(1e-3, 0.5)),
                              "rms_at_published": rng.uniform(1e-3, 2.0, 2).tolist(),
-                             "inside_published": i} for n, i in zip(NAMES, inside, strict=True)}}
+                             "inside_published": i, "collapses": i}
+                         for n, i in zip(NAMES, inside, strict=True)}}
     return crit, pre
 
 
@@ -112,6 +113,7 @@ def test_the_criterion_and_pre64_tables_show_the_records_numbers():
         assert shown == pytest.approx([rec["n"], rec["rms_ln_tau"], *rec["rms_at_published"]],
                                       rel=1e-3)
         assert row[5] == ("yes" if rec["inside_published"] else "no")
+        assert row[6] == ("yes" if rec["collapses"] else "no")
     assert "inside 0.5–0.6" in tables["facts-pre64"]["head"]
     assert "published n = 0.5–0.6" in html.unescape(page)
 
@@ -235,3 +237,17 @@ def test_the_facts_records_spreads_are_those_of_their_curves():
     assert summary["materials"]["paper_material"]["spread_ln_tau"] == pytest.approx(
         np.log(4.0), rel=1e-6)
     assert summary["materials"]["paper_material"]["spread_ln_tau_f_s"] < 1e-9
+
+
+def test_a_degenerate_compaction_fits_rho_inf_is_flagged_not_quoted():
+    # issue 22: at Gamma = 6 the best fit's rho_inf (s.e. 0.0003) was tabled like a
+    # measurement beside a verdict its degeneracy had made 'weak'
+    runs = [{"gamma": g, "n_taps": 10000, "replicas": 4, "rho_end": 0.839, "best": "knight_log",
+             "verdict": v, "delta_aicc": 59.0, "replicas_agreeing": 4, "rho_inf": 0.8325,
+             "rho_inf_stderr": 0.00028, "caveats": c, "degenerate": bool(c)}
+            for g, v, c in ((3.0, "decisive", []),
+                            (6.0, "weak", ["knight_log: the standard error of tau is inf"]))]
+    page = build_html({"compaction": {"runs": runs, "lines": []}}, {})
+    rows = _tables(page)["compaction-runs"]["rows"]
+    assert rows[0][-2:] == ["0.8325", "0.00028"]
+    assert rows[1][-2:] == ["0.8325 degenerate fit: no result", "0.00028 degenerate fit: no result"]

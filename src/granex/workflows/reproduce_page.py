@@ -272,8 +272,9 @@ def _calibration_html(cal: Mapping[str, Any]) -> str:
         f"{esc(fmt(osc.get('medium_stiffness')))} N m/rad, Δ = k_g/K = "
         f"{esc(fmt(cal.get('delta')))}) immersed in the simulated material shaken at "
         f"{esc(fmt(scan.get('f_s')))} Hz is driven at f_p = "
-        f"{esc(fmt(scan.get('drive_frequency')))} Hz over {len(scan.get('a_s', []))} "
-        "amplitudes; the lock-in loss factor locates the peak (Zener fit, with the "
+        f"{esc(fmt(scan.get('drive_frequency')))} Hz (assumed) over "
+        f"{len(scan.get('a_s', []))} amplitudes; the lock-in loss factor locates the peak "
+        "(Zener fit, with the "
         "(1 + Δ)<sup>−1/2</sup> correction of ω_p τ = 1) and the noise level at "
         f"{esc(fmt(cal.get('reference_frequency')))} Hz there gives C. The amplitude grid is "
         "the plan's, the peak is found in the data; the synthetic series above are analysed "
@@ -373,7 +374,9 @@ def _compaction_html(comp: Mapping[str, Any]) -> str:
                 ("rho_inf", "ρ_∞"), ("rho_inf_stderr", "s.e. ρ_∞")]
         parts.append(details_html(f"The {len(runs)} compaction runs, one row each",
                               html_table([c[1] for c in cols],
-                                     [[r.get(k) for k, _ in cols] for r in runs],
+                                     [[Cell(fmt(r.get(k)), "degenerate fit: no result")
+                                       if r.get("degenerate") and k.startswith("rho_inf")
+                                       else r.get(k) for k, _ in cols] for r in runs],
                                      "compaction-runs", name_columns=0)))
     return "".join(parts)
 
@@ -498,10 +501,12 @@ def _criterion_html(facts: Mapping[str, Any]) -> str:
             + f", beside the published n = {esc(fmt(lo))}–{esc(fmt(hi))}:</p>")
         out.append(details_html("PRE 64's exponent, material by material", html_table(
             ["material", "n", "collapse rms (ln τ) at n", f"rms at n = {fmt(lo)}",
-             f"rms at n = {fmt(hi)}", f"inside {fmt(lo)}–{fmt(hi)}"],
+             f"rms at n = {fmt(hi)}", f"inside {fmt(lo)}–{fmt(hi)}",
+             "collapses (rms at n ≤ the criterion's)"],
             [[_MATERIAL_NAMES.get(n, n), r.get("n"), r.get("rms_ln_tau"),
               *r.get("rms_at_published", [None, None]),
-              "yes" if r.get("inside_published") else "no"]
+              "yes" if r.get("inside_published") else "no",
+              "-" if "collapses" not in r else "yes" if r["collapses"] else "no"]
              for n, r in pre["materials"].items()], "facts-pre64")))
     out.append(_degeneracy_html(facts.get("degeneracy") or {}))
     return "".join(out)
