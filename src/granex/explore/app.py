@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import os
+import signal
 import sys
 from typing import Any
 
@@ -17,6 +18,7 @@ from bokeh.layouts import column
 from bokeh.models import Div, TabPanel, Tabs
 
 from granex import __version__
+from granex.errors import InputFileError
 from granex.explore import DEFAULT_PORT
 from granex.explore.model_page import ModelPage
 from granex.explore.record_page import RecordPage
@@ -59,16 +61,26 @@ def serve(record: str | os.PathLike | None = None, *, port: int = DEFAULT_PORT,
         io.check_input_file(record, what="record")
     app = Application(FunctionHandler(functools.partial(make_document, record=record)))
     origins = [f"{address}:{port}"] + ([f"localhost:{port}"] if address == "127.0.0.1" else [])
-    server = Server({"/": app}, address=address, port=port, allow_websocket_origin=origins,
-                    num_procs=1)
+    try:
+        server = Server({"/": app}, address=address, port=port,
+                        allow_websocket_origin=origins, num_procs=1)
+    except OSError as exc:  # the port is taken (or not ours to bind)
+        raise InputFileError(f"cannot serve on {address}:{port}: {exc.strerror or exc}",
+                             "give another --port") from exc
     server.start()
     url = f"http://{address}:{port}/"
     print(f"granex explore: serving {url} (Ctrl-C to stop)", file=sys.stderr, flush=True)
     if open_browser:
         server.io_loop.add_callback(server.show, "/")
+    # SIGTERM stops the server as Ctrl-C does (there is no output to clean up); the handler
+    # before it comes back after
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame:
+                             server.io_loop.add_callback_from_signal(server.io_loop.stop))
     try:
         server.io_loop.start()
     except KeyboardInterrupt:
-        print("granex explore: stopped", file=sys.stderr)
+        pass
     finally:
+        signal.signal(signal.SIGTERM, previous)
         server.stop()
+        print("granex explore: stopped", file=sys.stderr)
