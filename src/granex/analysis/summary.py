@@ -329,8 +329,11 @@ def summarize(
     if warn:
         for w in found:
             warnings.warn(w, stacklevel=2)
+    # a series granex's reader converted to rad says the file's own unit (an mrad column)
+    read_in = theta.attrs.get("input_units") if is_dataarray(theta) and u == "rad" else None
     return AnalysisSummary(
-        sample_rate=fs, n_samples=int(x.size), units=u, spectrum=sp.spectrum, fit=sp.fit,
+        sample_rate=fs, n_samples=int(x.size), units=read_in if isinstance(read_in, str) and
+        read_in else u, spectrum=sp.spectrum, fit=sp.fit,
         noise=noise, tau_x=tau, tau_x_stderr=tau * float(np.sqrt(var_ln)), C=float(c_val),
         C_units=c_units, lags=np.arange(st.structure.size) / fs, structure=st.structure,
         diffusion=diffusion, amplitude=k2, amplitude_stderr=k2 * float(np.sqrt(var_ln)),
