@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike
 from granex import io
 
 __all__ = [
+    "DPI",
     "use_file_backend",
     "figure_bytes",
     "save_figure",
@@ -43,6 +44,15 @@ __all__ = [
     "plot_model_curves",
     "plot_compaction",
     "plot_diffusion",
+    "plot_sweep",
+    "plot_loss_peak",
+    "plot_teff",
+    "plot_analysis",
+    "plot_analysis_spectrum",
+    "plot_analysis_structure",
+    "plot_fit",
+    "plot_comparison",
+    "fit_curves",
     "upsilon_axis",
     "UPSILON_LABEL",
 ]
@@ -79,7 +89,11 @@ def _axes(ax: Any, figsize: tuple[float, float] = (5.0, 3.6)):
     return fig, ax
 
 
-def figure_bytes(fig: Any, fmt: Literal["png", "svg", "pdf"] = "png", dpi: int = 120) -> bytes:
+#: PNG resolution: a default 5 x 3.6 in figure is 800 x 576 px, read at full size on a laptop
+DPI = 160
+
+
+def figure_bytes(fig: Any, fmt: Literal["png", "svg", "pdf"] = "png", dpi: int = DPI) -> bytes:
     """Render ``fig`` to bytes in ``fmt``."""
     buf = _io.BytesIO()
     import matplotlib
@@ -95,7 +109,7 @@ def figure_bytes(fig: Any, fmt: Literal["png", "svg", "pdf"] = "png", dpi: int =
 
 
 def save_figure(fig: Any, stem: str | Path, formats: Sequence[str] = ("png", "svg"),
-                dpi: int = 120) -> list[Path]:
+                dpi: int = DPI) -> list[Path]:
     """Write ``fig`` as ``stem.png``, ``stem.svg``, ... atomically, then close it.
 
     Returns the written paths.
@@ -498,4 +512,189 @@ def plot_diffusion(upsilon: ArrayLike, D: ArrayLike, ax: Any = None, *,
     ax.set_xlabel(r"$1/\Upsilon$ [m$^{-1/2}$]")
     ax.set_ylabel(r"$D$ [rad$^2$/s]")
     ax.legend(loc="best", fontsize="small")
+    return fig, ax
+
+
+def plot_loss_peak(x: ArrayLike, tan_phi: ArrayLike, ax: Any = None, *,
+                   sigma: ArrayLike | None = None, fit: Any = None,
+                   variable: Literal["frequency", "amplitude"] = "frequency"):
+    """A loss-peak scan: tan(phi) against the drive frequency [Hz] or the shaking amplitude
+    (data in m, drawn in um), log abscissa, with the fitted Zener curve ``fit`` (a
+    :class:`granex.instrument.LossPeakFit`, called on the scan's range) and its peak."""
+    fig, ax = _axes(ax)
+    xx = np.asarray(x, dtype=float)
+    y = np.asarray(tan_phi, dtype=float)
+    scale, label = ((1.0, "drive frequency f [Hz]") if variable == "frequency" else
+                    (1e6, r"shaking amplitude $a_s$ [$\mu$m]"))
+    ax.errorbar(xx * scale, y, yerr=None if sigma is None else np.asarray(sigma, dtype=float),
+                fmt="o", ms=4, capsize=2, label="data")
+    if fit is not None:
+        grid = np.geomspace(xx.min(), xx.max(), 300)
+        ax.plot(grid * scale, fit(grid), "-", color="C3", lw=1.4, label="Zener fit")
+        peak = fit.peak_frequency if variable == "frequency" else fit.peak_amplitude
+        ax.axvline(peak * scale, ls=":", color="C3", lw=1,
+                   label=f"peak at {peak * scale:.4g} {'Hz' if scale == 1.0 else 'um'}")
+    ax.set_xscale("log")
+    ax.set_xlabel(label)
+    ax.set_ylabel(r"loss factor $\tan\varphi$")
+    ax.legend(loc="best", fontsize="small")
+    return fig, ax
+
+
+def plot_teff(teff: Any, ax: Any = None):
+    """An :class:`granex.instrument.EffectiveTemperature`: k_B T_eff(f) [J, log] per spectral
+    bin (with its error bar up to 100 bins), and the band's value +- its error (line, band)."""
+    fig, ax = _axes(ax)
+    f = np.asarray(teff.frequency, dtype=float)
+    t = np.asarray(teff.T_eff, dtype=float)
+    many = f.size > 100
+    ax.plot(f, t, ".", ms=2 if many else 5, alpha=0.5 if many else 1.0, color="C0",
+            label=rf"$k_B T_{{eff}}(f)$, {f.size} bins")
+    if not many:
+        ax.errorbar(f, t, yerr=np.asarray(teff.T_eff_stderr, dtype=float), fmt="none",
+                    capsize=2, color="C0")
+    lo, hi = teff.band
+    ax.hlines(teff.value, lo, hi, color="C3", lw=1.6,
+              label=f"band value {teff.value:.3g} ± {teff.stderr:.2g} J")
+    ax.fill_between([lo, hi], teff.value - teff.stderr, teff.value + teff.stderr, color="C3",
+                    alpha=0.15, lw=0)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("frequency f [Hz]")
+    ax.set_ylabel(r"$k_B T_{eff}$ [J]")
+    ax.legend(loc="best", fontsize="small")
+    return fig, ax
+
+
+# ------------------------------------------------------------------- results (their .plot())
+
+
+def plot_analysis_spectrum(summary: Any, ax: Any = None):
+    """An :class:`~granex.analysis.AnalysisSummary`'s spectrum: the free fit K f^-alpha over
+    the band alpha was fitted on, and (circle) the level that gives tau_x."""
+    return plot_spectrum(summary.spectrum.f, summary.spectrum.psd, ax,
+                         fit={"level": summary.fit.K, "slope": summary.fit.alpha},
+                         band=summary.fit.band,
+                         read_at=(summary.noise.frequency, summary.noise.value))
+
+
+def plot_analysis_structure(summary: Any, ax: Any = None):
+    """An :class:`~granex.analysis.AnalysisSummary`'s S(tau) with offset + 2 D tau."""
+    d = summary.diffusion
+    return plot_structure_factor(summary.lags, summary.structure, ax, D=d.D, offset=d.offset,
+                                 window=d.lag_range)
+
+
+def plot_analysis(summary: Any, ax: Any = None):
+    """``AnalysisSummary.plot()``: the spectrum and S(tau) side by side (``ax``: two axes)."""
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(1, 2, figsize=(10.0, 3.6), layout="constrained")
+    plot_analysis_spectrum(summary, ax[0])
+    plot_analysis_structure(summary, ax[1])
+    return ax[0].figure, ax
+
+
+def fit_curves(res: Any, label: str | None = None, **style: Any) -> list[tuple[Any, ...]]:
+    """A fit's law over its data's range, as ``curves`` of the figure of its data: (label,
+    x, tau [s] or D or rho[, style]); a collapse fit gives one curve per frequency, in that
+    frequency's colour (abscissa Upsilon = sqrt(a_s))."""
+    x = np.asarray(res.x, dtype=float)
+    if res.observable == "rho":
+        pos = x[x > 0]
+        grid = np.concatenate([[0.0], np.geomspace(pos.min() if pos.size else 1.0,
+                                                   max(float(x.max()), 1.0), 300)])
+        return [(label, grid, np.asarray(res.predict(grid), dtype=float))]
+    if x.ndim == 2:  # a collapse: (a_s, f_s)
+        out = []
+        for i, f in enumerate(np.unique(x[:, 1])):
+            a = x[x[:, 1] == f, 0]
+            grid = np.geomspace(a.min(), a.max(), 100)
+            ln = res.predict(np.column_stack([grid, np.full(grid.size, f)]))
+            out.append((label if i == 0 else None, np.sqrt(grid), np.exp(ln),
+                        {**style, "group": f}))
+        return out
+    grid = np.linspace(x.min(), x.max(), 200)
+    curve = (label, grid, np.exp(np.asarray(res.predict(grid), dtype=float)))
+    return [curve + (style,)] if style and res.observable == "ln tau" else [curve]
+
+
+def _plot_fits(fits: Mapping[str, Any], ax: Any, groups: ArrayLike | None, best: str | None):
+    curves = [c for name, res in fits.items()
+              for c in fit_curves(res, f"{name} fit", **({"highlight": True}
+                                                         if name == best else {}))]
+    first = next(iter(fits.values()))
+    x, y, s = np.asarray(first.x, dtype=float), np.asarray(first.y), first.sigma
+    if first.observable == "rho":
+        return plot_compaction(x, y, ax, sigma=s, curves=curves)
+    if first.observable == "ln D":
+        return plot_diffusion(x, np.exp(y), ax, sigma=s, curves=curves)
+    if x.ndim == 2:
+        return plot_collapse(x[:, 0], x[:, 1], np.exp(y), ax, sigma=s, curves=curves)
+    return plot_tau_upsilon(x, np.exp(y), ax, sigma=s, groups=groups, curves=curves)
+
+
+def plot_fit(res: Any, ax: Any = None, *, groups: ArrayLike | None = None):
+    """``FitResult.plot()``: the data with the fitted law (tau_x against Upsilon, a collapse
+    by frequency, rho(t) or D against 1/Upsilon, after what was fitted)."""
+    return _plot_fits({res.law: res}, ax, groups, None)
+
+
+def plot_comparison(comparison: Any, ax: Any = None, *, groups: ArrayLike | None = None):
+    """``Comparison.plot()``: the data with every fitted law (of tau: the best one thick)."""
+    return _plot_fits(dict(comparison.fits), ax, groups, comparison.best)
+
+
+def plot_sweep(values: Any, x: str, ax: Any = None, *, max_lines: int = 8):
+    """One result of a sweep (an xarray.DataArray over the sweep's axes and ``replicate``, as
+    :func:`granex.sweep.open_results` gives it) against the axis ``x``.
+
+    The mean over replicates is drawn (error bars: their standard error, with more than one),
+    one line per value of the next axis (its first ``max_lines`` values), every further axis
+    at its first value (named in the title). Non-finite means (an infinite or failed
+    replicate) are not drawn; an axis is logarithmic when its values are > 0 and span two
+    decades or more. Labels carry the ``units`` attributes.
+    """
+    fig, ax = _axes(ax)
+    v = values
+    n_rep = v.sizes.get("replicate", 1)
+    with np.errstate(invalid="ignore"):  # a point with an infinite or failed replicate: NaN
+        mean = v.mean("replicate", skipna=False) if "replicate" in v.dims else v
+        se = (v.std("replicate", ddof=1, skipna=False) / math.sqrt(n_rep) if n_rep > 1
+              else None)
+    others = [d for d in mean.dims if d != x]
+    at = {d: mean[d].values[0] for d in others[1:]}
+    mean = mean.isel({d: 0 for d in others[1:]})
+    se = None if se is None else se.isel({d: 0 for d in others[1:]})
+    unit = f" {mean[others[0]].attrs['units']}" if others and mean[others[0]].attrs.get(
+        "units") else ""
+    lines = [(None, {})] if not others else [
+        (f"{others[0]} = {val:.4g}{unit}" if isinstance(val, (float, np.floating)) else
+         f"{others[0]} = {val}", {others[0]: i})
+        for i, val in enumerate(mean[others[0]].values[:max_lines])]
+    xs = np.asarray(mean[x].values, dtype=float)
+    shown = []
+    for j, (label, sel) in enumerate(lines):
+        y = np.asarray(mean.isel(sel).values, dtype=float)
+        y = np.where(np.isfinite(y), y, np.nan)
+        shown.append(y)
+        err = None if se is None else np.asarray(se.isel(sel).values, dtype=float)
+        ax.errorbar(xs, y, yerr=err, fmt=_MARKERS[j % len(_MARKERS)] + "-", ms=3, lw=1,
+                    capsize=2, label=label)
+    finite = np.concatenate(shown)[np.isfinite(np.concatenate(shown))]
+    for vals, setter in ((xs, ax.set_xscale), (finite, ax.set_yscale)):
+        if vals.size and vals.min() > 0 and vals.max() >= 100 * vals.min():
+            setter("log")
+
+    def label(name: str, attrs: Mapping[str, Any]) -> str:
+        unit = attrs.get("units")
+        return f"{name} [{unit}]" if unit else f"{name} (no unit recorded)"
+
+    ax.set_xlabel(label(x, mean[x].attrs))
+    ax.set_ylabel(label(str(v.name), v.attrs))
+    if at:
+        ax.set_title(", ".join(f"{d} = {val}" for d, val in at.items()), fontsize="medium")
+    if others:
+        ax.legend(loc="best", fontsize="small")
     return fig, ax

@@ -291,7 +291,9 @@ def test_a_failed_run_leaves_nothing(tmp_path, monkeypatch):
     out = tmp_path / "res"
     res = CliRunner().invoke(cli.main, ["reproduce", "--quick", "--out", str(out)])
     assert res.exit_code == 2
-    assert res.stderr.strip() == "granex: error: [Errno 28] No space left on device"
+    # one line naming the problem and what to do (the OSError's wording is granex.errors')
+    assert res.stderr.strip() == ("granex: error: writing failed: no space is left on the "
+                                  "device; free space there, or write elsewhere")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -358,8 +360,10 @@ def test_warnings_are_one_list_in_the_json_and_on_stderr(results):
     # the one warning channel: summary.json's list is every part's, each printed on stderr as
     # 'granex: warning: ...', none on stdout as 'WARNING:'
     out, summary, output = results
-    parts = sorted({w for key in ("paper", "synthetic", "calibration", "compaction")
-                    for w in (summary.get(key) or {}).get("warnings", [])})
+    parts = sorted({w for part in (*(summary.get(k) for k in ("paper", "synthetic",
+                                                               "calibration", "compaction")),
+                                   summary["facts"]["degeneracy"])
+                    for w in (part or {}).get("warnings", [])})
     assert summary["warnings"] == parts
     for w in parts:
         assert f"granex: warning: {' '.join(w.split())}" in output

@@ -50,16 +50,6 @@ def _run(*args):
     return res
 
 
-def _error(*args):
-    res = CliRunner().invoke(cli.main, [str(a) for a in args])
-    assert res.exit_code == 2, (res.output, res.exception)
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1, res.stderr
-    assert lines[0].startswith("granex: error: ")
-    assert "Traceback" not in res.output
-    return lines[0]
-
-
 def test_teff_command_gives_the_temperature(files, tmp_path):
     out = tmp_path / "teff"
     res = _run("teff", files / "rec.nc", "--chi", files / "chi.csv", "--out", out)
@@ -147,16 +137,16 @@ def test_teff_default_band_leaves_out_the_resonance(files, osc):
     assert with_res.value == pytest.approx(T, abs=3 * with_res.stderr)
 
 
-def test_susceptibility_commands_fail_in_one_line(files):
-    assert "no loss" in _error("teff", files / "rec.nc", "--chi", files / "elastic.csv")
-    assert "no loss" in _error("chi", files / "flat.csv")
-    assert "neither chi" in _error("chi", files / "nocol.csv")
-    assert "drive_frequency" in _error("chi", files / "flat.csv", "--drive-frequency", "1Hz")
-    assert "outside the susceptibility" in _error(
+def test_susceptibility_commands_fail_in_one_line(cli_error, files):
+    assert "no loss" in cli_error("teff", files / "rec.nc", "--chi", files / "elastic.csv")
+    assert "no loss" in cli_error("chi", files / "flat.csv")
+    assert "neither chi" in cli_error("chi", files / "nocol.csv")
+    assert "drive_frequency" in cli_error("chi", files / "flat.csv", "--drive-frequency", "1Hz")
+    assert "outside the susceptibility" in cli_error(
         "teff", files / "rec.nc", "--chi", files / "scan.csv", "--band", "50Hz", "60Hz")
-    assert "no such file" in _error("teff", files / "missing.nc", "--chi", files / "chi.csv")
-    assert "--chi" in _error("teff", files / "rec.nc")
-    assert "a loss-factor table" in _error("teff", files / "rec.nc", "--chi", files / "flat.csv")
+    assert "no such file" in cli_error("teff", files / "missing.nc", "--chi", files / "chi.csv")
+    assert "--chi" in cli_error("teff", files / "rec.nc")
+    assert "a loss-factor table" in cli_error("teff", files / "rec.nc", "--chi", files / "flat.csv")
 
 
 def test_teff_command_leaves_out_a_drive_line(files):
@@ -164,3 +154,35 @@ def test_teff_command_leaves_out_a_drive_line(files):
     value = float(res.stdout.split("k_B T_eff = ")[1].split()[0])
     assert value == pytest.approx(T, rel=0.05)
     assert "granex: warning" not in res.stderr
+
+
+def test_chi_and_teff_draw_their_results(files, tmp_path):
+    """The figures of ``--out``: the scan's own points and the fitted curve (loss_peak), the
+    record's T_eff(f) and the band's value (teff)."""
+    from granex import plots
+
+    _run("chi", files / "scan.csv", "--out", tmp_path / "c")
+    _run("teff", files / "rec.nc", "--chi", files / "chi.csv", "--out", tmp_path / "t")
+    assert {p.name for p in (tmp_path / "c").glob("loss_peak.*")} == {"loss_peak.png",
+                                                                      "loss_peak.svg"}
+    assert (tmp_path / "t" / "teff.png").is_file() and (tmp_path / "t" / "teff.svg").is_file()
+    tab = io.read_chi_table(files / "scan.csv")
+    fit = instrument.fit_loss_peak(tab.x, tab.tan_phi, sigma=tab.tan_phi_stderr)
+    fig, ax = plots.plot_loss_peak(tab.x, tab.tan_phi, sigma=tab.tan_phi_stderr, fit=fit)
+    np.testing.assert_array_equal(ax.containers[0].lines[0].get_ydata(), tab.tan_phi)
+    curve = ax.lines[-2]
+    np.testing.assert_allclose(curve.get_ydata(), fit(curve.get_xdata()), rtol=1e-12)
+    assert ax.lines[-1].get_xdata()[0] == pytest.approx(fit.peak_frequency)
+    assert ax.get_xlabel() == "drive frequency f [Hz]"
+    rec = io.read_series(files / "rec.nc")
+    teff = instrument.effective_temperature(rec, None, (io.read_chi_table(files / "chi.csv").x,
+                                                        io.read_chi_table(files / "chi.csv").chi))
+    fig2, ax2 = plots.plot_teff(teff)
+    np.testing.assert_array_equal(ax2.lines[0].get_ydata(), teff.T_eff)
+    hline = ax2.collections[0].get_segments()[0]  # the band's value over the band
+    np.testing.assert_allclose(hline, [[teff.band[0], teff.value], [teff.band[1], teff.value]])
+    assert "[J]" in ax2.get_ylabel()
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    plt.close(fig2)

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from granex.errors import os_error_text
 from granex.sweep._loop import BatchOutcome
 from granex.sweep._run import run_sweep
 from granex.sweep._spec import Sweep
@@ -130,11 +131,26 @@ def sweep_command(spec: Path, scheduler: str | None, n_workers: int, memory_limi
                             batch_size=batch_size, replace=replace)
     except ValueError as exc:
         raise SweepSpecError(str(exc)) from exc
-    except (RuntimeError, OSError) as exc:
+    except OSError as exc:  # the client's own writes (the manifest, a new group)
+        raise click.ClickException(os_error_text(exc)) from exc
+    except RuntimeError as exc:
         raise click.ClickException(str(exc)) from exc
     if printed > MAX_FAILURE_LINES:
         click.echo(f"... and {printed - MAX_FAILURE_LINES} more failed points (their errors "
                    "and tracebacks are in the store: open_results(DIR).error)", err=True)
     click.echo(str(summary))
+    _write_report(summary.store)
     if summary.failed or summary.lost:
         raise click.exceptions.Exit(1)
+
+
+def _write_report(store: str) -> None:
+    """STORE/report/report.html; a page that cannot be written is a warning (the results are
+    stored)."""
+    from granex.errors import InputFileError
+    from granex.workflows.sweep_page import write_sweep_report  # lazy: matplotlib
+
+    try:
+        click.echo(f"report: {write_sweep_report(store)}")
+    except (InputFileError, ValueError, OSError) as exc:
+        click.echo(f"granex: warning: the sweep's report was not written: {exc}", err=True)

@@ -48,6 +48,14 @@ def bed_from(params: Mapping[str, Any]) -> dem.Bed:
     kw["n_grains"] = int(kw["n_grains"])
     if "dimensions" in kw:
         kw["dimensions"] = int(kw["dimensions"])
+    width = kw.get("width")
+    if isinstance(width, int | float) and not isinstance(width, bool) and \
+            width ** (kw.get("dimensions", 2) - 1) > kw["n_grains"]:
+        # the floor alone would hold more grains than there are: never one layer deep above
+        # the probe (dem.Bed would search for the grains it needs without bound)
+        raise ValueError(f"width={width!r} grain diameters is wider than "
+                         f"n_grains={kw['n_grains']} grains can cover: give a width of at "
+                         "most n_grains (2-D) or sqrt(n_grains) (3-D), or more grains")
     return dem.Bed(seed=int(params.get("bed_seed", 1)), **kw)
 
 
