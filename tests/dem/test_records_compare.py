@@ -150,3 +150,31 @@ def test_jump_rate_collapse_tells_amplitude_from_gamma():
         compare.jump_rate_collapse(a[:5], f[:5], k[:5], 1.0)
     with pytest.raises(ValueError, match="counts"):
         compare.jump_rate_collapse(a, f, k + 0.5, 1.0)
+
+
+def _step_records(rng, n, kind):
+    """Per-cycle records generated here: lognormal largest fluctuations; jumps by a hidden
+    step (p 0.03 below 2.0, 0.8 above) or a wide logistic rise in ln x."""
+    x = np.exp(rng.normal(0.5, 0.5, n))
+    if kind == "step":
+        p = np.where(x > 2.0, 0.8, 0.03)
+    else:
+        p = 1 / (1 + np.exp(-(np.log(x) - 0.7) / 0.5))
+    j = rng.random(n) < p
+    return xr.Dataset({"max_fluctuation": ("cycle", x), "jump": ("cycle", j)})
+
+
+def test_jump_step_recovers_a_threshold_and_tells_a_smooth_rise():
+    from granex.dem.compare import jump_step
+
+    rng = np.random.default_rng(21)
+    r = jump_step(_step_records(rng, 3000, "step"))
+    assert r.step_preferred and abs(r.threshold - 2.0) < 0.1
+    assert r.p_below == pytest.approx(0.03, abs=0.015) and r.p_above == pytest.approx(0.8,
+                                                                                       abs=0.05)
+    assert r.binned["p"].values[-1] > 0.6 > 0.1 > r.binned["p"].values[0]
+    smooth = jump_step(_step_records(rng, 3000, "logistic"))
+    assert not smooth.step_preferred
+    with pytest.raises(ValueError, match="flat"):
+        jump_step(xr.Dataset({"max_fluctuation": ("cycle", np.ones(40)),
+                              "jump": ("cycle", np.zeros(40, bool))}))

@@ -6,6 +6,8 @@
   Gaussian parent gives the paper's ``B / sqrt(Upsilon^2 - Upsilon0^2)``, an exponential one a
   larger effective p).
 - :func:`jump_precursor`: do jumps follow the largest fluctuation of their cycle?
+- :func:`jump_step`: P(jump | the cycle's largest fluctuation) against a step at a threshold
+  (the model's mechanism) or a smooth logistic rise, by AIC.
 - :func:`jump_rate_collapse`: jump rate versus a_s at two or more frequencies through
   :func:`granex.fit.collapse` (``mu/lambda = 0``: tau depends on a_s, not Gamma).
 """
@@ -28,7 +30,7 @@ from granex.errors import DEMWarning
 from granex.fit import CollapseResult
 
 __all__ = ["SigmaLaw", "sigma_law", "TailShape", "tail_shape", "JumpPrecursor",
-           "jump_precursor", "jump_rate_collapse"]
+           "jump_precursor", "jump_rate_collapse", "JumpStep", "jump_step"]
 
 
 @dataclass(frozen=True)
@@ -236,3 +238,96 @@ def jump_rate_collapse(a_s: ArrayLike, f_s: ArrayLike, n_jumps: ArrayLike,
                          f"frequencies; got jumps at f_s = {np.unique(f[keep]).tolist()}")
     return fit.collapse(a[keep], f[keep], t[keep] / k[keep], sigma=1.0 / np.sqrt(k[keep]),
                         law=law, **options)
+
+
+@dataclass(frozen=True)
+class JumpStep:
+    """P(jump | the cycle's largest fluctuation x): a step against a smooth (logistic) rise.
+
+    Attributes
+    ----------
+    threshold : float
+        x0 of the step's maximum-likelihood fit [rad]: ``P = p_below`` for x <= x0, ``p_above``
+        above.
+    p_below, p_above : float
+        The step's two jump probabilities.
+    aic_step, aic_logistic : float
+        AIC of the step (3 parameters) and of ``P = 1 / (1 + exp(-(ln x - m) / w))`` (2).
+    step_preferred : bool
+        ``aic_step < aic_logistic``.
+    binned : xarray.Dataset
+        Over ``bin`` (quantile bins of x): ``x`` (median), ``cycles``, ``jumps``, ``p`` and its
+        binomial standard error ``p_err``.
+    """
+
+    threshold: float
+    p_below: float
+    p_above: float
+    aic_step: float
+    aic_logistic: float
+    step_preferred: bool
+    binned: xr.Dataset
+
+
+def _bernoulli_ll(k: float, n: float) -> float:
+    if n == 0 or k in (0, n):
+        return 0.0
+    p = k / n
+    return k * math.log(p) + (n - k) * math.log1p(-p)
+
+
+def jump_step(records: xr.Dataset, n_bins: int = 8) -> JumpStep:
+    """P(jump | the cycle's largest fluctuation) and the step test (the extreme-event model:
+    a cycle rearranges when its largest fluctuation crosses a threshold).
+
+    Parameters
+    ----------
+    records : xarray.Dataset
+        :func:`granex.dem.cycle_records` (``max_fluctuation``, ``jump``), > 0 fluctuations.
+    n_bins : int
+        Quantile bins of the tabulated curve (the fits use every cycle).
+    """
+    x = np.asarray(records["max_fluctuation"].values, dtype=float)
+    j = np.asarray(records["jump"].values, dtype=bool)
+    if x.size < 2 * n_bins or not np.all(x > 0):
+        raise ValueError(f"need at least {2 * n_bins} cycles with positive largest "
+                         f"fluctuations, got {x.size}")
+    if not (j.any() and (~j).any()):
+        raise ValueError("every cycle or no cycle jumped: P(jump | fluctuation) is flat")
+    order = np.argsort(x)
+    xs, js = x[order], j[order].astype(float)
+    cum = np.concatenate([[0.0], np.cumsum(js)])
+    n = xs.size
+    best = (-math.inf, 0)
+    for m in range(1, n):                   # the step between xs[m - 1] and xs[m]
+        if xs[m] == xs[m - 1]:
+            continue
+        ll = _bernoulli_ll(cum[m], m) + _bernoulli_ll(cum[n] - cum[m], n - m)
+        if ll > best[0]:
+            best = (ll, m)
+    ll_step, m = best
+    lx = np.log(xs)
+
+    def nll(par: np.ndarray) -> float:
+        z = (lx - par[0]) / math.exp(par[1])
+        return float(np.sum(np.logaddexp(0.0, -z) * js + np.logaddexp(0.0, z) * (1 - js)))
+
+    from scipy.optimize import minimize
+
+    start = np.array([float(np.median(lx[js > 0])), math.log(max(float(lx.std()), 1e-6))])
+    fitres = minimize(nll, start, method="Nelder-Mead",
+                      options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 4000})
+    aic_step, aic_log = 2 * 3 - 2 * ll_step, 2 * 2 + 2 * float(fitres.fun)
+    edges = np.quantile(x, np.linspace(0, 1, n_bins + 1))
+    idx = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, n_bins - 1)
+    cyc = np.bincount(idx, minlength=n_bins)
+    jmp = np.bincount(idx, weights=j.astype(float), minlength=n_bins)
+    p = np.divide(jmp, cyc, out=np.zeros(n_bins), where=cyc > 0)
+    med = np.array([float(np.median(x[idx == b])) if cyc[b] else float("nan")
+                    for b in range(n_bins)])
+    binned = xr.Dataset({"x": ("bin", med), "cycles": ("bin", cyc), "jumps": ("bin", jmp),
+                         "p": ("bin", p),
+                         "p_err": ("bin", np.sqrt(p * (1 - p) / np.maximum(cyc, 1)))})
+    return JumpStep(threshold=float(0.5 * (xs[m - 1] + xs[m])), p_below=cum[m] / m,
+                    p_above=(cum[n] - cum[m]) / (n - m), aic_step=aic_step,
+                    aic_logistic=aic_log, step_preferred=aic_step < aic_log, binned=binned)
