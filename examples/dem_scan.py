@@ -330,6 +330,7 @@ def report3d(stores: list[Path]) -> str:
     rows = ["| a_s [m] | f_s [Hz] | Gamma | A = a_s/delta | beds | jumps per cycle | rms change "
             "per cycle [rad] | sigma [rad] | non-stationary runs | atom-steps/s |",
             "|---|---|---|---|---|---|---|---|---|---|"]
+    points: list[tuple[float, float, float, Any, Any]] = []
     for store in stores:
         ds = open_results(store).load()
         for a_s in ds["a_s"].values:
@@ -348,6 +349,7 @@ def report3d(stores: list[Path]) -> str:
                     act = between_beds(pick["activity"])
                     sig = between_beds(pick["sigma"])
                 flag = " (under 6 beds)" if few else ""
+                points.append((float(a_s), float(f_s), float(np.mean(pick["gamma"])), act, sig))
                 rows.append(
                     f"| {a_s:.2g} | {f_s:g} | {np.mean(pick['gamma']):.3f} | "
                     f"{np.mean(pick['amplitude_over_deflection']):.3g} | {done.sum()}{flag} | "
@@ -355,6 +357,17 @@ def report3d(stores: list[Path]) -> str:
                     f"{act.stderr:.2g} | {sig.mean:.3g} +/- {sig.stderr:.2g} | "
                     f"{int(np.sum(pick['stationary'] == 0))} | "
                     f"{np.mean(pick['atom_steps_per_second']):.3g} |")
+    # the design's pairs: 4x in frequency at equal a_s, and at equal Gamma (within 2 %)
+    for i, (a1, f1, g1, act1, sig1) in enumerate(points):
+        for a2, f2, g2, act2, sig2 in points[i + 1:]:
+            same = "a_s" if a1 == a2 else "Gamma" if abs(g1 / g2 - 1) < 0.02 else None
+            if same is None or f1 == f2:
+                continue
+            for name, x1, x2 in (("rms change", act1, act2), ("sigma", sig1, sig2)):
+                z = (x2.mean - x1.mean) / np.hypot(x1.stderr, x2.stderr)
+                rows.append(f"- equal {same}: {name} at ({a2:.2g} m, {f2:g} Hz) / ({a1:.2g} m, "
+                            f"{f1:g} Hz) = {x2.mean / x1.mean:.3g}, z = {z:+.1f} (between-bed "
+                            "errors)")
     return "\n".join(rows)
 
 
