@@ -44,6 +44,35 @@ for (const el of document.querySelectorAll(assets)) {
 return out;
 """
 
+# Elements reaching past the window's right edge, visible, and not inside a box that scrolls
+# horizontally within the window (a wide table or code block that scrolls is fine; one that
+# is cut off by a container's overflow: hidden is not, nor one that makes the theme's whole
+# article container scroll sideways).
+_CLIPPED = """
+const limit = arguments[0] + 1, out = [];
+const page = document.querySelector('.bd-article-container');
+for (const el of document.querySelectorAll('body *')) {
+  const r = el.getBoundingClientRect();
+  if (r.right <= limit || r.width === 0 || r.height === 0) continue;
+  const style = getComputedStyle(el);
+  if (style.visibility === 'hidden' || style.position === 'fixed') continue;
+  let held = false;
+  for (let a = el.parentElement; a && a !== document.body; a = a.parentElement) {
+    const ox = getComputedStyle(a).overflowX;
+    if ((ox === 'auto' || ox === 'scroll') && a.getBoundingClientRect().right <= limit
+        && !(page && a.contains(page))) {
+      held = true; break;
+    }
+    if (getComputedStyle(a).display === 'none') { held = true; break; }
+  }
+  if (!held) out.push(el.tagName.toLowerCase() + (el.id ? '#' + el.id : '')
+                      + (el.className && typeof el.className === 'string'
+                         ? '.' + el.className.trim().split(/\\s+/).join('.') : ''));
+  if (out.length >= 5) break;
+}
+return out;
+"""
+
 
 def _driver(chromium: str, chromedriver: str):
     from selenium import webdriver
@@ -128,12 +157,10 @@ def check_page(driver, page: Path, root: Path, ids: dict[Path, set[str]],
     _viewport(driver, NARROW)
     time.sleep(0.1)
     width = driver.execute_script("return document.documentElement.scrollWidth;")
-    if width > NARROW:
-        wide = driver.execute_script(
-            "return Array.from(document.querySelectorAll('body *'))"
-            ".filter(e => e.getBoundingClientRect().right > arguments[0] + 1)"
-            ".slice(0, 3).map(e => e.tagName + '.' + e.className);", NARROW)
-        problems.append(f"{name}: overflows {NARROW} px (scrollWidth {width}; e.g. {wide})")
+    clipped = driver.execute_script(_CLIPPED, NARROW)
+    if width > NARROW or clipped:
+        problems.append(f"{name}: overflows {NARROW} px (scrollWidth {width}; content beyond "
+                        f"the window that no scrolling box holds: {clipped[:3]})")
     if shots is not None:
         _screenshot(driver, NARROW, shots / f"{name.replace('/', '__')}-{NARROW}.png")
     return problems

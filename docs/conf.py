@@ -36,8 +36,7 @@ myst_heading_anchors = 3
 
 autodoc_default_options = {"members": True, "show-inheritance": False}
 autodoc_member_order = "bysource"
-autodoc_typehints = "description"
-autodoc_typehints_format = "short"
+autodoc_typehints = "none"  # the numpy docstrings state the types; the hints expand aliases
 autosummary_generate = False
 numpydoc_show_class_members = False  # autodoc lists the members
 numpydoc_class_members_toctree = False
