@@ -99,7 +99,8 @@ def fit_cmd(file: str, laws: str | None, fit_kappa: bool, tau_column: str | None
     [s] or sigma_ln_tau. Units in the header are converted ('a_s [um]', 'a_s_um', 'tau [ms]',
     'upsilon [m^1/2]'); other columns are ignored, so granex's own synthetic_points.csv
     loads (tau_noise, sigma_ln_tau). Writes fit.json, report.html and figures (tau vs Upsilon
-    with the fitted laws; collapse vs Upsilon and vs Gamma). A best law that does not fit
+    with the fitted laws; each frequency's best law; the collapse vs Upsilon with its law, and
+    vs Gamma). A best law that does not fit
     within the error bars, and parameters at a bound, are printed as warnings.
 
     A compaction table (columns t or tap, rho, optional sigma: the absolute error of rho) gets
@@ -141,7 +142,8 @@ def fit_cmd(file: str, laws: str | None, fit_kappa: bool, tau_column: str | None
 @click.option("--exclude", "exclude", multiple=True, callback=_csv_list(FREQ),
               help="Line frequencies left out (a drive, the shaking line), e.g. 0.2Hz,113Hz.")
 @click.option("--out", "out", type=click.Path(file_okay=False),
-              help="Output directory for teff.json and teff.csv (default: print only).")
+              help="Output directory for teff.json, teff.csv and the figure teff "
+                   "(default: print only).")
 @_FORCE
 def teff(series: str, chi: str, sample_rate: float | None, units: str | None,
          column: str | None, band: tuple[float, float] | None,
@@ -176,7 +178,8 @@ def teff(series: str, chi: str, sample_rate: float | None, units: str | None,
               help="Bare oscillator's damping [N m s/rad] (with --stiffness).")
 @click.option("--offset", is_flag=True, help="Fit a constant background loss too.")
 @click.option("--out", "out", type=click.Path(file_okay=False),
-              help="Output directory for chi.json (default: print only).")
+              help="Output directory for chi.json and the figure loss_peak (default: print "
+                   "only).")
 @_FORCE
 def chi_cmd(table: str, drive_frequency: float | None, stiffness: float | None,
             inertia: float, damping: float, offset: bool, out: str | None,

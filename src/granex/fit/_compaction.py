@@ -1,6 +1,6 @@
 """Compaction laws rho(t): fit, comparison and discrimination (laws of observable "rho").
 
-The same machinery as the relaxation-time laws (:mod:`granex.fit._engine`: trust-region least
+The same machinery as the relaxation-time laws (:mod:`granex.fit._least_squares`: trust-region least
 squares, covariance errors, profile-likelihood intervals, AIC/AICc/BIC; the ranking and verdicts
 of :mod:`granex.fit._compare`), in the observable ``rho`` itself (absolute errors ``sigma`` of
 rho), not in its log.
@@ -38,7 +38,7 @@ from granex.fit._compare import (
     rank_fits,
     sorted_grid,
 )
-from granex.fit._engine import Problem, solve
+from granex.fit._least_squares import Problem, solve
 from granex.fit._result import FitResult, finish
 
 __all__ = [
@@ -102,7 +102,7 @@ def check_compaction_data(t: ArrayLike, rho: ArrayLike, sigma: ArrayLike | None 
 class CompactionFit(FitResult):
     """A :class:`FitResult` of a compaction law rho(t), fitted in rho (not in logs).
 
-    The inherited ``x`` holds ``t``, ``ln_tau`` holds the data rho and ``residual`` is
+    The inherited ``x`` holds ``t``, ``y`` holds the data rho and ``residual`` is
     ``rho_model - rho`` (``observable`` is "rho"); ``sigma`` is the absolute error of rho.
     ``params`` has ``rho_inf`` (the density approached), ``rho_0`` (at t = 0), ``tau`` [unit of
     t] and ``beta`` (kww) or ``B`` (knight_log), with ``stderr`` and profile-likelihood
@@ -130,7 +130,10 @@ class CompactionFit(FitResult):
     @property
     def rho(self) -> NDArray:
         """The data rho, shape (N,)."""
-        return self.ln_tau
+        return self.y
+
+    def _extra_rows(self) -> list:
+        return [(k, v, self.derived_stderr[k], "") for k, v in self.derived.items()]
 
     def report(self) -> str:
         """The fit's report followed by the derived quantities."""

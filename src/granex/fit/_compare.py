@@ -13,10 +13,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from granex import laws as _laws
-from granex._repr import short_repr
+from granex._repr import draw, result_html, short_repr
 from granex._validation import as_float_array, check_choice, check_int, check_positive
 from granex.errors import DegenerateFitWarning, FitError
-from granex.fit._checks import check_data, check_fixed, check_mapping, tau_law
+from granex.fit._checks import check_data, check_fixed, check_mapping, tau_law, warn_data
 from granex.fit._law_fit import fit_law_logs
 from granex.fit._result import FitResult
 
@@ -146,6 +146,19 @@ class Comparison:
         return short_repr(self, best=self.best, verdict=self.verdict,
                           laws=tuple(r.law for r in self.table))
 
+    def _repr_html_(self) -> str:
+        """The ranked table, the verdict and its caveats."""
+        rows = [(r.law, r.nvarys, r.chisqr, r.aicc, r.delta_aicc, r.weight) if r.success
+                else (r.law, None, None, None, None, f"fit failed: {r.message}")
+                for r in self.table]
+        return result_html(f"Comparison: best {self.best}, {self.verdict}",
+                          ("law", "k", "chi-square", "AICc", "ΔAICc", "weight"), rows,
+                          [verdict_legend()] + [f"caveat: {c}" for c in self.caveats])
+
+    def plot(self, ax=None, *, groups=None):
+        """The data with every fitted law (:func:`granex.plots.plot_comparison`)."""
+        return draw("plot_comparison", self, ax, groups=groups)
+
     def delta_aicc(self, law: str) -> float:
         """AICc of ``law`` minus the best AICc."""
         return self._row(law).delta_aicc
@@ -215,6 +228,8 @@ def compare_laws(upsilon: ArrayLike, tau: ArrayLike,
     """
     u, y, s = check_data(upsilon, tau, sigma)
     lws, fixed = check_law_list(laws, tau_law, fixed)
+    warn_data("compare_laws", u, y, max(len(lw.param_names) - len(fixed.get(lw.name) or {})
+                                        for lw in lws))
     fits: dict[str, FitResult] = {}
     errors: dict[str, str] = {}
     for lw in lws:

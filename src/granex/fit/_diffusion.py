@@ -2,7 +2,7 @@
 
 ``ln D = ln D0 - B g(x)`` with ``g = 1/upsilon`` (law ``"diffusion"``) or ``g = 1/sqrt(Gamma)``
 (``"diffusion_gamma"``) is, in ``-ln D = ln(1/D0) + B g``, a relaxation-time law of the
-linear-basis kind: it is fitted by the same engine as :func:`granex.fit.fit_law` (``(ln A, B)``
+linear-basis kind: it is fitted as :func:`granex.fit.fit_law` (``(ln A, B)``
 exact, ``B >= 0``), with ``A = 1/D0``, and the result is mapped back to ``D0``.
 """
 
@@ -74,7 +74,7 @@ def _from_tau_form(res: FitResult, lw: _laws.Law, refit) -> FitResult:
         res, law=lw.name, formula=lw.formula,
         params=MappingProxyType({"D0": d0, "B": res.params["B"]}),
         stderr=MappingProxyType(stderr), free=free, fixed=fixed, covariance=cov,
-        ln_tau=-res.ln_tau, residual=-res.residual, observable="ln D",
+        y=-res.y, residual=-res.residual, observable="ln D",
         at_bounds=tuple("D0" if k == "A" else k for k in res.at_bounds),
         _predict=lambda x, p: lw.evaluate(np.asarray(x, dtype=np.float64), p),
         _refit=refit,
@@ -113,7 +113,7 @@ def fit_diffusion(x: ArrayLike, D: ArrayLike, law: str | _laws.Law = "diffusion"
     -------
     granex.fit.FitResult
         ``params`` ``D0`` [unit of D] and ``B`` [unit of x, or dimensionless for Gamma]; its
-        ``ln_tau`` holds ln D and ``observable`` is "ln D".
+        ``y`` holds ln D and ``observable`` is "ln D".
 
     Raises
     ------

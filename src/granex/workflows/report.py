@@ -24,17 +24,32 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from granex.errors import InputFileError
-from granex.workflows.analyze_fit_pages import analysis_html, fit_html
+from granex.errors import InputFileError, ReportFigureWarning
+from granex.workflows.analyze_fit_pages import (
+    ANALYSIS_FIGURES,
+    FIT_FIGURES,
+    MODEL_FIGURES,
+    analysis_html,
+    fit_html,
+    model_html,
+)
 from granex.workflows.page import REPORT_NAME, SUMMARY_NAME
 from granex.workflows.reproduce_page import build_html
 
 __all__ = ["build_html", "analysis_html", "fit_html", "write_report", "write_page",
-           "read_images"]
+           "read_images", "model_html", "ANALYSIS_FIGURES", "FIT_FIGURES", "MODEL_FIGURES",
+           "MAX_FIGURE_BYTES"]
+
+#: The largest PNG a page inlines [bytes]: granex's own figures are 0.05-0.5 MB; a page
+#: holds its figures base64-encoded (4/3 of their size), and building it costs a few times
+#: that in memory.
+MAX_FIGURE_BYTES = 8 * 2**20
+_PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 # --------------------------------------------------------------------------- files
@@ -42,6 +57,9 @@ __all__ = ["build_html", "analysis_html", "fit_html", "write_report", "write_pag
 
 def read_images(directory: str | os.PathLike, stems: Iterable[str]) -> dict[str, bytes]:
     """The PNG bytes of ``DIRECTORY/STEM.png`` for each stem that exists.
+
+    A file larger than :data:`MAX_FIGURE_BYTES`, or that is not a PNG, is left out (a
+    :class:`~granex.errors.ReportFigureWarning` naming it): a page stays a page.
 
     Raises
     ------
@@ -57,8 +75,20 @@ def read_images(directory: str | os.PathLike, stems: Iterable[str]) -> dict[str,
             raise InputFileError(f"{str(d)!r}: the results name a figure outside the results "
                                  f"folder: {stem!r}",
                                  "a figure stem is a file name in the folder, e.g. 'spectrum'")
-        if png.is_file():
-            images[stem] = png.read_bytes()
+        if not png.is_file():
+            continue
+        size = png.stat().st_size
+        with png.open("rb") as fh:
+            head = fh.read(len(_PNG_MAGIC))
+        if size > MAX_FIGURE_BYTES or head != _PNG_MAGIC:
+            why = (f"is {size / 2**20:.3g} MiB, more than the {MAX_FIGURE_BYTES / 2**20:.3g} "
+                   "MiB a page inlines" if size > MAX_FIGURE_BYTES else "is not a PNG file")
+            warnings.warn(ReportFigureWarning(
+                f"the figure {str(d / f'{stem}.png')!r} {why}: it is left out of the page; "
+                "open the file itself, or rerun the command that wrote the folder"),
+                stacklevel=2)
+            continue
+        images[stem] = png.read_bytes()
     return images
 
 
@@ -72,18 +102,20 @@ def write_page(directory: str | os.PathLike, text: str) -> Path:
 def write_report(directory: str | os.PathLike) -> Path:
     """Build ``DIRECTORY/report.html`` from ``DIRECTORY/summary.json`` and its PNG figures.
 
-    A folder of ``granex analyze`` (``analysis.json``) or ``granex fit`` (``fit.json``) is
-    rebuilt with its own page. The page is written by the output-folder rules
-    (:func:`granex.io.output_directory`): a ``report.html`` granex did not write (one the
-    folder's marker does not list) is never replaced, an interrupted commit into the folder
-    is finished before the results are read, and the marker lists the page.
+    A folder of ``granex analyze`` (``analysis.json``), ``granex fit`` (``fit.json``) or
+    ``granex model`` (``model.json``) is rebuilt with its own page (a sweep store's is
+    :func:`granex.workflows.sweep_page.write_sweep_report`'s). The page is written by the
+    output-folder rules (:func:`granex.io.output_directory`): a ``report.html`` granex did
+    not write (one the folder's marker does not list) is never replaced, an interrupted
+    commit into the folder is finished before the results are read, and the marker lists
+    the page.
 
     Raises
     ------
     FileNotFoundError
         The directory does not exist.
     granex.errors.InputFileError
-        The directory has no summary.json (nor analysis.json, fit.json), it is not valid
+        The directory has no summary.json (nor analysis.json, fit.json, model.json), it is not valid
         JSON, it does not have the layout its command writes, it names a figure outside
         ``directory`` (a stem like ``"../secret"``), or it holds a ``report.html`` granex did
         not write.
@@ -102,11 +134,9 @@ def write_report(directory: str | os.PathLike) -> Path:
 def _page(d: Path) -> str:
     """The HTML of the results folder ``d`` (see :func:`write_report`)."""
     for name, build, stems in ((SUMMARY_NAME, None, None),
-                               ("analysis.json", analysis_html,
-                                ("series", "spectrum", "structure_factor")),
-                               ("fit.json", fit_html,
-                                ("tau_upsilon", "collapse_upsilon", "collapse_gamma",
-                                 "compaction", "diffusion"))):
+                               ("analysis.json", analysis_html, ANALYSIS_FIGURES),
+                               ("fit.json", fit_html, FIT_FIGURES),
+                               ("model.json", model_html, MODEL_FIGURES)):
         path = d / name
         if not path.exists():
             continue
@@ -135,7 +165,8 @@ def _page(d: Path) -> str:
                                  f"({type(exc).__name__}: {exc})",
                                  "rerun the granex command that wrote it") from exc
     raise InputFileError(f"{str(d)!r} has no {SUMMARY_NAME}",
-                         "give a folder written by 'granex reproduce', 'analyze' or 'fit'")
+                         "give a folder written by 'granex reproduce', 'analyze', 'fit' or "
+                         "'model'")
 
 
 #: the sections of summary.json that are tables (JSON objects) when present
