@@ -13,6 +13,7 @@ import termios
 from pathlib import Path
 
 import numpy as np
+import pytest
 from click.testing import CliRunner
 
 from granex import cli, model, simulate
@@ -68,3 +69,23 @@ def test_the_bar_is_on_a_terminal_stderr_and_never_on_stdout(tmp_path):
     os.close(leader)
     assert b"granex simulate" in seen and b"sample/s" in seen
     assert stdout.startswith("wrote ") and "sample/s" not in stdout and "\r" not in stdout
+
+
+@pytest.mark.dem
+def test_a_dem_run_reports_its_cycles_and_runs_the_same():
+    """``dem.shake_run(progress=...)``: after the preparation and the measurement, the same
+    trajectory as without it."""
+    dem = pytest.importorskip("granex.dem")
+    pytest.importorskip("lammps")
+    bed = dem.Bed(n_grains=120, width=10.0, seed=3)
+    kw = dict(seed=1, n_precondition=1, n_ramp=1, n_relax=1)
+    calls = []
+    with_bar = dem.shake_run(bed, 3e-7, 800.0, 6, progress=lambda d, t: calls.append((d, t)),
+                             **kw)
+    plain = dem.shake_run(bed, 3e-7, 800.0, 6, **kw)
+    np.testing.assert_array_equal(with_bar.theta.values, plain.theta.values)
+    np.testing.assert_array_equal(with_bar.floor_force.values, plain.floor_force.values)
+    total = calls[-1][1]
+    assert total == 6 + 1 + 1 + 1 + 1  # measured + relax, preconditioning's step up, its
+    # cycle and the ramp (shake_run's n_before)
+    assert [d for d, _ in calls] == [total - 6, total]

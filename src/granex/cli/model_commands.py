@@ -152,9 +152,10 @@ def model_cmd(frequencies: tuple[float, ...] | None, upsilon_range: tuple[float,
 @click.option("--bed-seed", type=int, default=1, show_default=True, help="Seed of the bed.")
 @click.option("--seed", type=int, help="Seed of the run.")
 @click.option("--allow-fluid", is_flag=True, help="Allow Gamma >= 1.")
+@click.option("--no-progress", is_flag=True, help="No progress bar.")
 @click.option("--output", "-o", required=True, type=click.Path(dir_okay=False),
               help="Output file (.nc): theta(t), the floor force, every parameter.")
-def dem_cmd(output: str, seed: int | None, **kw: Any) -> None:
+def dem_cmd(output: str, seed: int | None, no_progress: bool, **kw: Any) -> None:
     """Shake a grain-level bed (LAMMPS, the 'dem' extra) and record the probe's angle.
 
     Under MPI (mpiexec -n K granex dem ...) the bed is split over K ranks; rank 0 writes.
@@ -164,6 +165,6 @@ def dem_cmd(output: str, seed: int | None, **kw: Any) -> None:
       granex dem -a 300nm -f 800Hz --cycles 200 --seed 1 -o dem.nc
     """
     params = {k: v for k, v in kw.items() if v is not None}
-    line = dem_workflow.dem_file(output, params, seed=seed)
+    line = dem_workflow.dem_file(output, params, seed=seed, progress=not no_progress)
     if line is not None:  # None on MPI ranks other than 0
         click.echo(line)

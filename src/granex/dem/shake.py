@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 import time as _time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -152,6 +153,8 @@ def _plan_steps(bed: Bed, f_s: float, samples_per_cycle: int) -> tuple[int, floa
     return steps, period / steps
 
 
+
+
 def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "lab",
               samples_per_cycle: int = 32, seed: Any = None, *,
               probe_frequency: float | None = None, probe_delta: float | None = None,
@@ -159,7 +162,8 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
               precondition_gamma: float | None = 0.9,
               precondition_amplitude: float | None = None, n_precondition: int = 5,
               n_ramp: int = 5, n_relax: int = 2, allow_fluid: bool = False,
-              record_energy: bool = False) -> ShakeRun:
+              record_energy: bool = False,
+              progress: Callable[[int, int], None] | None = None) -> ShakeRun:
     """Shake the bed and record the ring's angle, the floor's normal force and the energies.
 
     Parameters
@@ -208,6 +212,11 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
     record_energy : bool
         Integrate the drive's power every step (an equal-style variable per step: slower) for
         :attr:`ShakeRun.energy`; otherwise its ``work`` is NaN.
+    progress : callable, optional
+        ``progress(cycles done, cycles in all)``, called after the preparation and after the
+        measurement (a progress bar). Each is one LAMMPS run: splitting a run into pieces
+        (``run N pre no``) changes the trajectory of this chaotic system (2.7e-4 rad in theta
+        after 6 cycles of a 120-grain bed, measured), so the bar moves twice.
 
     Returns
     -------
@@ -310,6 +319,8 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
         n_prep = n_before * steps_cycle
         t0 = _time.perf_counter()
         lmp.command(f"run {n_prep}")
+        if progress is not None:
+            progress(n_before, n_before + n_cycles)
         wall_prep = _time.perf_counter() - t0
         if frame == "lab":
             # the envelope ends flat at a whole cycle: the floor is back at its origin, moving
@@ -331,6 +342,8 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
         lmp.commands_list(cmds)
         t1, c1 = _time.perf_counter(), _time.process_time()
         lmp.command(f"run {n_meas}")
+        if progress is not None:
+            progress(n_before + n_cycles, n_before + n_cycles)
         # rank 0's wall clock, every rank's CPU: results agree on every rank
         wall_prep, wall_meas = from_root((wall_prep, _time.perf_counter() - t1))
         cpu_meas = sum_over_ranks(_time.process_time() - c1)

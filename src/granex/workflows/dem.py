@@ -20,6 +20,7 @@ from granex import dem, io
 from granex.dem import records
 from granex.dem.ranks import world_rank
 from granex.dem.stationarity import stationarity
+from granex.workflows._support import advance, progress_bar
 
 __all__ = ["BED_PARAMETERS", "RUN_PARAMETERS", "RECORD_PARAMETERS", "bed_from", "dem_summary",
            "dem_point", "dem_file"]
@@ -57,7 +58,8 @@ def bed_from(params: Mapping[str, Any]) -> dem.Bed:
     return dem.Bed(seed=int(params.get("bed_seed", 1)), **kw)
 
 
-def _run(params: Mapping[str, Any], seed: Any) -> tuple[Any, dict[str, Any]]:
+def _run(params: Mapping[str, Any], seed: Any, progress: Any = None
+         ) -> tuple[Any, dict[str, Any]]:
     for key in ("a_s", "f_s", "n_cycles"):
         if key not in params:
             raise ValueError(f"a DEM run needs {key}")
@@ -71,7 +73,7 @@ def _run(params: Mapping[str, Any], seed: Any) -> tuple[Any, dict[str, Any]]:
     if wait < 0 or (wait > 0 and wait > kw["n_cycles"] - 4):
         raise ValueError(f"wait_cycles={wait} must leave at least 4 of the n_cycles="
                          f"{kw['n_cycles']} recorded cycles to analyse")
-    run = dem.shake_run(bed, seed=seed, **kw)
+    run = dem.shake_run(bed, seed=seed, progress=progress, **kw)
     rk = {k: params[k] for k in RECORD_PARAMETERS if k in params and k != "wait_cycles"}
     th = run.theta
     rec = records.cycle_records(th.isel(time=slice(wait * int(th.attrs["samples_per_cycle"]),
@@ -143,11 +145,12 @@ def dem_point(params: Mapping[str, Any], seed: np.random.SeedSequence) -> dict[s
         return pool.submit(dem_summary, dict(params), seed).result()
 
 
-def dem_file(output: str | os.PathLike, params: Mapping[str, Any], seed: int | None = None
-             ) -> str | None:
+def dem_file(output: str | os.PathLike, params: Mapping[str, Any], seed: int | None = None,
+             progress: bool = False) -> str | None:
     """Run one DEM point and write theta(t) (and the floor force) to a netCDF file.
 
     Under ``mpiexec -n K`` every rank runs its share of the one LAMMPS run; rank 0 writes.
+    ``progress``: a bar of the shaking cycles run, on rank 0's stderr when it is a terminal.
 
     Returns
     -------
@@ -156,7 +159,11 @@ def dem_file(output: str | os.PathLike, params: Mapping[str, Any], seed: int | N
     """
     if Path(output).suffix.lower() != ".nc":
         raise ValueError(f"output {str(output)!r} must end in .nc")
-    run, s = _run(params, seed)
+    bar = progress_bar(None, progress and world_rank() == 0, "granex dem", "cycle")
+    try:
+        run, s = _run(params, seed, advance(bar))
+    finally:
+        bar.close()
     if world_rank() != 0:
         return None
     ds = run.theta.to_dataset()
