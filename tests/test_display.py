@@ -111,6 +111,16 @@ def test_collapse_and_compaction_add_their_own_rows():
     assert _close(shown["mu/lambda"][1], coll.mu_over_lambda)
     assert _close(shown["mu/lambda"][2], coll.mu_over_lambda_stderr)
     assert _close(shown["AICc(Gamma) - AICc(Upsilon)"][1], coll.delta_aicc)
+    # the law at each frequency, against Upsilon and against Gamma = a_s (2 pi f_s)^2 / g
+    for variable, to_x in (("upsilon", lambda a, fs: np.sqrt(a)),
+                           ("gamma", lambda a, fs: a * (2 * np.pi * fs) ** 2 / 9.81)):
+        curves = plots.fit_curves(coll.fit_gamma, "law", variable=variable)
+        assert [c[3]["group"] for c in curves] == [30.0, 60.0, 113.0]
+        for _, xs, ts, style in curves:
+            a_grid = np.geomspace(a.min(), a.max(), 100)
+            np.testing.assert_allclose(xs, to_x(a_grid, style["group"]), rtol=1e-12)
+            ln = coll.fit_gamma.predict(np.column_stack([a_grid, np.full(100, style["group"])]))
+            np.testing.assert_allclose(np.log(ts), ln, rtol=1e-12)
     # KWW compaction rho(t) = rho_inf - (rho_inf - rho_0) exp(-(t/tau)^beta), written here
     t = np.geomspace(1, 1e4, 40)
     rho = 0.64 - 0.06 * np.exp(-(t / 300.0) ** 0.6) + rng.normal(0, 5e-4, t.size)

@@ -596,10 +596,13 @@ def plot_analysis(summary: Any, ax: Any = None):
     return ax[0].figure, ax
 
 
-def fit_curves(res: Any, label: str | None = None, **style: Any) -> list[tuple[Any, ...]]:
+def fit_curves(res: Any, label: str | None = None, *,
+               variable: Literal["upsilon", "gamma"] = "upsilon", g: float = 9.81,
+               **style: Any) -> list[tuple[Any, ...]]:
     """A fit's law over its data's range, as ``curves`` of the figure of its data: (label,
     x, tau [s] or D or rho[, style]); a collapse fit gives one curve per frequency, in that
-    frequency's colour (abscissa Upsilon = sqrt(a_s))."""
+    frequency's colour, against Upsilon = sqrt(a_s) or Gamma = a_s omega^2 / g (``variable``,
+    as :func:`plot_collapse`)."""
     x = np.asarray(res.x, dtype=float)
     if res.observable == "rho":
         pos = x[x > 0]
@@ -612,8 +615,8 @@ def fit_curves(res: Any, label: str | None = None, **style: Any) -> list[tuple[A
             a = x[x[:, 1] == f, 0]
             grid = np.geomspace(a.min(), a.max(), 100)
             ln = res.predict(np.column_stack([grid, np.full(grid.size, f)]))
-            out.append((label if i == 0 else None, np.sqrt(grid), np.exp(ln),
-                        {**style, "group": f}))
+            xs = np.sqrt(grid) if variable == "upsilon" else grid * (2 * np.pi * f) ** 2 / g
+            out.append((label if i == 0 else None, xs, np.exp(ln), {**style, "group": f}))
         return out
     grid = np.linspace(x.min(), x.max(), 200)
     curve = (label, grid, np.exp(np.asarray(res.predict(grid), dtype=float)))

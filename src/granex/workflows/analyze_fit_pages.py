@@ -188,7 +188,8 @@ def fit_html(record: Mapping[str, Any], images: Mapping[str, bytes],
                                    "frequency against Υ = √a_s, with the free collapse's law "
                                    "at each frequency" + bound + ".", images),
                            figure_html("collapse_gamma", "The same data against Γ", "τ_x of every "
-                                   "frequency against Γ = a_s ω² / g.", images)))
+                                   "frequency against Γ = a_s ω² / g, with the law of the "
+                                   "collapse held at μ/λ = 2 (Γ) at each frequency.", images)))
         sections.append(Section("collapse", "Υ or Γ: the collapse test", body))
     return page("granex fit: relaxation laws and the collapse test", intro, sections)
 

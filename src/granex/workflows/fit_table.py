@@ -282,7 +282,9 @@ def fit_table(file: str | os.PathLike, law_names: Sequence[str] | None = None, *
         if several:
             plots.save_figure(plots.plot_fit(coll)[0], tmp / "collapse_upsilon")
             fig, _ = plots.plot_collapse(table.a_s, table.f_s, table.tau, variable="gamma",
-                                         sigma=table.sigma)
+                                         sigma=table.sigma, curves=plots.fit_curves(
+                                             coll.fit_gamma, "Γ collapse (μ/λ = 2) fit",
+                                             variable="gamma"))
             plots.save_figure(fig, tmp / "collapse_gamma")
         rep.write_page(tmp, rep.fit_html(record, rep.read_images(tmp, rep.FIT_FIGURES),
                                          laws.PAPER_FIG1B["upsilon0"]))
