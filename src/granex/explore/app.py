@@ -23,7 +23,12 @@ from granex.explore import DEFAULT_PORT
 from granex.explore.model_page import ModelPage
 from granex.explore.record_page import RecordPage
 
-__all__ = ["DEFAULT_PORT", "make_document", "serve"]
+__all__ = ["DEFAULT_PORT", "UPLOAD_LIMIT", "make_document", "serve"]
+
+#: The largest websocket message [bytes]: an upload travels in one, base64-encoded (4/3 of the
+#: file), so files up to about 190 MB load through the page (bokeh's default, 20 MiB, about 15 MB);
+#: a larger record is given on the command line (``granex explore RECORD``), read from disk.
+UPLOAD_LIMIT = 256 * 1024**2
 
 def make_document(doc: Document, record: str | os.PathLike | None = None) -> dict[str, Any]:
     """Fill ``doc`` with the two views (the record's tab first when ``record`` is given).
@@ -63,7 +68,8 @@ def serve(record: str | os.PathLike | None = None, *, port: int = DEFAULT_PORT,
     origins = [f"{address}:{port}"] + ([f"localhost:{port}"] if address == "127.0.0.1" else [])
     try:
         server = Server({"/": app}, address=address, port=port,
-                        allow_websocket_origin=origins, num_procs=1)
+                        allow_websocket_origin=origins, num_procs=1,
+                        websocket_max_message_size=UPLOAD_LIMIT)
     except OSError as exc:  # the port is taken (or not ours to bind)
         raise InputFileError(f"cannot serve on {address}:{port}: {exc.strerror or exc}",
                              "give another --port") from exc
