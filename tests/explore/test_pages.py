@@ -7,6 +7,7 @@ import html
 import math
 import re
 
+import numpy as np
 import pytest
 
 pytest.importorskip("bokeh")
@@ -143,3 +144,22 @@ def test_the_page_exports_the_folder_granex_analyze_writes(tmp_path):
     mine = json.loads((tmp_path / "page" / "analysis.json").read_text())
     assert mine == json.loads((tmp_path / "cli" / "analysis.json").read_text())
     assert mine["tau_x"] == theirs["tau_x"] == float(_shown(page.numbers.text, "tau_x"))
+
+
+def test_a_detected_line_and_the_warnings_are_shown(tmp_path):
+    # a seeded random walk plus a 3 Hz sinusoid (numpy only): the line is found, marked in
+    # the spectrum and listed; the paper's C taken by default is among the warnings shown
+    from granex.explore.record_page import RecordPage
+
+    rng = np.random.default_rng(3)
+    t = np.arange(40000) / 20.0
+    theta = np.cumsum(rng.normal(0, 1e-4, t.size)) + 2e-4 * np.sin(2 * np.pi * 3.0 * t)
+    path = tmp_path / "line.csv"
+    np.savetxt(path, np.c_[t, theta], delimiter=",", header="time,theta", comments="")
+    page = RecordPage(Document(), path)
+    lines = page.lines_src.data["x0"]
+    assert len(lines) == 1 and lines[0] == pytest.approx(3.0, abs=0.01)
+    assert "3 Hz" in _shown(page.numbers.text, "lines")
+    assert "tau_x uses the paper's calibration C" in html.unescape(page.notes.text)
+    assert page.view.warnings == tuple(" ".join(w["message"].split())
+                                       for w in page.view.record["warnings"])
