@@ -163,3 +163,18 @@ def test_a_detected_line_and_the_warnings_are_shown(tmp_path):
     assert "tau_x uses the paper's calibration C" in html.unescape(page.notes.text)
     assert page.view.warnings == tuple(" ".join(w["message"].split())
                                        for w in page.view.record["warnings"])
+
+
+def test_drawing_a_band_on_the_spectrum_refits_over_it(pages):
+    from bokeh.events import SelectionGeometry
+
+    page = pages["record"]
+    page._on_example()
+    fig = page.fig_spec
+    fig._trigger_event(SelectionGeometry(fig, geometry={"type": "rect", "x0": 0.3,
+                                                        "x1": 0.08, "y0": 0, "y1": 1},
+                                         final=True))
+    assert page.band == (0.08, 0.3)
+    assert (page.controls["fmin"].value, page.controls["fmax"].value) == ("0.08", "0.3")
+    expected = analyze_series(example_path(), band=(0.08, 0.3))[0]
+    assert float(_shown(page.numbers.text, "tau_x")) == expected.tau_x

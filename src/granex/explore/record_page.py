@@ -17,9 +17,11 @@ from typing import Any
 import numpy as np
 from bokeh.core.property.descriptors import UnsetValueError
 from bokeh.document import Document
+from bokeh.events import SelectionGeometry
 from bokeh.layouts import column, row
 from bokeh.models import (
     BoxAnnotation,
+    BoxSelectTool,
     Button,
     ColumnDataSource,
     Div,
@@ -166,6 +168,9 @@ class RecordPage:
         f.add_layout(self.band_box)
         f.legend.location = "bottom_left"
         f.legend.label_text_font_size = "10px"
+        # the band can be drawn: the x-range select tool sets fmin and fmax
+        f.add_tools(BoxSelectTool(dimensions="width", description="draw the band of the fits"))
+        f.on_event(SelectionGeometry, self._on_band_drawn)
         self.fig_spec = f
         self.sf_src = ColumnDataSource({"lag": [], "S": []})
         self.dfit_src = ColumnDataSource({"lag": [], "S": []})
@@ -254,6 +259,19 @@ class RecordPage:
         if lo is None or hi is None:
             return
         self.band = (lo, hi)
+        self.schedule("analysing ...")
+
+    def _on_band_drawn(self, event: SelectionGeometry) -> None:
+        geometry = event.geometry or {}
+        if not event.final or "x0" not in geometry or "x1" not in geometry:
+            return
+        lo, hi = sorted((float(geometry["x0"]), float(geometry["x1"])))
+        self._syncing = True
+        try:
+            self.controls["fmin"].value, self.controls["fmax"].value = f"{lo:.6g}", f"{hi:.6g}"
+        finally:
+            self._syncing = False
+        self.band = (float(f"{lo:.6g}"), float(f"{hi:.6g}"))  # the band shown is the band used
         self.schedule("analysing ...")
 
     def _on_export(self) -> None:
