@@ -7,6 +7,7 @@ import html
 import math
 import re
 
+import numpy as np
 import pytest
 
 pytest.importorskip("bokeh")
@@ -143,3 +144,37 @@ def test_the_page_exports_the_folder_granex_analyze_writes(tmp_path):
     mine = json.loads((tmp_path / "page" / "analysis.json").read_text())
     assert mine == json.loads((tmp_path / "cli" / "analysis.json").read_text())
     assert mine["tau_x"] == theirs["tau_x"] == float(_shown(page.numbers.text, "tau_x"))
+
+
+def test_a_detected_line_and_the_warnings_are_shown(tmp_path):
+    # a seeded random walk plus a 3 Hz sinusoid (numpy only): the line is found, marked in
+    # the spectrum and listed; the paper's C taken by default is among the warnings shown
+    from granex.explore.record_page import RecordPage
+
+    rng = np.random.default_rng(3)
+    t = np.arange(40000) / 20.0
+    theta = np.cumsum(rng.normal(0, 1e-4, t.size)) + 2e-4 * np.sin(2 * np.pi * 3.0 * t)
+    path = tmp_path / "line.csv"
+    np.savetxt(path, np.c_[t, theta], delimiter=",", header="time,theta", comments="")
+    page = RecordPage(Document(), path)
+    lines = page.lines_src.data["x0"]
+    assert len(lines) == 1 and lines[0] == pytest.approx(3.0, abs=0.01)
+    assert "3 Hz" in _shown(page.numbers.text, "lines")
+    assert "tau_x uses the paper's calibration C" in html.unescape(page.notes.text)
+    assert page.view.warnings == tuple(" ".join(w["message"].split())
+                                       for w in page.view.record["warnings"])
+
+
+def test_drawing_a_band_on_the_spectrum_refits_over_it(pages):
+    from bokeh.events import SelectionGeometry
+
+    page = pages["record"]
+    page._on_example()
+    fig = page.fig_spec
+    fig._trigger_event(SelectionGeometry(fig, geometry={"type": "rect", "x0": 0.3,
+                                                        "x1": 0.08, "y0": 0, "y1": 1},
+                                         final=True))
+    assert page.band == (0.08, 0.3)
+    assert (page.controls["fmin"].value, page.controls["fmax"].value) == ("0.08", "0.3")
+    expected = analyze_series(example_path(), band=(0.08, 0.3))[0]
+    assert float(_shown(page.numbers.text, "tau_x")) == expected.tau_x
