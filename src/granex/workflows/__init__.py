@@ -26,6 +26,7 @@ the sweep kinds do. One concept per module:
   :mod:`~granex.workflows.reproduce_page` and :mod:`~granex.workflows.analyze_fit_pages`, on
   the template of :mod:`~granex.workflows.page`).
 - :mod:`~granex.workflows.dem`: ``granex dem`` and the sweep kind ``"dem"`` (LAMMPS).
+- :mod:`~granex.workflows.sweep_page`: a sweep store's ``report/report.html``.
 
 Submodules are imported on first use (``granex.workflows.reproduce`` works after
 ``import granex.workflows``), so the command line starts without loading them all.
@@ -38,7 +39,7 @@ from granex import lazy_submodules
 _SUBMODULES = ("materials", "records", "analyze", "fit_table", "simulate_file",
                "model_curves", "paper", "facts", "synthetic", "fracture", "figures",
                "reproduce", "plan", "report", "reproduce_page", "analyze_fit_pages", "page",
-               "compaction", "susceptibility", "dem", "calibration")
+               "compaction", "susceptibility", "dem", "calibration", "sweep_page")
 
 __all__ = list(_SUBMODULES)
 __getattr__ = lazy_submodules(__name__, _SUBMODULES)
