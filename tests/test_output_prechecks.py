@@ -96,3 +96,20 @@ def test_a_read_only_store_is_refused_before_the_cluster_starts(tmp_path):
         assert "dask dashboard" not in res.stderr  # refused before a cluster started
     finally:
         subprocess.run(["umount", "-l", str(disk)], check=False)
+
+
+def test_a_folder_where_granex_s_file_was_is_refused_before_reading(tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    assert CliRunner().invoke(cli.main, ["analyze", SERIES, "--out", str(out)]).exit_code == 0
+    (out / "analysis.json").unlink()
+    (out / "analysis.json").mkdir()  # the user's folder, under granex's file's name
+    (out / "analysis.json" / "mine.txt").write_text("mine")
+    before = sorted(p.name for p in tmp_path.iterdir())
+    read = []
+    monkeypatch.setattr(io, "read_series", lambda *a, **k: read.append(a))
+    line = _error(["analyze", SERIES, "--out", out])
+    assert f"{str(out / 'analysis.json')!r} is a folder where granex's file" in line
+    assert "move it away" in line and read == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # no staged folder left
+    assert not (out / ".granex-commit").exists()
+    assert (out / "analysis.json" / "mine.txt").read_text() == "mine"

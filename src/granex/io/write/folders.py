@@ -164,6 +164,11 @@ def check_output_directory(path: str | os.PathLike, *, force: bool = False,
             f"{str(dest)!r} is not empty ({shown}) and is not a granex output folder (no "
             f"{OUTPUT_MARKER})", "give a new or empty folder, or --force to add granex's files "
             "to it; a file of yours is never replaced")
+    folders = sorted(n for n in (owned or ()) if (dest / n).is_dir())
+    if folders:  # the commit would stop half way at it
+        raise InputFileError(f"{str(dest / folders[0])!r} is a folder where granex's file of "
+                             "that name was", "move it away (granex replaces its own files, "
+                             "never a folder of yours), or choose another output folder")
     clash = sorted(n for n in names if os.path.lexists(dest / n) and n not in (owned or set()))
     if clash:
         raise InputFileError(f"{str(dest)!r} holds files granex did not write that the output "
