@@ -20,12 +20,15 @@ from granex._repr import result_html
 from granex.model import ExtremeEventModel
 from granex.workflows import report as rep
 from granex.workflows._support import clip_tau_axis, quiet, rare_event_range, replaced_note
+from granex.workflows.plan import Plan
 from granex.workflows.records import material_record
 
 __all__ = ["DEFAULT_FREQUENCIES", "ModelCurves", "model_curves", "write_model", "model_text"]
 
-#: forcing frequencies of ``granex model`` when none is given [Hz]
-DEFAULT_FREQUENCIES: tuple[float, ...] = (30.0, 60.0, 113.0)
+#: forcing frequencies of ``granex model`` when none is given [Hz]: those of ``granex
+#: reproduce`` (:class:`~granex.workflows.plan.Plan`): the EPL's 113 Hz, and 50 and 200 Hz
+#: assumed from PRE 64's range
+DEFAULT_FREQUENCIES: tuple[float, ...] = Plan().frequencies
 
 
 def model_curves(m: ExtremeEventModel, frequencies: Sequence[float],
