@@ -7,29 +7,20 @@ from importlib.resources import files
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
 import granex._validation as validation
-from granex import cli, io
+from granex import io
 from granex.workflows import analyze
 
 SERIES = str(files("granex") / "data" / "example_series.csv")
 
 
-def _error(args):
-    res = CliRunner().invoke(cli.main, [str(a) for a in args])
-    assert res.exit_code == 2, res.output
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("granex: error: "), res.stderr
-    return lines[0]
-
-
 def test_analyze_refuses_a_series_over_80_percent_of_the_memory_before_reading(
-        tmp_path, monkeypatch):
+        cli_error, tmp_path, monkeypatch):
     monkeypatch.setattr(validation, "available_memory", lambda: 10**5)  # a 100 kB machine
     read = []
     monkeypatch.setattr(io, "read_series", lambda *a, **k: read.append(a))
-    line = _error(["analyze", SERIES, "--out", tmp_path / "o"])
+    line = cli_error("analyze", SERIES, "--out", tmp_path / "o")
     assert "holds about 4" in line and "samples; analysing them (100 bytes per sample)" in line
     assert "80% of the 0.0001 GB available" in line and "split the file" in line
     assert read == [] and not (tmp_path / "o").exists()

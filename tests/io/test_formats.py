@@ -36,15 +36,6 @@ def _write_rows(path, header, columns, sep=",", fmt="{:.17g}", bom=False, commen
     return path
 
 
-def _error(args):
-    res = CliRunner().invoke(cli.main, args)
-    assert res.exit_code == 2, (res.output, res.exception)
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1, res.stderr
-    assert lines[0].startswith("granex: error: ") and "Traceback" not in res.output
-    return lines[0]
-
-
 def _quiet(fn, *args, **kwargs):
     """Call with granex's unit-plausibility warning turned into an error (none expected)."""
     with warnings.catch_warnings():
@@ -456,10 +447,10 @@ def test_cli_tab_separated_epoch_file(tmp_path):
     assert rec["tau_x"] == pytest.approx(analysis.summarize(x * 1e-3, 200.0).tau_x, rel=1e-9)
 
 
-def test_cli_headerless_column_with_sample_rate_and_units(tmp_path):
+def test_cli_headerless_column_with_sample_rate_and_units(cli_error, tmp_path):
     x = _walk(3000)
     path = _write_rows(tmp_path / "h.csv", None, [x])
-    line = _error(["analyze", str(path)])
+    line = cli_error("analyze", str(path))
     assert "has no time axis" in line and "--sample-rate" in line
     _analyze([str(path), "--sample-rate", "113Hz", "--units", "mrad", "--out",
               str(tmp_path / "o")])
@@ -487,9 +478,9 @@ def test_cli_column_time_column_and_time_units(tmp_path):
      ("time,theta", ["--units", "milliradian"], "units must be one of"),
      ("time,theta", ["--column", "phi"], "no column 'phi'")],
 )
-def test_cli_unit_errors_are_one_line(tmp_path, header, extra, expected):
+def test_cli_unit_errors_are_one_line(cli_error, tmp_path, header, extra, expected):
     path = _write_rows(tmp_path / "u.csv", header, [np.arange(50.0), _walk(50)])
-    line = _error(["analyze", str(path), *extra, "--out", str(tmp_path / "o")])
+    line = cli_error("analyze", str(path), *extra, "--out", str(tmp_path / "o"))
     assert expected in line
     assert not (tmp_path / "o").exists()
 
@@ -506,7 +497,7 @@ def test_cli_implausible_scale_is_one_warning_line_and_recorded(tmp_path):
             "message": warn[0][len("granex: warning: "):]} in rec["warnings"]
 
 
-def test_cli_nan_dropouts_follow_the_analysis(tmp_path):
+def test_cli_nan_dropouts_follow_the_analysis(cli_error, tmp_path):
     n = 4096
     x = _walk(n)
     cells = [repr(v) for v in x.tolist()]
@@ -521,7 +512,7 @@ def test_cli_nan_dropouts_follow_the_analysis(tmp_path):
         ref = analysis.summarize(theta)
     except ValueError as exc:
         assert "NaN" in str(exc)
-        line = _error(["analyze", str(path), "--out", str(tmp_path / "o")])
+        line = cli_error("analyze", str(path), "--out", str(tmp_path / "o"))
         assert "10 missing (NaN) samples" in line
     else:
         _analyze([str(path), "--out", str(tmp_path / "o")])
