@@ -588,8 +588,12 @@ def _check_workers_see(client, plan: BatchPlan) -> None:
 
 
 def _drop_earlier(store: Store, manifest: Manifest) -> None:
-    """Once the current grid is complete, the earlier grids are no longer needed."""
+    """Once the current grid is complete, the earlier grids are no longer needed.
+
+    Their groups go first, then the manifest that names them: a run killed in between leaves
+    a manifest naming groups (partly) gone, which the next run drops again -- never a group
+    no manifest names, kept for ever."""
     if manifest.previous and store.read_status(manifest.current.name).all():
-        store.write_manifest(Manifest(current=manifest.current))
         for p in manifest.previous:
             store.delete_group(p.name)
+        store.write_manifest(Manifest(current=manifest.current))
