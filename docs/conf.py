@@ -19,7 +19,6 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "numpydoc",  # the numpy-style docstrings
-    "sphinx.ext.viewcode",
 ]
 
 exclude_patterns = ["_build", "**.ipynb_checkpoints", "check_site.py"]
@@ -37,8 +36,7 @@ myst_heading_anchors = 3
 
 autodoc_default_options = {"members": True, "show-inheritance": False}
 autodoc_member_order = "bysource"
-autodoc_typehints = "description"
-autodoc_typehints_format = "short"
+autodoc_typehints = "none"  # the numpy docstrings state the types; the hints expand aliases
 autosummary_generate = False
 numpydoc_show_class_members = False  # autodoc lists the members
 numpydoc_class_members_toctree = False
@@ -54,6 +52,7 @@ html_theme_options = {
     "footer_start": ["copyright"],
     "footer_end": [],
 }
+html_context = {"default_mode": "light"}  # the figures are drawn on white
 html_show_sourcelink = False
 html_last_updated_fmt = None
 

@@ -111,6 +111,16 @@ def test_collapse_and_compaction_add_their_own_rows():
     assert _close(shown["mu/lambda"][1], coll.mu_over_lambda)
     assert _close(shown["mu/lambda"][2], coll.mu_over_lambda_stderr)
     assert _close(shown["AICc(Gamma) - AICc(Upsilon)"][1], coll.delta_aicc)
+    # the law at each frequency, against Upsilon and against Gamma = a_s (2 pi f_s)^2 / g
+    for variable, to_x in (("upsilon", lambda a, fs: np.sqrt(a)),
+                           ("gamma", lambda a, fs: a * (2 * np.pi * fs) ** 2 / 9.81)):
+        curves = plots.fit_curves(coll.fit_gamma, "law", variable=variable)
+        assert [c[3]["group"] for c in curves] == [30.0, 60.0, 113.0]
+        for _, xs, ts, style in curves:
+            a_grid = np.geomspace(a.min(), a.max(), 100)
+            np.testing.assert_allclose(xs, to_x(a_grid, style["group"]), rtol=1e-12)
+            ln = coll.fit_gamma.predict(np.column_stack([a_grid, np.full(100, style["group"])]))
+            np.testing.assert_allclose(np.log(ts), ln, rtol=1e-12)
     # KWW compaction rho(t) = rho_inf - (rho_inf - rho_0) exp(-(t/tau)^beta), written here
     t = np.geomspace(1, 1e4, 40)
     rho = 0.64 - 0.06 * np.exp(-(t / 300.0) ** 0.6) + rng.normal(0, 5e-4, t.size)
@@ -207,3 +217,15 @@ def test_png_reads_on_a_laptop(tmp_path):
     png, svg = plots.save_figure(fig, tmp_path / "f")
     width, height = struct.unpack(">II", png.read_bytes()[16:24])
     assert (width, height) == (800, 576) and svg.suffix == ".svg"
+
+
+def test_sweep_summary_html_shows_its_counts_escaped():
+    from granex.sweep import SweepSummary
+
+    s = SweepSummary(total=12, done=9, failed=1, skipped=2, lost=0, store="/x/<s>",
+                     failures=[("a_s=1e-07", "ValueError: <bad> & worse")])
+    t = _Table(s._repr_html_())
+    assert {r[0]: int(r[1]) for r in t.rows} == {"total": 12, "done": 9, "failed": 1,
+                                                 "skipped": 2, "lost": 0}
+    assert "/x/<s>" in t.caption and "ValueError: <bad> & worse" in t.notes[0]
+    assert "<bad>" not in s._repr_html_()

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import os
+import signal
 import sys
 from typing import Any
 
@@ -17,11 +18,17 @@ from bokeh.layouts import column
 from bokeh.models import Div, TabPanel, Tabs
 
 from granex import __version__
+from granex.errors import InputFileError
 from granex.explore import DEFAULT_PORT
 from granex.explore.model_page import ModelPage
 from granex.explore.record_page import RecordPage
 
-__all__ = ["DEFAULT_PORT", "make_document", "serve"]
+__all__ = ["DEFAULT_PORT", "UPLOAD_LIMIT", "make_document", "serve"]
+
+#: The largest websocket message [bytes]: an upload travels in one, base64-encoded (4/3 of the
+#: file), so files up to about 190 MB load through the page (bokeh's default, 20 MiB, about 15 MB);
+#: a larger record is given on the command line (``granex explore RECORD``), read from disk.
+UPLOAD_LIMIT = 256 * 1024**2
 
 def make_document(doc: Document, record: str | os.PathLike | None = None) -> dict[str, Any]:
     """Fill ``doc`` with the two views (the record's tab first when ``record`` is given).
@@ -59,16 +66,27 @@ def serve(record: str | os.PathLike | None = None, *, port: int = DEFAULT_PORT,
         io.check_input_file(record, what="record")
     app = Application(FunctionHandler(functools.partial(make_document, record=record)))
     origins = [f"{address}:{port}"] + ([f"localhost:{port}"] if address == "127.0.0.1" else [])
-    server = Server({"/": app}, address=address, port=port, allow_websocket_origin=origins,
-                    num_procs=1)
+    try:
+        server = Server({"/": app}, address=address, port=port,
+                        allow_websocket_origin=origins, num_procs=1,
+                        websocket_max_message_size=UPLOAD_LIMIT)
+    except OSError as exc:  # the port is taken (or not ours to bind)
+        raise InputFileError(f"cannot serve on {address}:{port}: {exc.strerror or exc}",
+                             "give another --port") from exc
     server.start()
     url = f"http://{address}:{port}/"
     print(f"granex explore: serving {url} (Ctrl-C to stop)", file=sys.stderr, flush=True)
     if open_browser:
         server.io_loop.add_callback(server.show, "/")
+    # SIGTERM stops the server as Ctrl-C does (there is no output to clean up); the handler
+    # before it comes back after
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame:
+                             server.io_loop.add_callback_from_signal(server.io_loop.stop))
     try:
         server.io_loop.start()
     except KeyboardInterrupt:
-        print("granex explore: stopped", file=sys.stderr)
+        pass
     finally:
+        signal.signal(signal.SIGTERM, previous)
         server.stop()
+        print("granex explore: stopped", file=sys.stderr)

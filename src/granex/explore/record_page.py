@@ -15,15 +15,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from bokeh.core.property.descriptors import UnsetValueError
 from bokeh.document import Document
+from bokeh.events import SelectionGeometry
 from bokeh.layouts import column, row
 from bokeh.models import (
     BoxAnnotation,
+    BoxSelectTool,
     Button,
     ColumnDataSource,
     Div,
     FileInput,
-    RadioButtonGroup,
+    PrintfTickFormatter,
+    RadioGroup,
     Range1d,
     Select,
     TextInput,
@@ -38,7 +42,6 @@ from granex.units import ANGLE_UNITS, REFERENCE_FREQUENCY
 __all__ = ["RecordPage"]
 
 _ACCEPT = ".csv,.txt,.tsv,.npy,.nc"
-_LABELS = ("as granex analyze", "paper's C", "from a jump", "your C")
 
 
 def _optional(widget: TextInput, name: str, factor: float = 1.0) -> float | None:
@@ -103,14 +106,16 @@ class RecordPage:
         c["fmin"] = TextInput(title="band fmin [Hz]", width=135, css_classes=["granex-fmin"])
         c["fmax"] = TextInput(title="band fmax [Hz]", width=135, css_classes=["granex-fmax"])
         c["blind"] = Button(label="blind band (chosen from the data)", width=280)
-        c["calibration"] = RadioButtonGroup(labels=list(_LABELS), active=0, width=280,
-                                            css_classes=["granex-calibration"])
+        c["calibration"] = RadioGroup(labels=list(rv.CALIBRATIONS.values()), active=0,
+                                      width=280)
         c["jump"] = TextInput(title="rms jump [mrad]", width=135, css_classes=["granex-jump"])
         c["C"] = TextInput(title=f"C [{rv.C_UNIT}]", width=135, css_classes=["granex-C"])
         c["out"] = TextInput(title="export: output folder", width=280,
                              css_classes=["granex-out"])
         c["export"] = Button(label="write analysis.json (granex analyze's folder)", width=280,
                              button_type="primary", css_classes=["granex-export"])
+        for key, widget in c.items():  # a class per control: what a page test finds it by
+            widget.css_classes = [f"granex-{key}"]
         self.controls = c
         self.source = Div(text="<i>no record loaded</i>", width=280)
         self.status = Div(text=status_html("load a record"), width=280,
@@ -163,6 +168,9 @@ class RecordPage:
         f.add_layout(self.band_box)
         f.legend.location = "bottom_left"
         f.legend.label_text_font_size = "10px"
+        # the band can be drawn: the x-range select tool sets fmin and fmax
+        f.add_tools(BoxSelectTool(dimensions="width", description="draw the band of the fits"))
+        f.on_event(SelectionGeometry, self._on_band_drawn)
         self.fig_spec = f
         self.sf_src = ColumnDataSource({"lag": [], "S": []})
         self.dfit_src = ColumnDataSource({"lag": [], "S": []})
@@ -174,6 +182,7 @@ class RecordPage:
         self.lag_box = BoxAnnotation(left=None, right=None, fill_color="#9ecae1",
                                      fill_alpha=0.3, visible=False)
         s.add_layout(self.lag_box)
+        s.yaxis.formatter = PrintfTickFormatter(format="%.1e")
         s.legend.location = "top_left"
         s.legend.label_text_font_size = "10px"
         self.fig_s = s
@@ -185,6 +194,7 @@ class RecordPage:
     def _connect(self) -> None:
         c = self.controls
         c["file"].on_change("value", self._on_upload)
+        c["file"].on_change("filename", self._on_upload)
         c["example"].on_click(self._on_example)
         c["blind"].on_click(self._on_blind)
         c["export"].on_click(self._on_export)
@@ -195,9 +205,17 @@ class RecordPage:
             c[key].on_change("value", self._on_band)
 
     def _on_upload(self, attr: str, old: Any, new: Any) -> None:
-        name = self.controls["file"].filename
+        # the browser sets the content and the name one after the other, in no stated order:
+        # the second of the two saves the file
+        upload = self.controls["file"]
         try:
-            self.path = rv.save_upload(str(name or ""), new or "", self.tmp)
+            name, content = upload.filename, upload.value
+        except UnsetValueError:  # the other half is still to come
+            return
+        if not name:
+            return
+        try:
+            self.path = rv.save_upload(str(name), str(content), self.tmp)
         except ValueError as exc:
             self.status.text = status_html(error_line(exc), "error")
             return
@@ -209,6 +227,14 @@ class RecordPage:
 
     def _loaded(self) -> None:
         self.band = None
+        self.view = None  # nothing of the previous record stays on show
+        self.numbers.text = self.notes.text = ""
+        self.fig_spec.visible = self.fig_s.visible = False
+        self._syncing = True
+        try:  # the band of the new record is its own blind one
+            self.controls["fmin"].value = self.controls["fmax"].value = ""
+        finally:
+            self._syncing = False
         self.source.text = f"record: <code>{self.path.name}</code>"
         self.controls["out"].value = str(Path.cwd() / f"{self.path.stem}-analysis")
         self.schedule("analysing ...")
@@ -233,6 +259,19 @@ class RecordPage:
         if lo is None or hi is None:
             return
         self.band = (lo, hi)
+        self.schedule("analysing ...")
+
+    def _on_band_drawn(self, event: SelectionGeometry) -> None:
+        geometry = event.geometry or {}
+        if not event.final or "x0" not in geometry or "x1" not in geometry:
+            return
+        lo, hi = sorted((float(geometry["x0"]), float(geometry["x1"])))
+        self._syncing = True
+        try:
+            self.controls["fmin"].value, self.controls["fmax"].value = f"{lo:.6g}", f"{hi:.6g}"
+        finally:
+            self._syncing = False
+        self.band = (float(f"{lo:.6g}"), float(f"{hi:.6g}"))  # the band shown is the band used
         self.schedule("analysing ...")
 
     def _on_export(self) -> None:
@@ -275,7 +314,9 @@ class RecordPage:
         try:
             return work()
         except (ValueError, OSError, KeyError, ArithmeticError, RuntimeError) as exc:
-            self.status.text = status_html(error_line(exc), "error")
+            # an upload is named as the user named it, not by the folder it was saved in
+            text = error_line(exc).replace(str(self.tmp) + os.sep, "")
+            self.status.text = status_html(text, "error")
         except Exception as exc:  # a bug: one line in the page, the traceback on the console
             traceback.print_exc()
             self.status.text = status_html(f"internal error: {error_line(exc)}", "error")
