@@ -273,7 +273,7 @@ def test_wrong_shapes_name_the_argument(fn, match):
                          ids=lambda f: f.__name__)
 def test_absurd_duration_fails_at_once(fn):
     # 5e16 samples: no machine holds them; the check comes before any event is drawn
-    with pytest.raises(ValueError, match=r"duration=10{15}\.0 s .* more than this machine"):
+    with pytest.raises(ValueError, match=r"duration=10{15}\.0 s .* more than the .* GB it may"):
         fn(M, 4e-7, 113.0, 1e15, 50.0, seed=1)
 
 

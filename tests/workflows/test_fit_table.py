@@ -17,9 +17,9 @@ def test_fit_the_shipped_tau_table(run_cli, copy_data, listing, tmp_path):
     assert res.exit_code == 0, res.output
     out = tmp_path / "example_tau-fit"
     assert listing(out) == [".granex-output", "collapse_gamma.png", "collapse_gamma.svg",
-                          "collapse_upsilon.png",
-                          "collapse_upsilon.svg", "fit.json", "report.html", "tau_upsilon.png",
-                          "tau_upsilon.svg"]
+                          "collapse_upsilon.png", "collapse_upsilon.svg", "fit.json",
+                          "fits_by_frequency.png", "fits_by_frequency.svg", "report.html",
+                          "tau_upsilon.png", "tau_upsilon.svg"]
     rec = json.loads((out / "fit.json").read_text())
     raw = np.loadtxt(table, delimiter=",", comments="#", skiprows=3)
     a_s, f_s, tau, tau_err = raw.T

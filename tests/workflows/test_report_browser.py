@@ -115,4 +115,5 @@ def test_reproduce_report_in_chromium(quick_results, tmp_path):
 def test_analyze_and_fit_reports_in_chromium(example_outputs, tmp_path):
     ana, fit_dir = example_outputs
     _check(ana / "report.html", tmp_path, n_images=3, n_links=2)  # series, spectrum, S(tau)
-    _check(fit_dir / "report.html", tmp_path, n_images=3, n_links=3)
+    # laws, by frequency, collapse (two figures)
+    _check(fit_dir / "report.html", tmp_path, n_images=4, n_links=3)
