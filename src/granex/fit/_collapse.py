@@ -34,8 +34,8 @@ _EXPONENTS = ("lambda", "mu", "kappa")
 class CollapseResult(FitResult):
     """A :class:`FitResult` of a collapse fit, with the Upsilon and Gamma collapses beside it.
 
-    Extra attributes
-    ----------------
+    Attributes
+    ----------
     f_ref : float
         Reference frequency [Hz] (geometric mean of the data's f_s): the law's parameters are
         those of the collapsed curve at ``omega_s = 2 pi f_ref``.

@@ -108,8 +108,8 @@ class CompactionFit(FitResult):
     t] and ``beta`` (kww) or ``B`` (knight_log), with ``stderr`` and profile-likelihood
     ``intervals`` (``rho_inf`` and the nonlinear parameters by default).
 
-    Extra attributes
-    ----------------
+    Attributes
+    ----------
     packing_fraction : bool
         Whether rho was checked (and bounded) as a packing fraction in (0, 1).
     derived, derived_stderr : mapping

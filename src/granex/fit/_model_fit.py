@@ -41,8 +41,8 @@ class ModelFit(FitResult):
     - ``theta_f/theta_el = B / (upsilon0 sqrt(2 ln n))`` (theta_el itself is not identifiable),
     - ``tau0 = A n^2 / sqrt(4 pi ln n)`` [s], the attempt time.
 
-    Extra attributes
-    ----------------
+    Attributes
+    ----------
     n : float
         Fluctuations per cycle, held fixed in the fit.
     parent : str
