@@ -111,8 +111,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "model": ("granex.cli.model_commands:model_cmd",
               "The model's tau_x(Upsilon) for a material: regimes, exact vs asymptotic methods."),
     "report": ("granex.cli.paper_commands:report",
-               "Rebuild DIRECTORY/report.html from a results folder (summary.json and figures), or "
-               "STORE/report/report.html of a sweep store."),
+               "Rebuild the report.html of a results folder or of a sweep store."),
     "reproduce": ("granex.cli.paper_commands:reproduce",
                   "Reproduce the paper end to end: figures, data, summary.json and report.html "
                   "in OUT."),

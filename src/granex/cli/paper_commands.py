@@ -53,7 +53,9 @@ def reproduce(out: str, quick: bool, seed: int, no_progress: bool, force: bool) 
 @click.command()
 @click.argument("directory", type=click.Path(file_okay=False))
 def report(directory: str) -> None:
-    """Rebuild DIRECTORY/report.html from a results folder (summary.json and figures), or
+    """Rebuild the report.html of a results folder or of a sweep store.
+
+    DIRECTORY/report.html from a results folder (summary.json and figures), or
     STORE/report/report.html of a sweep store.
 
     \b

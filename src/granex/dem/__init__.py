@@ -13,6 +13,7 @@ DEM data), ``ranks`` (running under ``mpiexec -n K``: the rank, per-atom data ga
 """
 
 from granex.dem.bed import Bed, BedState
+from granex.dem.bed3d import Bed3D
 from granex.dem.lammps_env import DEMUnavailableError, lammps_version
 from granex.dem.probe import TorsionProbe, probe_with_stiffness, ringdown, torsion_probe
 from granex.dem.records import cycle_records
@@ -25,7 +26,7 @@ from granex.dem.torsion import (
                                 torsional_stiffness,
 )
 
-__all__ = ["Bed", "BedState", "DEMUnavailableError", "EnergyBudget", "ShakeRun",
+__all__ = ["Bed", "Bed3D", "BedState", "DEMUnavailableError", "EnergyBudget", "ShakeRun",
            "StaticResponse", "TorsionProbe", "TorsionalStiffness", "cycle_records",
            "lammps_version", "probe_with_stiffness", "ringdown", "shake", "shake_run",
            "static_response", "susceptibility", "torsion_probe", "torsional_stiffness"]

@@ -26,8 +26,9 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,7 +39,7 @@ from granex.dem.lammps_env import new_instance
 from granex.dem.ranks import gather, local_ids, processor_grid, world_size
 from granex.errors import DEMWarning
 
-__all__ = ["Bed", "BedState", "GRAIN", "FLOOR", "PROBE"]
+__all__ = ["BED_CLASSES", "Bed", "BedState", "GRAIN", "FLOOR", "PROBE"]
 
 #: LAMMPS atom types.
 GRAIN, FLOOR, PROBE = 1, 2, 3
@@ -71,6 +72,11 @@ class BedState:
     kind: NDArray[np.int64]
     settle_time: float
     settled: bool
+
+
+#: the bed class of each dimension (2: :class:`Bed`; 3: :class:`granex.dem.bed3d.Bed3D`, which
+#: registers itself)
+BED_CLASSES: dict[int, type] = {}
 
 
 class Bed:
@@ -122,13 +128,15 @@ class Bed:
     #: The vertical axis (LAMMPS name and index), gravity's direction.
     vertical, vertical_index, down_vector = "y", 1, "0 -1 0"
 
+    #: the protocol that measures :attr:`torsion`,
+    #: :func:`granex.dem.torsion.torsional_stiffness` (set by that module, which imports this one)
+    torsion_protocol: ClassVar[Callable[[Any], Any]]
+
     def __new__(cls, *args: Any, dimensions: int = 2, **kwargs: Any) -> Bed:
         if dimensions not in (2, 3):
             raise ValueError(f"dimensions must be 2 (disks) or 3 (spheres), got {dimensions!r}")
-        if cls is Bed and dimensions == 3:
-            from granex.dem.bed3d import Bed3D  # the 3-D bed subclasses this one
-            cls = Bed3D
-        return super().__new__(cls)
+        # the class of each dimension: Bed3D registers itself (granex.dem imports bed3d)
+        return super().__new__(BED_CLASSES[dimensions] if cls is Bed else cls)
 
     def __init__(self, n_grains: int, grain_diameter: float = 1e-3, seed: Any = None, *,
                  dimensions: int = 2, polydispersity: float = 0.2, density: float = 2500.0,
@@ -582,8 +590,7 @@ class Bed:
         (:class:`granex.dem.torsion.TorsionalStiffness`; measured on first use, in a LAMMPS
         instance of its own: the bed's next run re-settles it)."""
         if self._torsion is None:
-            from granex.dem.torsion import torsional_stiffness  # torsion imports this module
-            self._torsion = torsional_stiffness(self)
+            self._torsion = self.torsion_protocol(self)
         return self._torsion
 
     @property
@@ -619,6 +626,9 @@ class Bed:
     def __repr__(self) -> str:
         return (f"Bed(n_grains={self.n_grains}, grain_diameter={self.grain_diameter!r}, "
                 f"seed={self.seed!r})")
+
+
+BED_CLASSES[Bed.dimensions] = Bed
 
 
 def _read_atoms(lmp: Any, dimensions: int = 2) -> tuple[NDArray, NDArray, NDArray, NDArray]:

@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from granex._validation import check_scalar
-from granex.dem.bed import FLOOR, GRAIN, PROBE, Bed
+from granex.dem.bed import BED_CLASSES, FLOOR, GRAIN, PROBE, Bed
 from granex.dem.contacts import volume_fraction
 from granex.dem.ranks import processor_grid, world_size
 
@@ -313,3 +313,6 @@ class Bed3D(Bed):
     def __repr__(self) -> str:
         return (f"Bed(n_grains={self.n_grains}, grain_diameter={self.grain_diameter!r}, "
                 f"seed={self.seed!r}, dimensions=3)")
+
+
+BED_CLASSES[Bed3D.dimensions] = Bed3D  # Bed(dimensions=3) makes one

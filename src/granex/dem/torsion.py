@@ -177,3 +177,6 @@ def static_response(bed: Bed, torque: float, spring_stiffness: float, *,
     return StaticResponse(angle=float(0.5 * (tail[0].mean() - tail[1].mean())),
                           angle_spread=float(tail.std(axis=1).max()), torque=m,
                           residual_torque=residual, probe=probe, theta=theta)
+
+
+Bed.torsion_protocol = staticmethod(torsional_stiffness)  # what bed.torsion measures by
