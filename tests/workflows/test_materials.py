@@ -65,8 +65,8 @@ def test_model_with_the_walk_coupling_through_the_cli(run_cli, tmp_path):
     header, *rows = _rows(tmp_path / "m" / "model_curves.csv")
     col = {k: np.array([r[header.index(k)] for r in rows]) for k in header}
     f_s, a_s = col["f_s"].astype(float), col["a_s"].astype(float)
-    assert sorted(set(f_s.tolist())) == [30.0, 60.0, 113.0]
-    for f in (30.0, 60.0, 113.0):
+    assert sorted(set(f_s.tolist())) == [50.0, 113.0, 200.0]  # reproduce's Plan
+    for f in (50.0, 113.0, 200.0):
         sel = f_s == f
         want = np.asarray(ref.log_tau(a_s[sel], f), dtype=float)
         assert np.isinf(want).any() and np.isfinite(want).any()  # elastic and extreme regimes
