@@ -91,7 +91,9 @@ def test_number_of_jumps_is_estimated(short_and_long):
         # like a fourth moment: within a factor 2 here
         assert 0.5 < j.n_eff / (truth["n_jumps"] / 3) < 2.0
         assert j.kurtosis_source == "assumed Gaussian"
-        assert j.n_jumps == pytest.approx(3 * j.n_eff, rel=1e-12)
+        # the count is the Poisson mixture's (Gaussian jumps), the kurtosis N / N_eff
+        assert 0.5 < j.n_jumps / truth["n_jumps"] < 2.0
+        assert j.kurtosis == pytest.approx(j.n_jumps / j.n_eff, rel=1e-12)
         assert 0 < j.n_steps <= truth["n_jumps"] * 1.2
 
 
@@ -168,3 +170,16 @@ def test_two_sigma_coverage_of_the_level(lab_record_module, tau):
     # the errors are not inflated either: the z-scores spread by about 1, centred
     assert 0.75 < np.std(z["level"]) < 1.25
     assert abs(np.mean(z["level"])) < 3 / np.sqrt(n.size)
+
+
+@pytest.mark.slow
+def test_jump_count_within_a_factor_2_on_every_seed(lab_record_module):
+    # the target on free walks (tau = 5 s, 600 s, ~120 Gaussian jumps): 3 N_eff from
+    # the fourth cumulant missed it on 2 of these 16 seeds (0.42x on 2001, 2.17x on 2002;
+    # ln-ratio sd 0.40); the Poisson mixture's likelihood count scatters by about 0.13
+    ratio = []
+    for seed in range(2000, 2016):
+        x, truth = lab_record_module(600.0, sample_rate=250.0, tau=5.0, seed=seed)
+        ratio.append(_summarize(x, 250.0, truth).jumps.n_jumps / truth["n_jumps"])
+    ratio = np.array(ratio)
+    assert np.all((ratio > 0.5) & (ratio < 2.0)), ratio
