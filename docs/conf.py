@@ -31,13 +31,12 @@ nb_execution_raise_on_error = True
 nb_execution_timeout = 300
 nb_execution_show_tb = True
 nb_merge_streams = True
-myst_enable_extensions = ["colon_fence", "dollarmath"]
+myst_enable_extensions = ["colon_fence"]  # no dollarmath: no MathJax, nothing from a CDN
 myst_heading_anchors = 3
 
 autodoc_default_options = {"members": True, "show-inheritance": False}
 autodoc_member_order = "bysource"
-autodoc_typehints = "description"
-autodoc_typehints_format = "short"
+autodoc_typehints = "none"  # the numpy docstrings state the types; the hints expand aliases
 autosummary_generate = False
 numpydoc_show_class_members = False  # autodoc lists the members
 numpydoc_class_members_toctree = False

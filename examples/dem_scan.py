@@ -3,9 +3,11 @@
 Run ``python examples/dem_scan.py run OUT [WORKERS]`` (one LAMMPS run per point, each in its
 own process, WORKERS at a time; a point already in OUT is skipped, so an interrupted scan
 resumes), then ``python examples/dem_scan.py report OUT`` for the figure (OUT/dem_scan.png)
-and the numbers (OUT/dem_scan.md), as in docs/dem.md. Every run settles its bed from its seed,
-shakes it through the preparation (preconditioning, ramp down), records 3.5 s after the ramp
-and analyses the last 3 s. Sized for about one core-hour (24 runs of ~150 CPU seconds).
+and the numbers (OUT/dem_scan.md), as in docs/dem.md. ``report3d STORE...`` tabulates the
+reduced 3-D scan run as ``granex sweep`` stores (docs/dem.md, "A reduced 3-D scan"). Every
+run settles its bed from its seed, shakes it through the preparation (preconditioning, ramp
+down), records 3.5 s after the ramp and analyses the last 3 s. Sized for about one core-hour
+(24 runs of ~150 CPU seconds).
 """
 
 from __future__ import annotations
@@ -318,9 +320,64 @@ def report(thetas: list[xr.DataArray], out: Path) -> str:
     return body
 
 
+def report3d(stores: list[Path]) -> str:
+    """The reduced 3-D scan (docs/dem.md): sweep stores of kind ``dem`` with ``bed_seed`` an
+    axis; per point, means over the beds with the standard error of their scatter
+    (:func:`granex.dem.stationarity.between_beds`), and the runs that fail the halves test."""
+    from granex.dem.stationarity import between_beds
+    from granex.sweep import open_results
+
+    rows = ["| a_s [m] | f_s [Hz] | Gamma | A = a_s/delta | beds | jumps per cycle | rms change "
+            "per cycle [rad] | sigma [rad] | non-stationary runs | atom-steps/s |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
+    points: list[tuple[float, float, float, Any, Any]] = []
+    for store in stores:
+        ds = open_results(store).load()
+        for a_s in ds["a_s"].values:
+            for f_s in ds["f_s"].values:
+                pt = ds.sel(a_s=a_s, f_s=f_s).isel(replicate=0)
+                done = pt["status"].values == "done"
+                if not done.any():
+                    continue
+                pick = {k: pt[k].values[done] for k in ("n_jumps", "n_cycles_recorded",
+                                                        "activity", "sigma", "stationary",
+                                                        "amplitude_over_deflection", "gamma",
+                                                        "atom_steps_per_second")}
+                with warnings.catch_warnings(record=True) as few:
+                    warnings.simplefilter("always", DEMWarning)
+                    rate = between_beds(pick["n_jumps"] / pick["n_cycles_recorded"])
+                    act = between_beds(pick["activity"])
+                    sig = between_beds(pick["sigma"])
+                flag = " (under 6 beds)" if few else ""
+                points.append((float(a_s), float(f_s), float(np.mean(pick["gamma"])), act, sig))
+                rows.append(
+                    f"| {a_s:.2g} | {f_s:g} | {np.mean(pick['gamma']):.3f} | "
+                    f"{np.mean(pick['amplitude_over_deflection']):.3g} | {done.sum()}{flag} | "
+                    f"{rate.mean:.3f} +/- {rate.stderr:.3f} | {act.mean:.3g} +/- "
+                    f"{act.stderr:.2g} | {sig.mean:.3g} +/- {sig.stderr:.2g} | "
+                    f"{int(np.sum(pick['stationary'] == 0))} | "
+                    f"{np.mean(pick['atom_steps_per_second']):.3g} |")
+    # the design's pairs: 4x in frequency at equal a_s, and at equal Gamma (within 2 %)
+    for i, (a1, f1, g1, act1, sig1) in enumerate(points):
+        for a2, f2, g2, act2, sig2 in points[i + 1:]:
+            same = "a_s" if a1 == a2 else "Gamma" if abs(g1 / g2 - 1) < 0.02 else None
+            if same is None or f1 == f2:
+                continue
+            for name, x1, x2 in (("rms change", act1, act2), ("sigma", sig1, sig2)):
+                z = (x2.mean - x1.mean) / np.hypot(x1.stderr, x2.stderr)
+                rows.append(f"- equal {same}: {name} at ({a2:.2g} m, {f2:g} Hz) / ({a1:.2g} m, "
+                            f"{f1:g} Hz) = {x2.mean / x1.mean:.3g}, z = {z:+.1f} (between-bed "
+                            "errors)")
+    return "\n".join(rows)
+
+
 if __name__ == "__main__":
+    if len(sys.argv) >= 3 and sys.argv[1] == "report3d":
+        print(report3d([Path(a) for a in sys.argv[2:]]))
+        sys.exit(0)
     if len(sys.argv) not in (3, 4) or sys.argv[1] not in ("run", "report"):
-        sys.exit("usage: python examples/dem_scan.py run OUT [WORKERS] | report OUT")
+        sys.exit("usage: python examples/dem_scan.py run OUT [WORKERS] | report OUT | "
+                 "report3d STORE...")
     if sys.argv[1] == "run":
         run(Path(sys.argv[2]), int(sys.argv[3]) if len(sys.argv) == 4 else 1)
     else:
