@@ -43,7 +43,10 @@ s0^2 the noise's, all three fitted): ``n_jumps = mu T / L`` is its maximum-likel
 fourth cumulant: on the free walks of tests/analysis/test_blind.py (tau = 5 s, 600 s, ~120
 jumps) ln(n_jumps / truth) scatters by 0.13 against 0.40 for ``3 N_eff``. Where the mixture
 is not resolved (mu > 3: the increments are near Gaussian, the jumps many and small) the
-count is ``3 N_eff``. ``n_steps`` counts the increments more than 5 noise standard
+count is ``3 N_eff``; so it is for a bound probe, whose relaxation within L the mixture
+does not hold (on the bound probes of tests/analysis/test_bound_probe.py at tau = 0.5 s,
+Delta = 1 the mixture's count was low, within a factor 2 of the truth on 20 of 24 seeds).
+``n_steps`` counts the increments more than 5 noise standard
 deviations (``sqrt(offset)`` of the structure factor) out, a lower bound on the number of
 jumps (Poisson-corrected for two in one increment); where it exceeds the estimate, it is
 the estimate (and the kurtosis ``n_steps / N_eff``).
@@ -246,6 +249,7 @@ def jump_statistics(
     noise_variance: float = 0.0,
     line_frequencies: tuple[float, ...] = (),
     line_powers: tuple[float, ...] = (),
+    mixture: bool = True,
 ) -> JumpStatistics:
     """N_eff, the number of jumps and their kurtosis from increments at lag ``lag``.
 
@@ -263,6 +267,9 @@ def jump_statistics(
         Variance of the increments' non-walk part [rad^2] (the structure factor's offset).
     line_frequencies, line_powers
         Lines and their ``A^2`` [Hz, rad^2] (from :func:`diffusion_coefficient`).
+    mixture : bool
+        Count the jumps with the Poisson mixture (module docstring), else ``3 N_eff``
+        (a bound probe's increments: its relaxation within L is no compound-Poisson step).
 
     Returns
     -------
@@ -315,7 +322,7 @@ def jump_statistics(
     n_eff = 1.0 / rel
     # counting: increments far out of the noise, a lower bound on the jumps
     n_steps = -m * np.log1p(-n_big / m) if n_big < m else float(m)
-    mu = _poisson_mixture_rate(sample)
+    mu = _poisson_mixture_rate(sample) if mixture else np.inf
     source = "assumed Gaussian"
     n_jumps = mu * d.size / k if mu <= _MAX_MIXTURE_RATE else 3.0 * n_eff
     kurt = n_jumps / n_eff

@@ -548,6 +548,7 @@ def _jumps(x: NDArray[np.float64], fs: float, diffusion: Any, tau_r: float | Non
     return jump_statistics(
         x, fs, jump_lag, d_increments, noise_variance=max(diffusion.offset, 0),
         line_frequencies=diffusion.line_frequencies, line_powers=diffusion.line_powers,
+        mixture=tau_r is None,
     )
 
 
