@@ -178,23 +178,39 @@ _MAX_MIXTURE_RATE = 3.0
 
 def _poisson_mixture_rate(u: NDArray[np.float64]) -> float:
     """mu of the maximum-likelihood Poisson mixture ``sum_n Pois(n; mu) N(0, s0^2 + n s^2)``
-    of the increments u (centred; mu, s^2 and s0^2 fitted in logs, from several starts)."""
-    u = u / np.std(u)
-    ns = np.arange(0, 25, dtype=np.float64)
-    u2 = (u * u)[:, None]
+    of the increments u (centred; mu, s^2 and s0^2 fitted in logs, from several starts).
 
-    def nll(p: NDArray[np.float64]) -> float:
+    The likelihood depends on u only through u^2: the largest 256 values enter one by one, the
+    rest as 256 quantile bins (their mean u^2, weighted by their count), and the gradient is
+    analytic, so a fit costs milliseconds whatever the record's length."""
+    u2 = np.sort((u / np.std(u)) ** 2)
+    weight = np.ones(u2.size)
+    if u2.size > 512:
+        bulk, tail = u2[:-256], u2[-256:]
+        edges = np.linspace(0, bulk.size, 257).astype(int)
+        counts = np.diff(edges).astype(np.float64)
+        u2 = np.concatenate([np.add.reduceat(bulk, edges[:-1]) / counts, tail])
+        weight = np.concatenate([counts, np.ones(tail.size)])
+    ns = np.arange(0, 25, dtype=np.float64)
+    log_factorial = scipy.special.gammaln(ns + 1.0)
+    u2 = u2[:, None]
+
+    def nll(p: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
         mu, s2, n2 = np.exp(p)
         var = n2 + ns * s2
-        logw = ns * np.log(mu) - mu - scipy.special.gammaln(ns + 1.0)
-        dens = scipy.special.logsumexp(logw - 0.5 * np.log(2 * np.pi * var) - u2 / (2 * var),
-                                       axis=1)
-        return -float(np.sum(dens))
+        terms = ns * np.log(mu) - mu - log_factorial - 0.5 * np.log(2 * np.pi * var) \
+            - u2 / (2 * var)
+        dens = scipy.special.logsumexp(terms, axis=1)
+        resp = weight[:, None] * np.exp(terms - dens[:, None])  # weighted responsibilities
+        d_var = resp * (u2 / var - 1.0) / (2 * var)  # d terms / d var, summed below
+        grad = np.array([np.sum(resp @ (ns - mu)), s2 * np.sum(d_var @ ns),
+                         n2 * np.sum(d_var)])
+        return -float(weight @ dens), -grad
 
     best = None
     for mu0 in (0.05, 0.3, 1.5):
         p0 = np.log([mu0, 0.8 / mu0, 0.2])
-        r = scipy.optimize.minimize(nll, p0, method="L-BFGS-B",
+        r = scipy.optimize.minimize(nll, p0, jac=True, method="L-BFGS-B",
                                     bounds=[(np.log(1e-4), np.log(20.0)), (-12.0, 12.0),
                                             (-12.0, 12.0)])
         if best is None or r.fun < best.fun:
