@@ -16,6 +16,7 @@ __all__ = [
     "as_float_array",
     "available_memory",
     "broadcast_together",
+    "check_range",
     "check_choice",
     "check_int",
     "check_memory",
@@ -108,6 +109,19 @@ def check_scalar(name: str, value: object, *, positive: bool = False,
         rel = ">" if exclusive else ">="
         raise ValueError(f"{name} must be {rel} {minimum!r}, got {x!r}")
     return x
+
+
+def check_range(name: str, pair: object, lo_name: str, hi_name: str,
+                unit: str = "") -> tuple[float, float]:
+    """``pair`` as floats (lo, hi) with 0 < lo < hi, both finite: a band, a lag window.
+    ``lo_name``/``hi_name`` and ``unit`` (e.g. " [s]") name them in the message."""
+    try:
+        lo, hi = (check_scalar(name, v) for v in pair)  # (refuses bool, complex)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a pair ({lo_name}, {hi_name}), got {pair!r}") from exc
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+        raise ValueError(f"{name} must satisfy 0 < {lo_name} < {hi_name}{unit}, got {pair!r}")
+    return lo, hi
 
 
 def check_int(name: str, value: object, minimum: int) -> int:

@@ -19,7 +19,7 @@ import scipy.special
 from numpy.typing import ArrayLike, NDArray
 
 from granex._repr import short_repr
-from granex._validation import as_float_array, check_scalar
+from granex._validation import as_float_array, check_range, check_scalar
 from granex.analysis.spectrum import Spectrum
 
 __all__ = ["PowerLawFit", "NoiseLevel", "WalkFloorFit", "fit_power_law", "noise_level",
@@ -150,12 +150,7 @@ def _fit_band(fa: NDArray, band: tuple[float, float] | None) -> tuple[float, flo
     """The band (fmin, fmax) [Hz] of a fit: all of ``fa``, or ``band`` checked against it."""
     if band is None:
         return float(fa[0]), float(fa[-1])
-    try:
-        lo, hi = (check_scalar("band", b) for b in band)  # (refuses bool, complex)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"band must be a pair (fmin, fmax), got {band!r}") from exc
-    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
-        raise ValueError(f"band must satisfy 0 < fmin < fmax, got {band!r}")
+    lo, hi = check_range("band", band, "fmin", "fmax")
     tol_lo = 0.5 * (fa[1] - fa[0])
     tol_hi = 0.5 * (fa[-1] - fa[-2])
     if lo < fa[0] - tol_lo or hi > fa[-1] + tol_hi:

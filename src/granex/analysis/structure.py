@@ -10,7 +10,7 @@ import scipy.fft
 from numpy.typing import ArrayLike, NDArray
 
 from granex._repr import short_repr
-from granex._validation import check_choice, check_int, check_scalar
+from granex._validation import check_choice, check_int, check_range, check_scalar
 from granex.analysis._input import angle_series_rad, as_series, resolve_sample_rate
 
 __all__ = ["structure_factor", "diffusion_coefficient", "DiffusionResult"]
@@ -263,12 +263,7 @@ def _lag_window(lag_range: tuple[float, float] | None, fs: float, n: int) -> tup
     if lag_range is None:
         k_hi = int(min(_DEFAULT_LAGS[1], max(2, n // 160)))
         return int(min(_DEFAULT_LAGS[0], max(1, k_hi // 10))), k_hi
-    try:
-        t_lo, t_hi = (check_scalar("lag_range", t) for t in lag_range)  # (no bool, complex)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"lag_range must be a pair (t_min, t_max), got {lag_range!r}") from exc
-    if not (np.isfinite(t_lo) and np.isfinite(t_hi) and 0 < t_lo < t_hi):
-        raise ValueError(f"lag_range must satisfy 0 < t_min < t_max [s], got {lag_range!r}")
+    t_lo, t_hi = check_range("lag_range", lag_range, "t_min", "t_max", " [s]")
     k_lo = int(np.ceil(t_lo * fs - 1e-9))
     k_hi = int(np.floor(t_hi * fs + 1e-9))
     if k_lo < 1 or k_hi - k_lo < 1:
