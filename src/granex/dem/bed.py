@@ -177,6 +177,10 @@ class Bed:
                 f"too few grains above the probe: n_grains={self.n_grains} gives about "
                 f"{depth:.1f} grain layers above the ring (min_depth={self.min_depth:g}); "
                 f"use n_grains >= {need}, a wider lower probe, or a smaller min_depth")
+        self._set_stiffness(normal_stiffness)
+
+    def _set_stiffness(self, normal_stiffness: Any) -> None:
+        """The contact stiffness (given, or Hertz's secant), and a bed not yet settled."""
         if normal_stiffness is None:
             self.normal_stiffness = self._hertz_secant_stiffness()
         else:

@@ -96,15 +96,7 @@ class Bed3D(Bed):
                 f"too few grains to immerse the probe: n_grains={self.n_grains} gives an "
                 f"immersion depth of about {depth:.1f} d (min_depth={self.min_depth:g}); use "
                 f"n_grains >= {need}, a narrower box, or a smaller min_depth")
-        if normal_stiffness is None:
-            self.normal_stiffness = self._hertz_secant_stiffness()
-        else:
-            self.normal_stiffness = check_scalar("normal_stiffness", normal_stiffness,
-                                                 positive=True)
-        self._state = None
-        self._contacts = None
-        self._lmp = None
-        self._torsion = None
+        self._set_stiffness(normal_stiffness)
 
     # ----- planning -------------------------------------------------------------------------
     @property
