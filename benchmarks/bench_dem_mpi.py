@@ -14,9 +14,10 @@ busy-wait, so this falls as K grows even at full speed-up).
 Run ``python benchmarks/bench_dem_mpi.py`` (about 5 minutes on 2 free cores: three settlings of
 2e9 atom-steps and 12 cycles of 2e7 each); ``--ranks 1 2 4`` on a larger machine, ``--grains``
 and ``--width`` for another bed; ``--repeats`` takes the best of several runs (round-robin);
-``--dimensions 3 --soften 100`` the 3-D bed (contacts 100x softer: 10x fewer settling steps,
-the same cost per atom-step). It ends with the model ``t(K) = a N / K + c`` fitted to K = 1
-and the largest K, extrapolated to more ranks and atoms (refused when the fit is degenerate).
+``--dimensions 3 --soften 100`` the 3-D bed (2000 spheres in a 10 d x 10 d box by default;
+contacts 100x softer: 10x fewer settling steps, the same cost per atom-step). It ends with
+the model ``t(K) = a N / K + c`` fitted to K = 1 and the largest K, extrapolated to more
+ranks and atoms (refused when the fit is degenerate).
 Domain decomposition pays when every rank holds a few thousand atoms: a rank's ghost layer is
 about 2 grain diameters deep on each cut, and every step has collective reductions (the rigid
 probe's force and torque; the angle and the floor's force when sampled), which cost the same
@@ -36,6 +37,11 @@ import time
 from pathlib import Path
 
 _SRC = str(Path(__file__).resolve().parents[1] / "src")
+
+
+#: Default box width [d] per dimension: 2000 grains fill a 60 d wide 2-D box ~35 d deep, and a
+#: 10 d x 10 d 3-D box ~30 d deep (60 d x 60 d would hold them in less than one layer).
+DEFAULT_WIDTH = {2: 60.0, 3: 10.0}
 
 
 def worker(out: str, n_grains: int, width: float, n_cycles: int, dimensions: int = 2,
@@ -78,7 +84,9 @@ def _run(launcher: list[str], args: argparse.Namespace, out: Path) -> dict:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--grains", type=int, default=2000)
-    p.add_argument("--width", type=float, default=60.0)
+    p.add_argument("--width", type=float, default=None,
+                   help="box width [grain diameters]; default 60 in 2-D, 10 in 3-D (the "
+                        "2-D default leaves 2000 spheres too shallow to immerse the probe)")
     p.add_argument("--cycles", type=int, default=10)
     p.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
     p.add_argument("--repeats", type=int, default=1)
@@ -88,6 +96,8 @@ def main() -> None:
                         "(fewer settling steps; the cost per atom-step is the same)")
     p.add_argument("--worker", help=argparse.SUPPRESS)
     args = p.parse_args()
+    if args.width is None:
+        args.width = DEFAULT_WIDTH[args.dimensions]
     if args.worker:
         worker(args.worker, args.grains, args.width, args.cycles, args.dimensions,
                args.soften)
