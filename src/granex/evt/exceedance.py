@@ -3,14 +3,13 @@
 Computed in logs, without cancellation or underflow, for every finite x and every n >= 1 (up to
 1e15 and beyond; non-integer n is the continuous extension ``1 - exp(n ln F)``):
 
-    ln S_n(x) = ln(1 - exp(-z)),   z = -n ln F(x) = exp(w),   w = ln n + ln(-ln F(x)),
+    ln S_n(x) = ln(1 - exp(v)),   v = n ln F(x) <= 0,
 
-with one evaluation of the parent's tail ``T = ln P[X > |x|]`` per point. ``ln(-ln F)`` is
-``ln(-T)`` on the left and ``T + ln(-log1p(-e^T)/e^T)`` on the right, so a tiny sf is never
-exponentiated away; ``ln S`` is ``w + ln(-expm1(-z)/z)`` for ``z <= ln 2`` and
-``log1p(-exp(-z))`` beyond (the left tail, S_n -> 1). In the far right tail this is
-``ln S_n = ln n + ln sf(x)`` to double precision: the exact law decays like ``n sf(x)`` there,
-not like the Gumbel exponential (see :mod:`granex.evt.asymptotics`).
+with one evaluation of the parent's tail ``T = ln P[X > |x|]`` per point. ``ln F`` is ``T`` on
+the left and ``log1p(-e^T)`` on the right; ``ln S`` is ``log1p(-exp(v))`` for ``v < -ln 2``
+(the left tail, S_n -> 1) and ``ln(-expm1(v))`` beyond. In the far right tail, where ``e^T``
+would be exponentiated away, ``ln S_n = ln n + ln sf(x)`` to double precision: the exact law
+decays like ``n sf(x)`` there, not like the Gumbel exponential (see :mod:`granex.evt.asymptotics`).
 """
 
 from __future__ import annotations
@@ -30,6 +29,10 @@ LN2 = math.log(2.0)
 _CHUNK = 16384
 #: ln 1e-20: below e^this, log1p(-v) = -v and expm1(-v) = -v in double precision
 _LN_TINY = math.log(1e-20)
+#: above this fraction of points outside the far tail, the gather and scatter cost more than
+#: they save (measured: benchmarks/bench_evt.py)
+_NEAR_FRACTION = 0.7
+_LN_EXP_MIN = -700.0
 
 
 def check_n(n: ArrayLike) -> NDArray[np.float64]:
@@ -104,53 +107,68 @@ def _log_exceedance(parent: Parent, x: NDArray[np.float64],
                     n: float | NDArray[np.float64]) -> NDArray[np.float64]:
     """Core of :func:`log_exceedance` on validated, broadcast input.
 
-    With ``T = ln P[X > |x|]`` (one evaluation of the parent's tail per point):
-
-    * ``u = ln(-ln F)``: ``ln(-T)`` for ``x <= 0``; ``T + ln(-log1p(-e^T) / e^T)`` for ``x > 0``,
-      the correction evaluated at ``max(e^T, 1e-20)`` (below, it is ``e^T / 2 < 5e-21``:
-      ``ln(-ln F) = T`` to double precision, however small the sf);
-    * ``w = ln n + u``, ``z = e^w``, and ``ln S = w + ln(-expm1(-z) / z)`` for ``z <= ln 2``
-      (``z`` again clamped at 1e-20: this is the far tail ``S = n sf``),
-      ``ln S = log1p(-exp(-z))`` beyond.
-
-    Written branch-free (clamps instead of masks) where it can be: numpy's masked selects
-    are slow on unsorted input, and libm's log1p/expm1 are slow on arguments below ~1e-20.
+    With ``T = ln P[X > |x|]`` (one evaluation of the parent's tail per point): in the far
+    right tail (``x > 0``, ``ln n + T <= ln 1e-20``) ``ln S = ln n + T`` to double precision
+    (``-log1p(-e^T) = e^T`` and ``-expm1(-z) = z`` there); the other points go through
+    :func:`_near`, gathered when they are fewer than ``_NEAR_FRACTION`` of the chunk (numpy's
+    masked selects are slow on unsorted input; libm's log1p/expm1 are slow on arguments below
+    ~1e-20, which the split avoids).
     """
     shape = np.shape(x)
     x = np.atleast_1d(x)
     tail = parent._log_tail(np.abs(x))
+    # the far right tail, x > 0 and ln n + T <= ln 1e-20: both clamps below bind and
+    # ln S = ln n + T exactly; the dozen passes below run on the other points only (when
+    # they are few enough for the gather and scatter to pay)
+    with np.errstate(divide="ignore"):
+        far_s = np.add(tail, np.log(n))
+    near = np.flatnonzero(np.ravel((far_s > _LN_TINY) | (x <= 0)))
+    if near.size < _NEAR_FRACTION * far_s.size:
+        out = np.ravel(far_s)
+        if near.size:
+            out[near] = _near(np.ravel(x)[near], np.ravel(tail)[near],
+                              n if np.ndim(n) == 0 else np.ravel(n)[near])
+        return out.reshape(shape)
+    return _near(x, tail, n).reshape(shape)
+
+
+def _near(x: NDArray[np.float64], tail: NDArray[np.float64],
+          n: float | NDArray[np.float64]) -> NDArray[np.float64]:
+    """ln S for points given their tail ``T`` (any shape; ``x``, ``T`` and ``n`` broadcast).
+
+    ``v = n ln F``: ``n T`` for ``x <= 0``; ``n log1p(-e^T)`` for ``x > 0``, or
+    ``-exp(ln n + T)`` where ``T <= ln 1e-20`` (there ``log1p(-e^T) = -e^T`` exactly, and
+    ``e^T`` alone may underflow). ``ln S = log1p(-exp(v))`` for ``v < -ln 2`` (S -> 1),
+    ``ln(-expm1(v))`` beyond, ``ln n + T`` where that is below ln 1e-20 (``S = n sf`` to double
+    precision); ``exp(v)`` is taken as 0 below ``v = -700`` (``ln S`` is then
+    within 1e-304 of 0, and libm's exp is slow where it underflows).
+    """
     with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
-        # right side: u = T + ln(-log1p(-e) / e), e = max(sf, 1e-20)
-        e = np.maximum(tail, _LN_TINY)
-        np.exp(e, out=e)
-        u = np.negative(e)
-        np.log1p(u, out=u)
-        np.divide(u, e, out=u)
-        np.negative(u, out=u)
-        np.log(u, out=u)
-        np.add(u, tail, out=u)
+        v = np.exp(tail)
+        np.negative(v, out=v)
+        np.log1p(v, out=v)
+        np.multiply(v, n, out=v)
+        tiny = np.flatnonzero(np.ravel((tail <= _LN_TINY) & (x > 0)))
+        if tiny.size:
+            far = np.ravel(np.broadcast_to(tail + np.log(n), v.shape))[tiny]
+            np.ravel(v)[tiny] = -np.exp(far)
         left = np.flatnonzero(np.ravel(x <= 0))
         if left.size:
-            np.ravel(u)[left] = np.log(-np.ravel(tail)[left])
-        w = np.add(u, np.log(n), out=u)
-        # ln S = w + ln(-expm1(-z)/z), z = max(e^w, 1e-20)
-        z = np.maximum(w, _LN_TINY)
-        np.exp(z, out=z)
-        out = np.negative(z)
-        np.expm1(out, out=out)
-        np.divide(out, z, out=out)
+            nl = n if np.ndim(n) == 0 else np.ravel(np.broadcast_to(n, v.shape))[left]
+            np.ravel(v)[left] = nl * np.ravel(tail)[left]
+        out = np.maximum(v, _LN_EXP_MIN)
+        np.exp(out, out=out)
+        np.copyto(out, 0.0, where=v < _LN_EXP_MIN)
         np.negative(out, out=out)
-        np.log(out, out=out)
-        np.add(out, w, out=out)
-        # z > ln 2 (S -> 1, the left tail): log1p(-exp(n ln F)) on those points only, with
-        # n ln F recomputed directly (exp(w) would add |z| ulps of rounding)
-        big = np.flatnonzero(np.ravel(z) > LN2)
-        if big.size:
-            tb = np.ravel(tail)[big]
-            lnf = np.where(np.ravel(x)[big] <= 0, tb, np.log1p(-np.exp(tb)))
-            nb = n if np.ndim(n) == 0 else np.ravel(n)[big]
-            np.ravel(out)[big] = np.log1p(-np.exp(nb * lnf))
-    return out.reshape(shape)
+        np.log1p(out, out=out)
+        small = np.flatnonzero(np.ravel(v >= -LN2))
+        if small.size:
+            vs = np.ravel(v)[small]
+            np.ravel(out)[small] = np.log(-np.expm1(vs))
+        if tiny.size:  # the far tail (v may underflow): ln S = ln n + T
+            deep = far <= _LN_TINY
+            np.ravel(out)[tiny[deep]] = far[deep]
+    return out
 
 
 def exceedance(x: ArrayLike, n: ArrayLike, parent: Parent | None = None
