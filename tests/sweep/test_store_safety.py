@@ -318,3 +318,47 @@ def test_a_full_disk_stops_the_sweep_at_the_first_failed_write(sweep_spec, invok
     ours, roomy = open_results(small_disk / "store"), open_results(tmp_path / "roomy")
     assert ours.attrs["n_done"] == roomy.attrs["n_done"] == 400
     np.testing.assert_array_equal(ours.log_tau.values, roomy.log_tau.values)
+
+
+def _with_earlier_group(store: Path, saved: Path, sweep: dict) -> None:
+    """Put the group ``saved`` back into ``store`` as the manifest's earlier grid, recorded
+    with the spec ``sweep`` (what a store a run was killed in, or an older granex, holds)."""
+    manifest = json.loads((store / "sweep.json").read_text())
+    shutil.copytree(saved, store / saved.name)
+    manifest["previous"] = [{"name": saved.name, "sweep": sweep,
+                             "granex_version": manifest["granex_version"],
+                             "schema": manifest["group"]["schema"], "batch_size": 1}]
+    (store / "sweep.json").write_text(json.dumps(manifest))
+
+
+@pytest.mark.parametrize("damage", ["fewer values", "no status", "one axis less"])
+def test_an_earlier_group_unlike_its_manifest_entry_is_one_line_naming_it(
+        damage, sweep_spec, invoke_sweep, made, tmp_path):
+    """An earlier grid whose group does not match what the manifest says of it (its status
+    array of another shape, or none: a store written by another granex, or a group half
+    deleted) is refused naming the group and the remedy; it was an IndexError (or a raw
+    zarr error) in ``lost_points`` under ``--retry-failed``."""
+    spec, store, address = made
+    manifest = json.loads((store / "sweep.json").read_text())
+    saved = tmp_path / manifest["group"]["name"]
+    shutil.copytree(store / manifest["group"]["name"], saved)
+    spec.write_text(sweep_spec(21))  # a grown grid, complete: the 11-point group is dropped
+    result = invoke_sweep(spec, "--scheduler", address, "--no-progress")
+    assert result.exit_code == 0, result.output
+    old = json.loads(json.dumps(manifest["sweep"]))
+    if damage == "fewer values":
+        old["axes"]["a_s"] = old["axes"]["a_s"][:4]
+    elif damage == "one axis less":
+        old["fixed"]["parent"] = old["axes"].pop("parent")[0]
+    else:
+        shutil.rmtree(saved / "status_code")
+    _with_earlier_group(store, saved, old)
+    stored = tree(store)
+    spec.write_text(sweep_spec(6))
+    for args in (("--retry-failed",), ("--retry-failed", "--replace")):
+        result = invoke_sweep(spec, "--scheduler", address, "--no-progress", *args)
+        assert result.exit_code == 2, (args, result.output)
+        assert "Traceback" not in result.output
+        assert result.stderr.count("\n") == 1, result.stderr
+        assert saved.name in result.stderr and "new directory" in result.stderr, result.stderr
+        assert tree(store) == stored

@@ -292,17 +292,39 @@ def _probe(client, plan: BatchPlan, total: int, sweep: Sweep):
 
 
 def _stored_codes(store: Store, manifest: Manifest) -> list[tuple[Grid, np.ndarray]]:
-    """Each grid of the store whose group exists, with its status codes."""
-    return [(g, store.read_status(g.name)) for g in manifest.grids
-            if (store.group_path(g.name) / "zarr.json").is_file()]
+    """Each grid of the store whose group exists, with its status codes.
+
+    A group whose status array is missing, unreadable or not of its manifest entry's shape
+    (a group half deleted, or a manifest another granex wrote) is refused naming it: its
+    points would be read at the manifest's indices, out of range or from the wrong place."""
+    out = []
+    for g in manifest.grids:
+        if not (store.group_path(g.name) / "zarr.json").is_file():
+            continue
+        try:
+            codes = store.read_status(g.name)
+            found = f"status codes of shape {codes.shape}"
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            codes, found = None, f"no readable status codes ({type(exc).__name__})"
+        if codes is None or codes.shape != g.shape:
+            raise ValueError(f"the store {str(store.path)!r} holds a group {g.name!r} with "
+                             f"{found}, but its manifest entry is a grid of shape {g.shape}: "
+                             "the store is damaged or was written by another granex; rerun "
+                             "the sweep into a new directory (or delete that group and its "
+                             "manifest entry)")
+        out.append((g, codes))
+    return out
 
 
 def _check_replace(store: Store, manifest: Manifest | None, spec, version: str,
                    replace: bool) -> None:
-    """Refuse a grid that would delete stored points it does not share, unless ``replace``."""
-    if manifest is None or replace:
+    """Refuse a grid that would delete stored points it does not share, unless ``replace``
+    (and, replace or not, a group unlike its manifest entry: :func:`_stored_codes`)."""
+    if manifest is None:
         return
     grids = _stored_codes(store, manifest)
+    if replace:
+        return
     lost, stored = lost_points(spec, version, [(g.sweep, g.granex_version, codes)
                                                 for g, codes in grids])
     if not lost:
@@ -527,8 +549,7 @@ def _grid_for(store: Store, manifest: Manifest | None, sweep: Sweep, client, ver
         store.verify(current.name)  # the stored batches read back, before more are added
         return manifest, {}
     _check_replace(store, manifest, spec, version, replace)
-    previous = [g for g in (manifest.grids if manifest is not None else ())
-                if (store.group_path(g.name) / "zarr.json").is_file()]
+    previous = [g for g, _ in (_stored_codes(store, manifest) if manifest is not None else ())]
     earlier = next((g for g in previous if g.schema and g.sweep["kind"] == spec["kind"]
                     and g.granex_version == version), None)
     outcomes: dict[int, tuple] = {}
