@@ -59,8 +59,9 @@ def test_windows_are_found_in_the_data(short_and_long):
             assert np.min(np.abs(found - f_line)) < 0.02
         assert s.band[1] <= r.frequency / 4 * (1 + 1e-9)
         assert s.band[0] == pytest.approx(8 * s.spectrum.df, rel=1e-12)
-        # the lag window starts past the ring-down (10 of them) and past two line periods
-        assert s.diffusion.lag_range[0] >= 5 * truth["ring_down"]
+        # the lag window starts past the ring-down (3 of them where it must end before a
+        # corner the test could miss, else 10) and past two line periods
+        assert s.diffusion.lag_range[0] >= 2.5 * truth["ring_down"]
         assert s.diffusion.lag_range[0] >= 2 / 113.0
         assert set(s.diffusion.line_frequencies) == set(s.lines.frequencies)
 

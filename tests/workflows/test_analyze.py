@@ -38,6 +38,11 @@ def test_analyze_the_shipped_series(run_cli, copy_data, listing, tmp_path):
                        ("noise_level", ref.noise.value)):
         assert rec[key] == pytest.approx(value, rel=1e-6), key
     assert "tau_x = 1/(C |theta(f)|^2)" in res.output
+    # D's one-sided systematic (a corner too slow to detect), where D's error is shown
+    assert rec["D_systematic_up"] == pytest.approx(ref.diffusion.systematic_up, rel=1e-6)
+    stated = rec["D_systematic_up"] > 0
+    assert ("one-sided systematic" in res.output) is stated
+    assert ("one-sided systematic" in (out / "report.html").read_text()) is stated
 
 
 def test_analyze_npy_needs_and_uses_sample_rate(run_cli, listing, tmp_path):

@@ -39,6 +39,7 @@ __all__ = [
     "Resonance",
     "BandChoice",
     "LagWindow",
+    "UNSEEN_SHARE",
     "detect_lines",
     "detect_resonance",
     "choose_band",
@@ -46,6 +47,9 @@ __all__ = [
     "lowest_reliable_bin",
 ]
 
+#: a record with no corner found: its lag window ends by this fraction of the fastest
+#: corner's relaxation time the corner test misses (:func:`choose_lag_window`)
+UNSEEN_SHARE = 8.0
 _UNTAPERED = ("boxcar", "rect", "rectangular", "ones")
 #: half-width of the running median of the line detector [bins]
 _MEDIAN_HALF_WIDTH = 16
@@ -390,6 +394,7 @@ def choose_lag_window(
     resonance: Resonance | None = None,
     line_frequencies: tuple[float, ...] = (),
     relaxation: float | None = None,
+    unseen: float | None = None,
 ) -> LagWindow:
     """The structure-factor lag window: past the ring-down and the lines, where S is linear.
 
@@ -403,6 +408,15 @@ def choose_lag_window(
     tau_r: the window ends by ``max(tau_r, 3 t_min)``, and starts no later than
     ``max(tau_r / 4, 3 ring-down times, 10 samples)`` (past 3 ring-down times the ringing
     adds under 2 % to S(t)).
+
+    A record with no corner found (``unseen``: the relaxation time [s] of the fastest corner
+    the test misses, :func:`granex.analysis.corner.detection_limit`) may still be a bound
+    probe that slow: its window is that of a bound probe of relaxation time
+    ``unseen / UNSEEN_SHARE`` (8), so the free walk's fit reads such a probe's D only a
+    little low (over tau_r/32 .. tau_r/8 the least-squares slope of
+    ``1 - e^{-t/tau_r}`` is 0.92 of the free walk's; the ring-down can hold the start later,
+    and :func:`granex.analysis.summarize` states what is left as D's one-sided systematic).
+    A long record (``unseen / 8`` beyond the window above) keeps the window above.
     """
     n = int(n_samples)
     fs = float(sample_rate)
@@ -414,11 +428,15 @@ def choose_lag_window(
         if t_line > t_lo:
             t_lo, reason = t_line, "line period"
     k_cap = None
+    bound = "bound probe: before its relaxation time"
+    if relaxation is None and unseen is not None and unseen / UNSEEN_SHARE < 10.0 * t_lo:
+        relaxation = unseen / UNSEEN_SHARE
+        bound = "no corner seen: before one the corner test misses"
     if relaxation is not None:
         ring = 3.0 * resonance.ring_down if resonance is not None else 0.0
         early = max(relaxation / 4.0, ring, 10.0 / fs)
         if early < t_lo:
-            t_lo, reason = early, reason + " (bound probe: before its relaxation time)"
+            t_lo, reason = early, reason + f" ({bound})"
         k_cap = max(int(np.floor(relaxation * fs)), 3 * int(np.ceil(t_lo * fs - 1e-9)))
     k_lo = int(np.ceil(t_lo * fs - 1e-9))
     k_hi = 10 * k_lo if k_cap is None else min(10 * k_lo, k_cap)

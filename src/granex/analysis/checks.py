@@ -11,7 +11,8 @@ The checks
   differ by more than 3 standard errors of their difference (``D_mismatch``): each carries
   its whole error, and the share both see, the realised jumps' (relative variance
   ``1/N_eff``, correlated between the two), is taken out of the difference's:
-  ``sigma^2 = s_D^2 + s_spec^2 - 2 D D_spec / N_eff``.
+  ``sigma^2 = s_D^2 + s_spec^2 - 2 D D_spec / N_eff``; where D lies below, D's one-sided
+  systematic (a corner too slow to detect reads D low: ``D_systematic_up``) is added.
 - The free slope alpha lies more than 3 standard errors from 2 (``alpha``).
 - Fewer than :data:`MIN_BAND_POINTS` ordinates in the band (``band_points``).
 - The band reaches above a quarter of the resonance, or its narrowest form still departs
@@ -52,6 +53,7 @@ def cross_checks(
     D_spectrum: float,
     D_spectrum_stderr: float,
     shared_relative_variance: float = 0.0,
+    D_systematic_up: float = 0.0,
     alpha: float,
     alpha_stderr: float,
     band: tuple[float, float],
@@ -76,7 +78,8 @@ def cross_checks(
         ))
     else:
         shared = 2.0 * D * D_spectrum * max(shared_relative_variance, 0.0)
-        sig = math.sqrt(max(D_stderr**2 + D_spectrum_stderr**2 - shared, 0.0))
+        up = D_systematic_up if D < D_spectrum else 0.0
+        sig = math.sqrt(max(D_stderr**2 + up**2 + D_spectrum_stderr**2 - shared, 0.0))
         if sig > 0 and abs(D - D_spectrum) > 3.0 * sig:
             out.append(warning(
                 "D_mismatch",

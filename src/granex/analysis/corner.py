@@ -23,11 +23,16 @@ below, and S(t) is linear only for ``t << tau_r`` (``1 - e^{-x} = x (1 - x/2 + .
 low at ``t = tau_r / 10``). :func:`granex.analysis.summarize` compensates the Lorentzian
 where it finds the corner, so the level holds in either case.
 
-A corner is found when it lies above about 1.5 bins of the N/4-segment spectrum (a
-relaxation time under about T/40 for a record of length T, measured on the records of
-tests/analysis/test_bound_probe.py); a slower one is taken for a free walk, and D from
-S(t) is then low by about ``t_max / (2 tau_r)`` (t_max the lag window's end): the curvature
-check may say so, not always.
+Which corner is too slow to find: :func:`detection_limit` gives, from the spectra's make
+alone, the corner the test finds half the time (for a 600-s record at 250 Hz, a relaxation
+time of 7.8 s, T/77; measured on conftest.make_lab_record's records, tau = 10 s, seeds
+7000-7015: found on 9 of 16 at 8 s, 1 of 16 at 15 s). A slower one is taken for a free
+walk, and a free walk's fit of S(t) reads its D low, by about ``t / (2 tau_r)`` at the
+lags t it uses. So :func:`granex.analysis.summarize` ends the lag window of a record with
+no corner by an eighth of the limit's relaxation time
+(:func:`granex.analysis.choose_lag_window`) and states what such a corner would still
+cost as D's one-sided (upward) systematic
+(:attr:`granex.analysis.DiffusionResult.systematic_up`).
 
 :func:`detect_corner` fits ``K2 / (f^2 + f_c^2) + W`` by Whittle likelihood to the lowest
 16 ordinates of a Welch estimate, each modelled by its exact expectation (the spectrum
@@ -48,7 +53,7 @@ from numpy.typing import NDArray
 
 from granex.analysis.spectrum import Spectrum
 
-__all__ = ["Corner", "detect_corner"]
+__all__ = ["Corner", "detect_corner", "detection_limit"]
 
 #: ordinates (from the first bin) that see the corner
 _N_BINS = 16
@@ -122,6 +127,53 @@ def _whittle(p: NDArray[np.float64], shape: NDArray[np.float64], floor: float) -
     return -float(np.sum(np.log(mu) + p / mu))
 
 
+def _usable(spectrum: Spectrum) -> bool:
+    """A Welch estimate with a named taper and a detrend the expectations know."""
+    return spectrum.method == "welch" and isinstance(spectrum.window, str) and (
+        spectrum.detrend in ("linear", "constant"))
+
+
+def _weight(spectrum: Spectrum) -> float:
+    """The likelihood's weight of an ordinate: M averaged segments, divided by the
+    correlation's inflation of a sum of squares (1 + 2 sum_d rho_d^2)."""
+    c = spectrum.ordinate_covariance
+    rho = c[1:] / c[0]
+    return float(spectrum.n_averaged / (1.0 + 2.0 * float(np.sum(rho**2))))
+
+
+def detection_limit(spectrum: Spectrum) -> float:
+    """The fastest corner [Hz] that :func:`detect_corner` would miss as often as it finds it,
+    from the spectrum's make alone (blind: its segments, taper, bins; not its values).
+
+    For a true Lorentzian of corner ``u`` bins, the expected likelihood ratio of the test is
+    its noncentrality ``lambda(u) = 2 w min_A sum_k (r_k / A - 1 - ln(r_k / A))``, ``r_k``
+    the ratio of the Lorentzian's exact ordinate expectation to the free walk's, ``w`` the
+    ordinates' weight (:func:`detect_corner`): the Whittle Kullback-Leibler divergence of the
+    two models. The limit is where ``lambda`` reaches the threshold (16): such a corner is
+    detected about half the time, a faster one mostly, a slower one mostly not. Capped at
+    the test's own range (10 bins, which :func:`granex.analysis.summarize` keeps); NaN for
+    a spectrum the test does not take (not Welch, fewer than 8 bins).
+    """
+    if not _usable(spectrum) or min(_N_BINS, spectrum.f.size) < 8:
+        return float("nan")
+    n = min(_N_BINS, spectrum.f.size)
+    rows = _expectations(spectrum.window, spectrum.detrend)[:, :n]
+    r = rows[1:] / rows[0]
+    rho = r / r.mean(axis=1, keepdims=True)
+    lam = 2.0 * _weight(spectrum) * np.sum(rho - 1.0 - np.log(rho), axis=1)
+    above = np.nonzero(lam >= _DETECT)[0]
+    if above.size == 0 or _GRID[above[0]] >= 10.0:
+        return float(10.0 * spectrum.df)
+    i = int(above[0])
+    if i == 0:
+        return float(_GRID[0] * spectrum.df)
+    # lambda grows as a power of u near the limit: interpolate ln lambda in ln u
+    x0, x1 = np.log(_GRID[i - 1]), np.log(_GRID[i])
+    y0, y1 = np.log(lam[i - 1]), np.log(lam[i])
+    u = float(np.exp(x0 + (np.log(_DETECT) - y0) * (x1 - x0) / (y1 - y0)))
+    return float(u * spectrum.df)
+
+
 def detect_corner(spectrum: Spectrum, mask: NDArray[np.bool_] | None = None,
                   floor: float = 0.0) -> Corner | None:
     """The Lorentzian corner of a bound probe (module docstring), or None (a free walk, or
@@ -136,8 +188,7 @@ def detect_corner(spectrum: Spectrum, mask: NDArray[np.bool_] | None = None,
     floor : float
         The flat floor W [rad^2/Hz] (from :func:`~granex.analysis.fit_walk_floor`), held.
     """
-    if spectrum.method != "welch" or not isinstance(spectrum.window, str) or (
-            spectrum.detrend not in ("linear", "constant")):
+    if not _usable(spectrum):
         return None
     n = min(_N_BINS, spectrum.f.size)
     keep = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)[:n]
@@ -149,11 +200,7 @@ def detect_corner(spectrum: Spectrum, mask: NDArray[np.bool_] | None = None,
     scale = float(np.mean(p * k * k))
     pn, fl = p / scale, floor / scale
     ll = np.array([_whittle(pn, row / (k * k), fl) for row in rows])
-    c = spectrum.ordinate_covariance
-    # the likelihood of correlated ordinates: M per ordinate, divided by the correlation's
-    # inflation of a sum of squares (1 + 2 sum_d rho_d^2)
-    rho = c[1:] / c[0]
-    weight = spectrum.n_averaged / (1.0 + 2.0 * float(np.sum(rho**2)))
+    weight = _weight(spectrum)
     lr = 2.0 * weight * (ll[1:] - ll[0])
     best = int(np.argmax(lr))
     if not lr[best] > _DETECT or best == 0:

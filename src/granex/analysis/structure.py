@@ -13,7 +13,7 @@ from granex._repr import short_repr
 from granex._validation import check_choice, check_int, check_range, check_scalar
 from granex.analysis._input import angle_series_rad, as_series, resolve_sample_rate
 
-__all__ = ["structure_factor", "diffusion_coefficient", "DiffusionResult"]
+__all__ = ["structure_factor", "diffusion_coefficient", "DiffusionResult", "saturation_factor"]
 
 Gaps = Literal["raise", "pairs"]
 #: default lag window of diffusion_coefficient [samples]
@@ -199,6 +199,17 @@ class DiffusionResult:
     curvature_z : float
         z-score of a term ``c t^2`` added to the fit (batch-means error): ``|z| > 3`` says
         S(t) is not linear over the window (NaN when it cannot be computed).
+    systematic_up : float
+        One-sided systematic error of D [rad^2/s], upward only (0 where none is stated): how
+        much higher the true D would be were the record a bound probe whose corner the
+        corner test cannot see (:func:`granex.analysis.summarize` states it for a record
+        with no corner found: the fastest corner the test misses,
+        :func:`granex.analysis.corner.detection_limit`, saturates S(t) in the window, so the
+        free walk's fit reads D low by :func:`saturation_factor`; a free walk's D has no
+        such bias, so it is a bound, not a scatter). D's interval is ``D - stderr`` ..
+        ``D + stderr_up``.
+    systematic_relaxation : float
+        The relaxation time [s] of that corner (NaN where none is stated).
     """
 
     D: float
@@ -214,6 +225,13 @@ class DiffusionResult:
     line_frequencies: tuple[float, ...] = ()
     line_powers: tuple[float, ...] = ()
     curvature_z: float = float("nan")
+    systematic_up: float = 0.0
+    systematic_relaxation: float = float("nan")
+
+    @property
+    def stderr_up(self) -> float:
+        """The upward error [rad^2/s]: ``stderr`` and ``systematic_up`` in quadrature."""
+        return float(np.hypot(self.stderr, self.systematic_up))
 
     def __repr__(self) -> str:
         """The headline numbers only, no arrays (``.report()``: the detail)."""
@@ -224,7 +242,11 @@ class DiffusionResult:
         """A short text summary."""
         return (
             f"S(t) = offset + 2 D t over lags {self.lag_range[0]:.4g}..{self.lag_range[1]:.4g} s\n"
-            f"  D      = {self.D:.5g} +/- {self.stderr:.2g} rad^2/s\n"
+            f"  D      = {self.D:.5g} +/- {self.stderr:.2g} rad^2/s"
+            + (f" +{self.systematic_up:.2g} one-sided systematic (upward: a bound probe's "
+               f"corner too slow to detect, relaxation time >= "
+               f"{self.systematic_relaxation:.3g} s, would read D low by up to this)"
+               if self.systematic_up > 0 else "") + "\n"
             f"  offset = {self.offset:.5g} +/- {self.offset_stderr:.2g} rad^2 "
             f"({self.n_blocks} blocks)"
         )
@@ -256,6 +278,27 @@ def _msd_lags(x: NDArray[np.float64], lags: NDArray[np.int64]) -> NDArray[np.flo
         d = x[..., k:] - x[..., :-k]
         out[..., i] = np.einsum("...i,...i->...", d, d) / d.shape[-1]
     return out
+
+
+def _design(t: NDArray[np.float64], relaxation: float | None,
+            lines: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+    """The columns (D, offset, b_l ...) of the S(t) fit at lags ``t`` [s]: ``2 t`` (a free
+    walk) or ``2 tau_r (1 - e^{-t/tau_r})`` (a bound probe), 1, and ``1 - cos 2 pi f_l t``."""
+    walk = 2.0 * t if relaxation is None else 2.0 * relaxation * -np.expm1(-t / relaxation)
+    return [walk, np.ones_like(t)] + [1.0 - np.cos(2.0 * np.pi * fl * t) for fl in lines]
+
+
+def saturation_factor(result: DiffusionResult, relaxation: float) -> float:
+    """D fitted as a free walk over ``result``'s lags, over the true D, were the record a
+    bound probe of relaxation time ``relaxation`` [s] (its S(t) = offset + 2 D tau_r
+    (1 - e^{-t/tau_r}), :mod:`granex.analysis.corner`): the expectation of the fit
+    (:func:`diffusion_coefficient`'s least squares, its line terms included), < 1, toward
+    1 for ``relaxation`` >> the window's lags."""
+    t = np.asarray(result.lags, dtype=np.float64)
+    lines = np.asarray(result.line_frequencies, dtype=np.float64)
+    tau_r = check_scalar("relaxation", relaxation, positive=True)
+    pinv = np.linalg.pinv(np.column_stack(_design(t, None, lines)))
+    return float(pinv[0] @ _design(t, tau_r, lines)[0])
 
 
 def _lag_window(lag_range: tuple[float, float] | None, fs: float, n: int) -> tuple[int, int]:
@@ -376,14 +419,10 @@ def diffusion_coefficient(
     nb = _block_count(n, n_blocks, blk, k_hi)
     lags = np.arange(k_lo, k_hi + 1, dtype=np.int64)
     t = lags / fs
-    if relaxation is None:
-        walk = 2.0 * t
-    else:
-        tau_r = check_scalar("relaxation", relaxation, positive=True)
-        walk = 2.0 * tau_r * -np.expm1(-t / tau_r)
-    cols = [walk, np.ones_like(t)] + [1.0 - np.cos(2.0 * np.pi * fl * t) for fl in lines]
-    design = np.column_stack(cols)  # (D, offset, b_l ...)
-    pinv = np.linalg.pinv(design)
+    if relaxation is not None:
+        relaxation = check_scalar("relaxation", relaxation, positive=True)
+    cols = _design(t, relaxation, lines)
+    pinv = np.linalg.pinv(np.column_stack(cols))
     scale_t = t / t[-1]
     pinv_q = np.linalg.pinv(np.column_stack(cols + [scale_t**2]))
     if structure is not None:

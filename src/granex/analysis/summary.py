@@ -29,7 +29,7 @@ from granex.analysis.bands import (
     detect_resonance,
 )
 from granex.analysis.checks import cross_checks, warning
-from granex.analysis.corner import Corner, detect_corner
+from granex.analysis.corner import Corner, detect_corner, detection_limit
 from granex.analysis.fills import find_filled
 from granex.analysis.jumps import jump_statistics, position_variance
 from granex.analysis.powerlaw import (
@@ -50,6 +50,7 @@ from granex.analysis.structure import (
     DiffusionResult,
     check_max_lag,
     diffusion_coefficient,
+    saturation_factor,
     structure_factor,
 )
 from granex.analysis.summary_record import AnalysisSummary
@@ -92,11 +93,14 @@ def _filled_as_gaps(x: NDArray[np.float64]) -> tuple[NDArray[np.bool_], Analysis
     )
 
 
-def _find_corner(x: NDArray[np.float64], fs: float, spectrum: Any) -> Corner | None:
+def _find_corner(x: NDArray[np.float64], fs: float, spectrum: Any
+                 ) -> tuple[Corner | None, float]:
     """The Lorentzian corner of a bound probe (:mod:`granex.analysis.corner`), from the
     spectrum and from those of segments N/4 and N/2 long (finer at the lowest bins); the
     most significant. A corner must lie below 10 bins of the spectrum that finds it (the
-    bins above it show the 1/f^2 law), else it is no corner (a flat, white spectrum)."""
+    bins above it show the 1/f^2 law), else it is no corner (a flat, white spectrum).
+    Also the detection limit [Hz], the lowest of the spectra's
+    (:func:`~granex.analysis.corner.detection_limit`; NaN where none is defined)."""
     found = []
     spectra = [spectrum]
     for part in (4, 2):
@@ -111,7 +115,9 @@ def _find_corner(x: NDArray[np.float64], fs: float, spectrum: Any) -> Corner | N
         c = detect_corner(sp)
         if c is not None and c.frequency < 10.0 * sp.df:
             found.append(c)
-    return max(found, key=lambda c: c.likelihood_ratio) if found else None
+    limit = float(np.nanmin([detection_limit(sp) for sp in spectra] + [np.inf]))
+    best = max(found, key=lambda c: c.likelihood_ratio) if found else None
+    return best, limit if np.isfinite(limit) else float("nan")
 
 
 def _segments_used(x: NDArray[np.float64], spectrum: Any) -> NDArray[np.bool_]:
@@ -234,7 +240,11 @@ def summarize(
        ``1 + f_c^2/f^2`` before the band, slope and level (whose error takes f_c's), S(t)
        fitted as ``offset + 2 D tau_r (1 - e^{-t/tau_r})`` over a window that ends by
        tau_r (D's error takes tau_r's), and the jumps' increments taken before tau_r/2.
-       ``summary.corner`` reports it.
+       ``summary.corner`` reports it. Where none is found, a corner too slow for the test
+       may still be there (:func:`~granex.analysis.corner.detection_limit`): the lag window
+       ends by an eighth of its relaxation time (the jump statistics keep the free walk's
+       window), and the bias it would still leave on D is D's one-sided (upward)
+       systematic, ``diffusion.systematic_up`` (in the D cross-check where D lies below).
     9. Cross-checks (:mod:`granex.analysis.checks`): each failed one is an AnalysisWarning,
        emitted (``warn=True``) and returned in ``summary.warnings``.
 
@@ -302,7 +312,7 @@ def summarize(
     rule = _band_rule(band)
     sp = _spectral(x, fs, method, nperseg, rule, shaking_frequency, n_missing)
     st = _structure(x, fs, sp, lag_range, max_lag)
-    jumps = _jumps(x, fs, st.diffusion, sp.relaxation)
+    jumps = _jumps(x, fs, st.walk_window, sp.relaxation)
     rel_jump = jumps.relative_variance if np.isfinite(jumps.relative_variance) else 0.0
     var_ln = sp.var_spec + rel_jump * (1.0 + _position_term(x, sp))
     k2, noise = _level(sp.walk.log_amplitude, var_ln, f_ref, fs)
@@ -319,6 +329,7 @@ def summarize(
     found += cross_checks(
         D=diffusion.D, D_stderr=diffusion.stderr, D_spectrum=d_spec,
         D_spectrum_stderr=d_spec_err, shared_relative_variance=rel_jump,
+        D_systematic_up=diffusion.systematic_up,
         alpha=sp.fit.alpha, alpha_stderr=sp.fit.alpha_stderr,
         band=sp.band, band_points=sp.walk.n_points, band_limit=sp.limit,
         slope_band=sp.fit.band,
@@ -434,10 +445,19 @@ class _Spectral:
     fit: Any
     walk: Any
     var_spec: float
+    #: the corner test's detection limit [Hz] (NaN: not looked for)
+    corner_limit: float = float("nan")
 
     @property
     def relaxation(self) -> float | None:
         return None if self.corner is None else self.corner.relaxation_time
+
+    @property
+    def hidden_relaxation(self) -> float | None:
+        """No corner found: the relaxation time [s] of the fastest corner the test misses."""
+        if self.corner is not None or not np.isfinite(self.corner_limit):
+            return None
+        return float(1.0 / (2.0 * np.pi * self.corner_limit))
 
 
 def _spectral(x: NDArray[np.float64], fs: float, method: Any, nperseg: int | None, rule: Any,
@@ -465,7 +485,9 @@ def _spectral(x: NDArray[np.float64], fs: float, method: Any, nperseg: int | Non
             seg = 2 * spectrum.nperseg
             continue
         break
-    corner = _find_corner(x, fs, spectrum) if rule == "blind" and method == "welch" else None
+    corner, limit_fc = None, float("nan")
+    if rule == "blind" and method == "welch":
+        corner, limit_fc = _find_corner(x, fs, spectrum)
     fitted = spectrum
     if corner is not None:
         # a bound probe: its Lorentzian K2 / (f^2 + f_c^2) compensated to the walk's 1/f^2
@@ -483,7 +505,8 @@ def _spectral(x: NDArray[np.float64], fs: float, method: Any, nperseg: int | Non
         share = 2.0 * corner.frequency**2 / (fb**2 + corner.frequency**2)
         var_spec += (float(np.sum(walk.weights * share)) * corner.log_stderr) ** 2
     return _Spectral(spectrum=spectrum, lines=lines, resonance=resonance, corner=corner,
-                     band=fband, limit=limit, fit=fit, walk=walk, var_spec=var_spec)
+                     band=fband, limit=limit, fit=fit, walk=walk, var_spec=var_spec,
+                     corner_limit=limit_fc)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -493,19 +516,29 @@ class _Structure:
     structure: NDArray[np.float64]
     diffusion: Any
     reason: str
+    #: the fit over the window of the walk seen (not shortened for a corner the test could
+    #: miss): the jump statistics' lags, D and offset
+    walk_window: Any
 
 
 def _structure(x: NDArray[np.float64], fs: float, sp: _Spectral,
                lag_range: tuple[float, float] | None, max_lag: int | None) -> _Structure:
     """Step 6 (:func:`summarize`)."""
     tau_r = sp.relaxation
+    hidden = sp.hidden_relaxation
     if lag_range is None:
         window = choose_lag_window(x.size, fs, sp.resonance, sp.lines.frequencies,
-                                   relaxation=tau_r)
+                                   relaxation=tau_r, unseen=hidden)
         lag_window, n_blocks, reason = window.lag_range, window.n_blocks, window.reason
+        walk = choose_lag_window(x.size, fs, sp.resonance, sp.lines.frequencies,
+                                 relaxation=tau_r)
     else:
         lag_window, n_blocks, reason = lag_range, None, "given"
-    k_win = int(np.floor(lag_window[1] * fs + 1e-9))
+        walk = None
+    if walk is not None and walk.lag_range == lag_window:
+        walk = None
+    k_win = int(np.floor(max(lag_window[1], 0 if walk is None else walk.lag_range[1]) * fs
+                         + 1e-9))
     if max_lag is None:
         k_max = min(x.size - 1, max(1000, int(1.5 * k_win)))
     else:
@@ -513,9 +546,10 @@ def _structure(x: NDArray[np.float64], fs: float, sp: _Spectral,
     # one structure factor of the whole series: returned, and reused by the D fit
     s = structure_factor(x, max(k_max, min(k_win, x.size - 1)), gaps="pairs")
 
-    def fit_d(relaxation: float | None):
+    def fit_d(relaxation: float | None, lags: tuple[float, float] = lag_window,
+              blocks: int | None = n_blocks):
         return diffusion_coefficient(
-            x, fs, lag_window, n_blocks=n_blocks, line_frequencies=sp.lines.frequencies,
+            x, fs, lags, n_blocks=blocks, line_frequencies=sp.lines.frequencies,
             gaps="pairs", block_lags=4.0, structure=s if s.size > k_win else None,
             relaxation=relaxation,
         )
@@ -527,7 +561,14 @@ def _structure(x: NDArray[np.float64], fs: float, sp: _Spectral,
         d_hi, d_lo = fit_d(tau_r * spread).D, fit_d(tau_r / spread).D
         diffusion = dataclasses.replace(
             diffusion, stderr=float(np.hypot(diffusion.stderr, 0.5 * (d_hi - d_lo))))
-    return _Structure(structure=s[: k_max + 1], diffusion=diffusion, reason=reason)
+    elif hidden is not None and diffusion.D > 0:
+        # no corner seen: one too slow for the test would read D low (a one-sided bound)
+        low = saturation_factor(diffusion, hidden)
+        diffusion = dataclasses.replace(diffusion, systematic_up=diffusion.D * (1.0 / low - 1.0),
+                                        systematic_relaxation=hidden)
+    walk_fit = diffusion if walk is None else fit_d(None, walk.lag_range, walk.n_blocks)
+    return _Structure(structure=s[: k_max + 1], diffusion=diffusion, reason=reason,
+                      walk_window=walk_fit)
 
 
 def _jumps(x: NDArray[np.float64], fs: float, diffusion: Any, tau_r: float | None):

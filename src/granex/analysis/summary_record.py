@@ -62,7 +62,10 @@ class AnalysisSummary:
         S at those lags [rad^2].
     diffusion : DiffusionResult
         D [rad^2/s] over the blind lag window; its stderr is the larger of the batch-means
-        error and ``D / sqrt(n_eff)`` (the finite-jump floor no estimator escapes).
+        error and ``D / sqrt(n_eff)`` (the finite-jump floor no estimator escapes). Where no
+        corner is found, ``systematic_up`` is the one-sided (upward) systematic of a corner
+        too slow to detect (:attr:`~granex.analysis.DiffusionResult.systematic_up`), and
+        D's interval is ``D - stderr .. D + stderr_up``.
     D_spectrum, D_spectrum_stderr : float
         ``pi^2 K2`` [rad^2/s] and its spectral error (the cross-check of D).
     jumps : JumpStatistics
@@ -201,6 +204,11 @@ class AnalysisSummary:
             "C": (self.C, self.C_units, "calibration constant"),
             "D": (d.D, "rad^2/s", "diffusion coefficient, S(t) = offset + 2 D t"),
             "D_stderr": (d.stderr, "rad^2/s", "standard error of D"),
+            "D_systematic_up": (d.systematic_up, "rad^2/s",
+                                "one-sided (upward only) systematic error of D: a bound probe's "
+                                "corner too slow to detect would read D low by up to this"),
+            "D_stderr_up": (d.stderr_up, "rad^2/s",
+                            "upward error of D: D_stderr and D_systematic_up in quadrature"),
             "D_spectrum": (self.D_spectrum, "rad^2/s", "pi^2 times the 1/f^2 amplitude"),
             "D_spectrum_stderr": (self.D_spectrum_stderr, "rad^2/s", "standard error"),
             "offset": (d.offset, "rad^2", "noise floor of the structure factor"),
@@ -257,6 +265,10 @@ class AnalysisSummary:
                 "diffusion_lag_range": list(d.lag_range),
                 "diffusion_lag_range_units": "s",
                 "warnings": "\n".join(str(w) for w in self.warnings),
+                # the corner behind D's one-sided systematic, only where one is stated
+                **({} if not d.systematic_up > 0 else {
+                    "D_systematic_relaxation": d.systematic_relaxation,
+                    "D_systematic_relaxation_units": "s"}),
                 # a bound probe's Lorentzian corner, only where one was found
                 **({} if self.corner is None else {
                     "corner_frequency": self.corner.frequency,

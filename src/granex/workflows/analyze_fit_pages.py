@@ -41,6 +41,16 @@ def _unit(text: Any) -> str:
     return str(text or "").replace("^-2", "⁻²").replace("^2", "²")
 
 
+def _d_systematic(r: Mapping[str, Any]) -> str:
+    """D's one-sided systematic (a corner too slow to detect), where one is stated."""
+    up, corner = r.get("D_systematic_up"), r.get("D_systematic_corner")
+    if not up or not isinstance(corner, Mapping):
+        return ""
+    return (f" +{fmt(up)} one-sided systematic (upward only: a bound probe's corner too slow "
+            f"to detect, relaxation time ≥ {fmt(corner.get('relaxation_time'))} s, would "
+            "read D low by up to this)")
+
+
 def analysis_html(record: Mapping[str, Any], images: Mapping[str, bytes]) -> str:
     """The report page of ``granex analyze`` (from ``analysis.json`` and its figures)."""
     r = record
@@ -70,7 +80,8 @@ def analysis_html(record: Mapping[str, Any], images: Mapping[str, bytes]) -> str
          _unit(r.get("C_units"))],
         ["τ_x = 1/(C |θ(f)|²)", Cell(f"{fmt(r.get('tau_x'))} ± {fmt(r.get('tau_x_stderr'))}"),
          "s"],
-        ["diffusion coefficient D", Cell(f"{fmt(r.get('D'))} ± {fmt(r.get('D_stderr'))}"),
+        ["diffusion coefficient D", Cell(f"{fmt(r.get('D'))} ± {fmt(r.get('D_stderr'))}"
+                                         + _d_systematic(r)),
          "rad²/s"],
         ["offset of S(τ)", Cell(f"{fmt(r.get('offset'))} ± {fmt(r.get('offset_stderr'))}"),
          "rad²"],
