@@ -178,3 +178,41 @@ def test_jump_step_recovers_a_threshold_and_tells_a_smooth_rise():
     with pytest.raises(ValueError, match="flat"):
         jump_step(xr.Dataset({"max_fluctuation": ("cycle", np.ones(40)),
                               "jump": ("cycle", np.zeros(40, bool))}))
+
+
+def _busy_record(rng, p_jump, n_cyc=2000, spc=16, sigma=1e-5, jump=2e-4):
+    """Written here: every sample carries Gaussian fluctuations (sd sigma) about a drifting
+    stroboscopic angle and a fixed reversible cycle shape; a fraction p_jump of the cycles
+    rearranges, moving the angle by +-jump (20 sigma)."""
+    planted = rng.random(n_cyc) < p_jump
+    steps = np.where(planted, jump * rng.choice([-1.0, 1.0], n_cyc), 0.0)
+    strobe = np.concatenate([[0.0], np.cumsum(steps)])
+    frac = np.arange(spc) / spc
+    base = strobe[:-1, None] + steps[:, None] * frac[None, :]
+    shape = 3 * sigma * np.sin(2 * np.pi * frac)
+    theta = (base + shape[None, :]).ravel()
+    theta = np.append(theta, strobe[-1]) + sigma * rng.standard_normal(theta.size + 1)
+    return theta, planted
+
+
+@pytest.mark.parametrize("p_jump", [0.05, 0.6])
+def test_spread_scale_finds_the_planted_jumps_however_many(p_jump):
+    rng = np.random.default_rng(11)
+    theta, planted = _busy_record(rng, p_jump)
+    rec = records.cycle_records(theta, samples_per_cycle=16, jump_scale="spread")
+    found = rec["jump"].values
+    assert rec.attrs["jump_scale"] == "spread"
+    # the threshold is 5 median spreads, and the spread is the fluctuations' sd
+    assert rec.attrs["jump_threshold"] == pytest.approx(5 * 1e-5, rel=0.1)
+    assert np.mean(found[planted]) > 0.99                  # hits
+    assert np.sum(found & ~planted) <= 5                   # 4e-4 x 2000 expected: ~1
+    if p_jump > 0.5:
+        # the MAD of the changes is the jumps' own scale when they are most cycles: the
+        # default rule then misses them, which is why scans use the spread
+        mad = records.cycle_records(theta, samples_per_cycle=16)
+        assert np.mean(mad["jump"].values[planted]) < 0.1
+
+
+def test_bad_jump_scale():
+    with pytest.raises(ValueError, match="jump_scale must be one of"):
+        records.cycle_records(np.zeros(100), samples_per_cycle=8, jump_scale="mad")

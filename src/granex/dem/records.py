@@ -7,13 +7,19 @@ threshold is set from the data's own per-cycle changes, never from a simulation'
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 import xarray as xr
 from numpy.typing import NDArray
 
-from granex._validation import check_int, check_scalar
+from granex._validation import check_choice, check_int, check_scalar
 
-__all__ = ["cycle_records", "MAD_TO_SIGMA"]
+__all__ = ["cycle_records", "JUMP_SCALES", "MAD_TO_SIGMA"]
+
+JumpScale = Literal["change", "spread"]
+#: What ``threshold`` multiplies (:func:`cycle_records`).
+JUMP_SCALES: tuple[str, ...] = ("change", "spread")
 
 #: ``1.4826 * MAD`` estimates the standard deviation of a Gaussian.
 MAD_TO_SIGMA = 1.482602218505602
@@ -48,7 +54,8 @@ def _cycles(theta: xr.DataArray | NDArray, samples_per_cycle: int | None
 
 
 def cycle_records(theta: xr.DataArray | NDArray, samples_per_cycle: int | None = None,
-                  threshold: float = 5.0, jump_angle: float | None = None) -> xr.Dataset:
+                  threshold: float = 5.0, jump_angle: float | None = None,
+                  jump_scale: JumpScale = "change") -> xr.Dataset:
     """Per-cycle spread, change and maximum fluctuation of theta; jumps above a threshold.
 
     Parameters
@@ -60,12 +67,20 @@ def cycle_records(theta: xr.DataArray | NDArray, samples_per_cycle: int | None =
     samples_per_cycle : int, optional
         Default from theta's attrs (``samples_per_cycle``, or ``sample_rate / f_s``).
     threshold : float
-        A cycle is a jump (a detected rearrangement) when the absolute change of its
-        stroboscopic angle exceeds ``threshold`` robust standard deviations of all the
-        per-cycle changes (``1.4826 * MAD`` about their median), > 0.
+        A cycle is a jump (a detected rearrangement) when ``|change - median(change)|``
+        exceeds ``threshold`` times the record's scale (``jump_scale``), > 0.
     jump_angle : float, optional
-        An absolute threshold [rad] on ``|change - median|`` instead (the same for every
-        series of a scan, so that jump rates compare), > 0.
+        An absolute threshold [rad] on ``|change - median|`` instead, > 0 (overrides
+        ``threshold``).
+    jump_scale : {"change", "spread"}
+        The record's scale: ``"change"``, the robust standard deviation of the per-cycle
+        changes (``1.4826 * MAD``; a threshold that rises with the jumps themselves when they
+        are most cycles, so it finds only the largest); ``"spread"``, the median
+        within-cycle spread (the reversible fluctuations of a cycle, the model's sigma):
+        a jump moves the stroboscopic angle by more than ``threshold`` times the cycle's own
+        fluctuations, however many cycles jump. With 5 (the default), a cycle whose two
+        ends carry Gaussian fluctuations of that spread and no rearrangement exceeds it with
+        probability ``2 Phi(-5 / sqrt 2) = 4e-4``.
 
     Returns
     -------
@@ -77,10 +92,12 @@ def cycle_records(theta: xr.DataArray | NDArray, samples_per_cycle: int | None =
         response to the drive; the model's sigma), ``max_fluctuation`` [rad] (largest
         absolute fluctuation),
         ``jump`` (bool). attrs: ``jump_threshold`` [rad], ``change_scale`` [rad] (the robust
-        standard deviation), ``threshold`` (in those units), ``n_jumps``, ``jump_times`` [s],
+        standard deviation), ``threshold`` (in units of ``jump_scale``), ``jump_scale``,
+        ``n_jumps``, ``jump_times`` [s],
         ``response_amplitude`` [rad] (standard deviation of the mean cycle shape).
     """
     thr = check_scalar("threshold", threshold, positive=True)
+    jump_scale = check_choice("jump_scale", jump_scale, JUMP_SCALES)
     if jump_angle is not None:
         jump_angle = check_scalar("jump_angle", jump_angle, positive=True)
     v, spc, f_s = _cycles(theta, samples_per_cycle)
@@ -99,10 +116,12 @@ def cycle_records(theta: xr.DataArray | NDArray, samples_per_cycle: int | None =
     max_fl = np.abs(fluct).max(axis=1)
     med = np.median(change)
     scale = MAD_TO_SIGMA * float(np.median(np.abs(change - med)))
-    cut = thr * scale if jump_angle is None else jump_angle
+    unit = scale if jump_scale == "change" else float(np.median(spread))
+    cut = thr * unit if jump_angle is None else jump_angle
     jump = np.abs(change - med) > cut if cut > 0 else np.zeros(n_cyc, dtype=bool)
-    rule = (f"|change - median| > {thr:g} * 1.4826 MAD(change)" if jump_angle is None
-            else f"|change - median| > {jump_angle:g} rad")
+    rule = (f"|change - median| > {jump_angle:g} rad" if jump_angle is not None
+            else f"|change - median| > {thr:g} * 1.4826 MAD(change)" if jump_scale == "change"
+            else f"|change - median| > {thr:g} * median(spread)")
     if f_s is not None:
         t = np.arange(n_cyc) / f_s
     else:
@@ -117,6 +136,7 @@ def cycle_records(theta: xr.DataArray | NDArray, samples_per_cycle: int | None =
         coords={"cycle": np.arange(n_cyc),
                 "time": ("cycle", t, {"units": "s" if f_s is not None else "cycles"})},
         attrs={"samples_per_cycle": spc, "threshold": thr, "change_scale": scale,
+               "jump_scale": jump_scale,
                "jump_threshold": cut, "n_jumps": int(jump.sum()),
                "response_amplitude": float(shape.std()),
                "jump_times": t[jump],
