@@ -106,3 +106,43 @@ def test_dem_point_runs_inside_a_daemonic_worker():
     got = queue.get(timeout=120)
     proc.join(30)
     assert got.startswith("ValueError") and "Gamma = 64.4 >= 1" in got
+
+
+def _aging_theta(n_cyc=2000, spc=16, sigma=1e-5, jump=2e-4, seed=4):
+    """Written here: a jump rate relaxing from 0.45 to 0.05 per cycle over ~150 cycles after
+    the ramp (an aging transient), then stationary; Gaussian fluctuations on every sample."""
+    rng = np.random.default_rng(seed)
+    rate = 0.05 + 0.4 * np.exp(-np.arange(n_cyc) / 150.0)
+    steps = np.where(rng.random(n_cyc) < rate, jump * rng.choice([-1.0, 1.0], n_cyc), 0.0)
+    strobe = np.concatenate([[0.0], np.cumsum(steps)])
+    frac = np.arange(spc) / spc
+    theta = (strobe[:-1, None] + steps[:, None] * frac[None, :]).ravel()
+    theta = np.append(theta, strobe[-1]) + sigma * rng.standard_normal(theta.size + 1)
+    return xr.DataArray(theta, dims=("time",), attrs={"samples_per_cycle": spc, "f_s": 100.0})
+
+
+@pytest.mark.parametrize("seed", [5, 6, 7])
+def test_record_summary_waits_as_long_as_its_aging_curve_says(seed):
+    th = _aging_theta(seed=seed)
+    with pytest.warns(Warning, match="not stationary"):
+        fixed = wf.record_summary(th, 4, jump_scale="spread")
+    assert fixed["stationary"] == 0 and fixed["wait_auto"] == 0
+    auto = wf.record_summary(th, "auto", jump_scale="spread")
+    assert auto["wait_auto"] == 1 and auto["stationary"] == 1
+    # the transient's excess decays as exp(-t / 150 cycles): a cut of tens to hundreds of
+    # cycles (the halves test's power decides how much of the tail is left)
+    assert 30 <= auto["wait_cycles"] <= 1000
+    assert auto["n_cycles_recorded"] == 2000 - auto["wait_cycles"]
+    rate = auto["aging_rate"]
+    assert rate.shape == (wf.AGING_WINDOWS,) and rate[0] > 3 * rate[-1]
+    # after the wait the rate is nearer the stationary 0.05 per cycle than after 4 cycles
+    after = auto["n_jumps"] / auto["n_cycles_recorded"]
+    before = fixed["n_jumps"] / fixed["n_cycles_recorded"]
+    assert abs(after - 0.05) < abs(before - 0.05)
+    assert np.isfinite(auto["step_aic_gain"]) and 0 <= auto["step_p_below"] <= 1
+
+
+def test_wait_cycles_must_be_a_count_or_auto():
+    with pytest.raises(ValueError, match="wait_cycles must be a whole number of cycles or"):
+        wf.dem_summary({**SMALL3D, "a_s": 1e-5, "f_s": 50.0, "n_cycles": 10,
+                        "wait_cycles": "later"})

@@ -19,13 +19,13 @@ from typing import Any
 import numpy as np
 
 from granex import dem, io
-from granex.dem import records
+from granex.dem import compare, records
 from granex.dem.ranks import world_rank
-from granex.dem.stationarity import stationarity
+from granex.dem.stationarity import aging_curve, stationarity, waiting_time
 from granex.workflows._support import advance, progress_bar
 
-__all__ = ["BED_PARAMETERS", "RUN_PARAMETERS", "RECORD_PARAMETERS", "bed_from", "dem_summary",
-           "dem_point", "dem_file"]
+__all__ = ["AGING_WINDOWS", "BED_PARAMETERS", "RUN_PARAMETERS", "RECORD_PARAMETERS", "bed_from",
+           "record_summary", "dem_summary", "dem_point", "dem_file"]
 
 #: :class:`granex.dem.Bed` arguments (``bed_seed`` is its ``seed``).
 BED_PARAMETERS = ("n_grains", "grain_diameter", "bed_seed", "dimensions", "polydispersity",
@@ -37,8 +37,11 @@ RUN_PARAMETERS = ("a_s", "f_s", "n_cycles", "frame", "samples_per_cycle", "probe
                   "probe_delta", "probe_damping_ratio", "precondition_gamma",
                   "precondition_amplitude", "n_precondition", "n_ramp", "n_relax", "allow_fluid")
 #: :func:`granex.dem.records.cycle_records` arguments, and ``wait_cycles``: cycles after the
-#: ramp recorded but left out of the analysis (the waiting time).
-RECORD_PARAMETERS = ("threshold", "jump_angle", "wait_cycles")
+#: ramp recorded but left out of the analysis (the waiting time), or ``"auto"``: the waiting
+#: time chosen from the run's own aging curve (:func:`record_summary`).
+RECORD_PARAMETERS = ("threshold", "jump_angle", "jump_scale", "wait_cycles")
+#: Windows of the aging curve a summary keeps (NaN where a short record has fewer).
+AGING_WINDOWS = 8
 
 
 def bed_from(params: Mapping[str, Any]) -> dem.Bed:
@@ -71,17 +74,10 @@ def _run(params: Mapping[str, Any], seed: Any, progress: Any = None
     for k in ("samples_per_cycle", "n_precondition", "n_ramp", "n_relax"):
         if k in kw:
             kw[k] = int(kw[k])
-    wait = int(params.get("wait_cycles", 0))
-    if wait < 0 or (wait > 0 and wait > kw["n_cycles"] - 4):
-        raise ValueError(f"wait_cycles={wait} must leave at least 4 of the n_cycles="
-                         f"{kw['n_cycles']} recorded cycles to analyse")
+    wait = _wait(params.get("wait_cycles", 0), kw["n_cycles"])
     run = dem.shake_run(bed, seed=seed, progress=progress, **kw)
     rk = {k: params[k] for k in RECORD_PARAMETERS if k in params and k != "wait_cycles"}
     th = run.theta
-    rec = records.cycle_records(th.isel(time=slice(wait * int(th.attrs["samples_per_cycle"]),
-                                                   None)), **rk)
-    stat = stationarity(rec)        # a DEMWarning when the halves' jump rates differ
-    change = rec["change"].values
     summary = {
         "gamma": float(th.attrs["gamma"]), "upsilon": float(th.attrs["upsilon"]),
         "amplitude_over_deflection": float(th.attrs["amplitude_over_deflection"]),
@@ -89,16 +85,7 @@ def _run(params: Mapping[str, Any], seed: Any, progress: Any = None
         "coordination": float(th.attrs["bed_coordination"]),
         "contact_deflection": float(th.attrs["bed_contact_deflection"]),
         "depth": float(th.attrs["bed_depth"]),
-        "sigma": float(rec["spread"].mean()),
-        "activity": float(np.sqrt(np.mean((change - change.mean()) ** 2))),
-        "drift": float(th.values[-1] - th.values[0]),
-        "n_cycles_recorded": int(rec.sizes["cycle"]),
-        "n_jumps": int(rec.attrs["n_jumps"]),
-        "jump_threshold": float(rec.attrs["jump_threshold"]),
-        "jump_rate": float(rec.attrs["n_jumps"] * th.attrs["f_s"] / rec.sizes["cycle"]),
-        "wait_cycles": wait, "jumps_first_half": stat.n_first,
-        "jumps_second_half": stat.n_second, "jump_dispersion": stat.dispersion,
-        "stationarity_z": stat.z, "stationary": int(stat.stationary),
+        **record_summary(th, wait, **rk),
         "dimensions": int(th.attrs.get("bed_dimensions", 2)),
         **({"probe_delta": float(th.attrs["probe_delta"])} if "probe_delta" in th.attrs
            else {}),
@@ -107,6 +94,86 @@ def _run(params: Mapping[str, Any], seed: Any, progress: Any = None
         "lammps_version": str(th.attrs["lammps_version"]),
     }
     return run, summary
+
+
+def _wait(value: Any, n_cycles: int) -> int | str:
+    if value == "auto":
+        return "auto"
+    try:
+        wait = int(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"wait_cycles must be a whole number of cycles or 'auto', got "
+                         f"{value!r}") from None
+    if wait < 0 or (wait > 0 and wait > n_cycles - 4):
+        raise ValueError(f"wait_cycles={wait} must leave at least 4 of the n_cycles="
+                         f"{n_cycles} recorded cycles to analyse")
+    return wait
+
+
+def record_summary(theta: Any, wait_cycles: int | str = 0, **record_options: Any
+                   ) -> dict[str, Any]:
+    """The per-cycle analysis of one run's theta(t), as plain numbers and small arrays.
+
+    ``wait_cycles="auto"``: the waiting time is :func:`granex.dem.stationarity.waiting_time`
+    of the whole record's jump flags (the shortest initial cut after which the rest passes
+    the halves test; half the record when none does, and the halves test then fails with its
+    warning). The aging curve (:func:`granex.dem.stationarity.aging_curve`, from the ramp's
+    end) and :func:`granex.dem.compare.jump_step` (P(jump | the cycle's largest fluctuation)
+    against a step, after the wait) are kept, so that a sweep's store holds what they need.
+
+    Returns
+    -------
+    dict
+        ``sigma``, ``activity``, ``drift``, ``n_cycles_recorded``, ``n_jumps``,
+        ``jump_threshold``, ``jump_rate``, ``wait_cycles`` (the one used), ``wait_auto``,
+        the halves test (``jumps_first_half``, ``jumps_second_half``, ``jump_dispersion``,
+        ``stationarity_z``, ``stationary``), ``aging_t_end`` [s], ``aging_rate`` and
+        ``aging_rate_err`` [per cycle] (:data:`AGING_WINDOWS` each, NaN-padded), and the
+        step test: ``step_threshold`` [rad], ``step_p_below``, ``step_p_above``,
+        ``step_aic_gain`` (AIC of the smooth rise minus the step's: > 0 favours the step;
+        NaN when every or no cycle jumped).
+    """
+    spc = int(theta.attrs["samples_per_cycle"])
+    f_s = float(theta.attrs["f_s"])
+    full = records.cycle_records(theta, **record_options)
+    auto = wait_cycles == "auto"
+    if auto:
+        cut = waiting_time(full["jump"])
+        wait = full.sizes["cycle"] // 2 if cut is None else cut
+    else:
+        wait = int(wait_cycles)
+    rec = records.cycle_records(theta.isel(time=slice(wait * spc, None)), **record_options)
+    stat = stationarity(rec)        # a DEMWarning when the halves' jump rates differ
+    change = rec["change"].values
+    aging = aging_curve(full["jump"], f_s, n_windows=AGING_WINDOWS)
+
+    def padded(name: str) -> np.ndarray:
+        out = np.full(AGING_WINDOWS, np.nan)
+        out[: aging.sizes["window"]] = aging[name].values
+        return out
+
+    try:
+        step = compare.jump_step(rec)
+        steps = {"step_threshold": step.threshold, "step_p_below": float(step.p_below),
+                 "step_p_above": float(step.p_above),
+                 "step_aic_gain": float(step.aic_logistic - step.aic_step)}
+    except ValueError:              # every or no cycle jumped, or too few cycles
+        steps = dict.fromkeys(("step_threshold", "step_p_below", "step_p_above",
+                               "step_aic_gain"), float("nan"))
+    return {
+        "sigma": float(rec["spread"].mean()),
+        "activity": float(np.sqrt(np.mean((change - change.mean()) ** 2))),
+        "drift": float(theta.values[-1] - theta.values[0]),
+        "n_cycles_recorded": int(rec.sizes["cycle"]),
+        "n_jumps": int(rec.attrs["n_jumps"]),
+        "jump_threshold": float(rec.attrs["jump_threshold"]),
+        "jump_rate": float(rec.attrs["n_jumps"] * f_s / rec.sizes["cycle"]),
+        "wait_cycles": int(wait), "wait_auto": int(auto), "jumps_first_half": stat.n_first,
+        "jumps_second_half": stat.n_second, "jump_dispersion": stat.dispersion,
+        "stationarity_z": stat.z, "stationary": int(stat.stationary),
+        "aging_t_end": padded("t_end"), "aging_rate": padded("rate"),
+        "aging_rate_err": padded("rate_err"), **steps,
+    }
 
 
 def dem_summary(params: Mapping[str, Any], seed: Any = None) -> dict[str, Any]:
@@ -129,6 +196,7 @@ def dem_summary(params: Mapping[str, Any], seed: Any = None) -> dict[str, Any]:
         ``n_jumps``, ``jump_threshold`` [rad], ``jump_rate`` [1/s] (all after ``wait_cycles``),
         the halves test (:func:`granex.dem.stationarity.stationarity`: ``jumps_first_half``,
         ``jumps_second_half``, ``jump_dispersion``, ``stationarity_z``, ``stationary``),
+        the aging curve and the step test (:func:`record_summary`),
         ``dimensions``, ``probe_delta`` (when the spring was set from the measured k_bed),
         ``floor_force_min`` [N],
         ``atom_steps_per_second``, ``lammps_version``.
