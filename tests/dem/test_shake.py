@@ -152,6 +152,9 @@ def test_energy_balance_of_elastic_frictionless_grains():
     ({"a_s": 1e-8, "f_s": 100.0, "samples_per_cycle": 2}, "samples_per_cycle must be >= 4"),
     ({"a_s": 1e-8, "f_s": 100.0, "precondition_gamma": 1.5}, "precondition_gamma"),
     ({"a_s": 1e-8, "f_s": 100.0, "precondition_amplitude": 1e-4}, r"Gamma = 4.02 >= 1"),
+    ({"a_s": 1e-8, "f_s": 100.0, "probe_torque": [(1e-9, 2000.0)]}, r"0 < f < 1600 Hz"),
+    ({"a_s": 1e-8, "f_s": 100.0, "probe_torque": [(0.0, 10.0)]}, "M0 > 0"),
+    ({"a_s": 1e-8, "f_s": 100.0, "probe_torque": [1e-9]}, "sequence of"),
 ])
 def test_bad_shake_input(kwargs, match):
     bed = dem.Bed(n_grains=150, width=12.0)          # never settled: errors come first

@@ -5,11 +5,13 @@ no negative loss); bad input."""
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
 
 from granex import dem
+from granex.errors import DEMWarning
 
 from .conftest import needs_lammps
 
@@ -54,6 +56,12 @@ def test_grains_add_stiffness_and_no_negative_loss(bed3d):
     ({"frequencies": [10.0], "torque": 0.0}, "torque must be > 0"),
     ({"frequencies": [10.0], "n_periods": 10}, "n_periods must be >= 20"),
     ({"frequencies": [10.0], "probe_delta": None}, "probe_delta or probe_stiffness"),
+    ({"frequencies": [10.0], "a_s": 1e-6}, "a_s > 0 needs f_s"),
+    ({"frequencies": [10.0], "f_s": 100.0}, "need a_s > 0"),
+    ({"frequencies": [10.0], "n_ramp": 2}, "need a_s > 0"),
+    ({"frequencies": [10.0, 100.0], "a_s": 1e-6, "f_s": 100.0}, "harmonic"),
+    ({"frequencies": [10.0, 10.01], "a_s": 1e-6, "f_s": 100.0}, "cannot be told apart"),
+    ({"frequencies": [10.0], "a_s": 1e-6, "f_s": 100.0, "n_cycles": 5}, "set by"),
 ])
 def test_bad_susceptibility_input(kwargs, match):
     bed = dem.Bed(n_grains=400, seed=1, dimensions=3)
@@ -61,3 +69,31 @@ def test_bad_susceptibility_input(kwargs, match):
     with pytest.raises(ValueError, match=match):
         dem.susceptibility(bed, **args)
     assert bed._state is None
+
+
+@needs_lammps
+def test_shaken_stand_in_against_the_closed_form(bed3d):
+    """Under shaking, all lines in one run: with the grains deleted the floor's motion cannot
+    reach the probe, so chi is the Kelvin-Voigt closed form again (the at-rest limit)."""
+    inertia = bed3d.probe_inertia
+    k = inertia * (2 * math.pi * 100.0) ** 2
+    eta = 2 * 0.3 * math.sqrt(k * inertia)
+    want = np.array([30.0, 70.0, 100.0, 130.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DEMWarning)
+        run = dem.susceptibility(bed3d, want, torque=1e-5 * k, probe_stiffness=k,
+                                 probe_damping_ratio=0.3, grains=False, a_s=1e-6, f_s=150.0,
+                                 full_output=True)
+    chi = run.chi
+    f = chi["frequency"].values
+    t_rec = chi.attrs["n_record_cycles"] / 150.0
+    # each line moved to a whole number of periods in the record, by less than half a bin
+    np.testing.assert_allclose(f * t_rec, np.rint(f * t_rec), atol=1e-9)
+    assert np.all(np.abs(f - want) <= 0.5 / t_rec + 1e-9)
+    assert chi.attrs["n_record_cycles"] >= 24 * 150.0 / 30.0
+    w = 2 * np.pi * f
+    expect = 1.0 / (k - inertia * w**2 + 1j * w * eta)
+    np.testing.assert_allclose(chi.values, expect, rtol=5e-3)
+    assert chi.attrs["a_s"] == 1e-6 and chi.attrs["gamma"] > 0
+    # the lines subtracted, what is left is the release transient's tail: nothing
+    assert float(np.std(run.noise.values)) < 1e-3 * 1e-5 * np.abs(expect).min() * k

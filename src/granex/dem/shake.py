@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 import time as _time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -146,6 +146,20 @@ def kick_grains(lmp: Any, bed: Bed, rng: np.random.Generator) -> None:
     v[: own.size][g_sel, :bed.dimensions] = kick * noise[row[own[g_sel]]]
 
 
+def _torque_lines(probe_torque: Sequence[tuple[float, float]], nyquist: float
+                  ) -> list[tuple[float, float]]:
+    try:
+        lines = [(float(m), float(f)) for m, f in probe_torque]
+    except (TypeError, ValueError):
+        raise ValueError("probe_torque must be a sequence of (M0 [N m], frequency [Hz]) "
+                         f"pairs, got {probe_torque!r}") from None
+    for m, f in lines:
+        if not (math.isfinite(m) and m > 0 and math.isfinite(f) and 0 < f < nyquist):
+            raise ValueError(f"probe_torque: each line needs M0 > 0 and 0 < f < {nyquist:.4g} "
+                             f"Hz (the sampling's Nyquist frequency), got ({m!r}, {f!r})")
+    return lines
+
+
 def _plan_steps(bed: Bed, f_s: float, samples_per_cycle: int) -> tuple[int, float]:
     period = 1.0 / f_s
     per_sample = max(1, math.ceil(period / bed.timestep / samples_per_cycle))
@@ -163,6 +177,7 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
               precondition_amplitude: float | None = None, n_precondition: int = 5,
               n_ramp: int = 5, n_relax: int = 2, allow_fluid: bool = False,
               record_energy: bool = False,
+              probe_torque: Sequence[tuple[float, float]] = (), grains: bool = True,
               progress: Callable[[int, int], None] | None = None) -> ShakeRun:
     """Shake the bed and record the ring's angle, the floor's normal force and the energies.
 
@@ -212,6 +227,14 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
     record_energy : bool
         Integrate the drive's power every step (an equal-style variable per step: slower) for
         :attr:`ShakeRun.energy`; otherwise its ``work`` is NaN.
+    probe_torque : sequence of (float, float)
+        ``(M0 [N m], f [Hz])`` pairs: the torque ``sum M0 cos(2 pi f t)`` on the probe during
+        the measured cycles, t from the measurement's start (the small probe torque of
+        :func:`granex.dem.susceptibility` under shaking; an equal-style torque, parsed every
+        step, which slows a small bed: docs/dem.md, "Cost").
+    grains : bool
+        False: the grains deleted after settling (the probe alone on its spring: the stand-in
+        of :func:`granex.dem.susceptibility`).
     progress : callable, optional
         ``progress(cycles done, cycles in all)``, called after the preparation and after the
         measurement (a progress bar). Each is one LAMMPS run: splitting a run into pieces
@@ -232,6 +255,7 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
     n_pre = check_int("n_precondition", n_precondition, 0)
     n_ramp = check_int("n_ramp", n_ramp, 1)
     n_relax = check_int("n_relax", n_relax, 0)
+    lines = _torque_lines(probe_torque, spc * f_s / 2.0)
     gam = float(units.gamma(a_s, f_s, g=bed.g)) if a_s > 0 else 0.0
     if gam >= 1.0 and not allow_fluid:
         raise ValueError(
@@ -293,6 +317,8 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
 
     lmp = bed.settled_instance()
     try:
+        if not grains:
+            lmp.command("delete_atoms group grains compress no")   # keep the probe's ids
         kick_grains(lmp, bed, rng)
         up = bed.vertical
         cmds = [f"timestep {dt!r}", "reset_timestep 0 time 0.0", *bed.unplane_commands(),
@@ -336,6 +362,12 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
         e0 = _energies(lmp, bed, probe)
         n_meas = n_cycles * steps_cycle
         cmds = [f"fix rec all vector {per_sample} v_theta v_nforce"]
+        if lines:
+            t_meas = repr(n_prep * dt)
+            terms = "+".join(f"{m0!r}*cos({2.0 * math.pi * fp!r}*(time-{t_meas}))"
+                             for m0, fp in lines)
+            cmds += [*bed.unplane_commands(), f"variable mp equal {terms}",
+                     "fix tq probe addtorque 0.0 0.0 v_mp", *bed.plane_commands()]
         if record_energy:
             cmds += [power, f"fix work all ave/time 1 {per_sample} {per_sample} v_power "
                      "ave running"]
@@ -397,6 +429,8 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
         "mpi_ranks": n_ranks, "mpi_grid": grid,
         "floor_force_min": float(force.min()), "floor_force_mean": float(force.mean()),
         "energy_work": budget.work, "energy_dissipated": budget.dissipated,
+        "grains": int(grains),
+        **({"probe_torque": np.array(lines).ravel()} if lines else {}),
         **bed_diag,
     }
     time = np.arange(n) / rate

@@ -12,32 +12,63 @@ complex stiffness k_g added to the spring's.
 
 ``grains=False`` deletes the grains: the probe alone, the stand-in whose closed form checks
 the whole chain (LAMMPS rigid body, the torque, the sampling, the lock-in's phase).
+
+**Under shaking** (``a_s > 0``, ``f_s``): one :func:`granex.dem.shake_run` (the same
+preparation, ramp and drive as any run) with every probe frequency in one torque, ``M0
+sum_k cos(omega_k t)`` from the start of the measured cycles: the record is a whole number of
+shaking cycles ``T`` holding ``n_periods`` periods of the lowest frequency, and each frequency
+is moved to the nearest multiple of ``1 / T`` (the ``frequency`` coordinate holds the ones
+used), so the lines, the shaking's own line and its harmonics are orthogonal over the record
+and each is demodulated alone (an error of the others' leakage would be ~1/(2 pi n) of their
+amplitude otherwise). The first ``n_settle`` periods of the lowest frequency are run and
+dropped. ``full_output=True`` also returns the record with the fitted lines subtracted: the
+bed's own theta(t) noise under the same shaking (:func:`granex.dem.calibration.calibrate`).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike
 
-from granex import __version__
+from granex import __version__, units
 from granex._validation import as_float_array, check_int, check_scalar
 from granex.dem.bed import Bed
 from granex.dem.lammps_env import new_instance
 from granex.dem.probe import probe_commands, probe_with_stiffness
-from granex.dem.shake import kick_grains
+from granex.dem.shake import kick_grains, shake_run
 from granex.instrument import lock_in
 
-__all__ = ["susceptibility"]
+__all__ = ["SusceptibilityRun", "susceptibility"]
+
+
+@dataclass(frozen=True)
+class SusceptibilityRun:
+    """chi and, under shaking, the bed's own noise (``susceptibility(..., full_output=True)``).
+
+    Attributes
+    ----------
+    chi : xarray.DataArray
+        As :func:`susceptibility` returns it.
+    noise : xarray.DataArray or None
+        theta(time) [rad] of the demodulated record with the fitted torque lines subtracted
+        (time from the record's start); None at rest (one run per frequency).
+    """
+
+    chi: xr.DataArray
+    noise: xr.DataArray | None
 
 
 def susceptibility(bed: Bed, frequencies: ArrayLike, torque: float, seed: Any = None, *,
                    probe_delta: float | None = 1.0, probe_stiffness: float | None = None,
                    probe_damping_ratio: float = 0.5, n_periods: int = 24, n_settle: int = 8,
-                   samples_per_period: int = 32, grains: bool = True) -> xr.DataArray:
+                   samples_per_period: int = 32, grains: bool = True, a_s: float = 0.0,
+                   f_s: float | None = None, full_output: bool = False,
+                   **shake_options: Any) -> xr.DataArray | SusceptibilityRun:
     """chi(f) of the probe in the bed (module docstring).
 
     Parameters
@@ -65,13 +96,24 @@ def susceptibility(bed: Bed, frequencies: ArrayLike, torque: float, seed: Any = 
         >= 8; the time step is shortened so that a period is a whole number of samples.
     grains : bool
         False: the grains deleted (the Kelvin-Voigt stand-in).
+    a_s : float
+        Shaking amplitude [m], >= 0; > 0: chi of the shaken bed (module docstring).
+    f_s : float, optional
+        Shaking frequency [Hz], needed with ``a_s > 0``.
+    full_output : bool
+        Return a :class:`SusceptibilityRun` (chi and, shaken, the noise record).
+    **shake_options
+        Under shaking, :func:`granex.dem.shake_run`'s ``frame``, ``samples_per_cycle`` and
+        preparation options (``precondition_amplitude``, ``n_ramp``, ...).
 
     Returns
     -------
-    xarray.DataArray
+    xarray.DataArray or SusceptibilityRun
         complex chi(frequency) [rad/(N m)], with the coordinate ``chi_stderr`` (the lock-in's
         standard error of Re chi and of Im chi) and attrs: the probe (``probe_stiffness``,
-        ``probe_damping``, ``probe_inertia``, ``probe_delta``), ``torque``, the protocol.
+        ``probe_damping``, ``probe_inertia``, ``probe_delta``), ``torque``, the protocol
+        (shaken: ``a_s``, ``f_s``, ``gamma``, ``n_record_cycles``, ``n_settle_cycles``,
+        ``requested_frequencies``).
     """
     if not isinstance(bed, Bed):
         raise ValueError(f"bed must be a granex.dem.Bed, got {type(bed).__name__}")
@@ -82,6 +124,19 @@ def susceptibility(bed: Bed, frequencies: ArrayLike, torque: float, seed: Any = 
     n_periods = check_int("n_periods", n_periods, 20)
     n_settle = check_int("n_settle", n_settle, 0)
     spp = check_int("samples_per_period", samples_per_period, 8)
+    a_s = check_scalar("a_s", a_s, minimum=0.0)
+    plan = None
+    if a_s > 0:
+        if f_s is None:
+            raise ValueError("a_s > 0 needs f_s, the shaking frequency [Hz]")
+        f_s = check_scalar("f_s", f_s, positive=True)
+        for bad in ("probe_frequency", "probe_delta", "probe_torque", "grains", "n_cycles"):
+            if bad in shake_options:
+                raise ValueError(f"{bad} is set by susceptibility itself, not a shaking "
+                                 "option")
+        plan = _record_plan(freqs, f_s, n_periods, n_settle)
+    elif shake_options or f_s is not None:
+        raise ValueError("f_s and shaking options need a_s > 0 (at rest: a_s = 0)")
     if probe_stiffness is not None:
         k = check_scalar("probe_stiffness", probe_stiffness, positive=True)
     elif probe_delta is not None:
@@ -90,20 +145,26 @@ def susceptibility(bed: Bed, frequencies: ArrayLike, torque: float, seed: Any = 
         raise ValueError("give probe_delta or probe_stiffness")
     probe = probe_with_stiffness(bed, k, probe_damping_ratio)
     ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
-    rngs = [np.random.default_rng(s) for s in ss.spawn(freqs.size)]
-    chi = np.empty(freqs.size, complex)
-    err = np.empty(freqs.size)
-    for i, fp in enumerate(freqs):
-        res = _one_frequency(bed, float(fp), m0, probe, rngs[i], n_periods, n_settle, spp,
-                             grains)
-        chi[i], err[i] = res.chi, res.chi_stderr
+    noise = None
+    extra: dict[str, Any] = {}
+    if plan is not None:
+        chi, err, noise, extra = _shaken(bed, plan, m0, probe, ss, grains, a_s, shake_options)
+        freqs = plan[1]
+    else:
+        rngs = [np.random.default_rng(s) for s in ss.spawn(freqs.size)]
+        chi = np.empty(freqs.size, complex)
+        err = np.empty(freqs.size)
+        for i, fp in enumerate(freqs):
+            res = _one_frequency(bed, float(fp), m0, probe, rngs[i], n_periods, n_settle,
+                                 spp, grains)
+            chi[i], err[i] = res.chi, res.chi_stderr
     attrs: dict[str, Any] = {
         "units": "rad/(N m)", "long_name": "susceptibility theta/M of the probe",
         "granex_version": __version__, "source": "granex.dem.susceptibility (LAMMPS)",
         "torque": m0, "probe_stiffness": probe.stiffness, "probe_damping": probe.damping,
         "probe_inertia": probe.inertia, "n_periods": n_periods, "n_settle": n_settle,
         "samples_per_period": spp, "grains": int(grains), "seed": str(ss.entropy),
-        "dimensions": bed.dimensions,
+        "dimensions": bed.dimensions, "a_s": a_s, **extra,
     }
     if bed._torsion is not None:
         attrs.update(bed_torsional_stiffness=bed.torsional_stiffness,
@@ -112,7 +173,59 @@ def susceptibility(bed: Bed, frequencies: ArrayLike, torque: float, seed: Any = 
                       attrs=attrs)
     da = da.assign_coords(chi_stderr=("frequency", err))
     da["frequency"].attrs.update(units="Hz", long_name="torque frequency")
-    return da
+    return SusceptibilityRun(chi=da, noise=noise) if full_output else da
+
+
+def _record_plan(freqs: np.ndarray, f_s: float, n_periods: int, n_settle: int
+                 ) -> tuple[float, np.ndarray, np.ndarray, int, int]:
+    """``(f_s, frequencies used, requested, record cycles, settling cycles)``."""
+    f_min = float(freqs.min())
+    n_rec = math.ceil(n_periods * f_s / f_min - 1e-9)
+    t_rec = n_rec / f_s
+    k = np.rint(freqs * t_rec).astype(int)
+    if np.unique(k).size != k.size:
+        raise ValueError(f"frequencies closer than 1/T = {1 / t_rec:.4g} Hz (T = {n_rec} "
+                         "shaking cycles, n_periods of the lowest) cannot be told apart")
+    if np.any(k % n_rec == 0):
+        raise ValueError(f"a frequency falls on the shaking frequency f_s = {f_s:.4g} Hz or "
+                         "a harmonic of it, where the shaking's own response lies")
+    return f_s, k / t_rec, freqs, n_rec, math.ceil(n_settle * f_s / f_min - 1e-9)
+
+
+def _shaken(bed: Bed, plan: tuple[float, np.ndarray, np.ndarray, int, int], m0: float,
+            probe: Any, ss: np.random.SeedSequence, grains: bool, a_s: float,
+            options: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, xr.DataArray,
+                                              dict[str, Any]]:
+    """All lines in one shaken run (module docstring)."""
+    f_s, used, freqs, n_rec, n_set = plan
+    run = shake_run(bed, a_s, f_s, n_set + n_rec, seed=ss, probe_frequency=probe.frequency,
+                    probe_damping_ratio=probe.damping_ratio,
+                    probe_torque=[(m0, float(f)) for f in used], grains=grains, **options)
+    th = run.theta
+    spc = int(th.attrs["samples_per_cycle"])
+    rate = float(th.attrs["sample_rate"])
+    x = th.values[n_set * spc:(n_set + n_rec) * spc]
+    start = n_set / f_s
+    t = start + np.arange(x.size) / rate
+    chi = np.empty(used.size, complex)
+    err = np.empty(used.size)
+    resid = x.copy()
+    for i, fp in enumerate(used):
+        res = lock_in(x, rate, float(fp), m0, start=start)
+        chi[i], err[i] = res.chi, res.chi_stderr
+        resid -= (res.amplitude * np.exp(2j * math.pi * fp * t)).real
+    noise = xr.DataArray(resid, dims=("time",), coords={"time": t - start}, name="theta",
+                         attrs={**th.attrs, "long_name": "oscillator angle, torque lines "
+                                "subtracted", "n_cycles": n_rec, "n_samples": resid.size,
+                                "duration": resid.size / rate})
+    noise["time"].attrs.update(units="s", long_name="time")
+    extra = {"f_s": f_s, "gamma": float(units.gamma(a_s, f_s, g=bed.g)),
+             "n_record_cycles": n_rec, "n_settle_cycles": n_set,
+             "requested_frequencies": freqs, "frame": th.attrs["frame"],
+             "bed_contact_deflection": th.attrs["bed_contact_deflection"],
+             "amplitude_over_deflection": th.attrs["amplitude_over_deflection"],
+             "atom_steps_per_second": th.attrs["atom_steps_per_second"]}
+    return chi, err, noise, extra
 
 
 def _one_frequency(bed: Bed, fp: float, m0: float, probe: Any, rng: np.random.Generator,
