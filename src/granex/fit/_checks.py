@@ -185,16 +185,20 @@ def warn_data(who: str, u: NDArray, y: NDArray, n_params: int, x_name: str = "up
     rows repeated exactly (:class:`~granex.errors.DuplicateRowsWarning`), fewer distinct
     ``x_name`` values than parameters (:class:`~granex.errors.DegenerateFitWarning`).
     ``y``: ln tau (or the fitted quantity)."""
-    rows, counts = np.unique(np.column_stack([u, y]), axis=0, return_counts=True)
-    extra = int((counts - 1).sum())
+    # rows in (u, y) order (np.unique(axis=0)'s order, at a fraction of its cost)
+    order = np.lexsort((y, u))
+    su, sy = u[order], y[order]
+    same_u = su[1:] == su[:-1]
+    repeat = same_u & (sy[1:] == sy[:-1])
+    extra = int(repeat.sum())
     if extra:
-        first = rows[np.argmax(counts > 1)]
+        first = (su[np.argmax(repeat)], sy[np.argmax(repeat)])
         warnings.warn(DuplicateRowsWarning(
             f"{who}: {extra} of the {u.size} points repeat another exactly (e.g. {x_name} = "
             f"{first[0]:.6g}, ln tau = {first[1]:.6g}): each copy counts as a measurement and "
             "shrinks the errors (by sqrt(2) when every row is doubled); remove the repeated "
             "rows unless they are independent measurements"), stacklevel=3)
-    distinct = np.unique(u).size
+    distinct = u.size - int(same_u.sum())
     if distinct < n_params:
         warnings.warn(DegenerateFitWarning(
             f"{who}: the {u.size} points have {distinct} distinct {x_name} value(s) "

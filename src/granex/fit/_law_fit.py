@@ -64,11 +64,86 @@ def _linear_part(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray, fixed: dict
     return float(la[0]), float(min(bb[0], bounds["B"][1])), g
 
 
+def _profile_chi2(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
+                  fixed: dict[str, float], bounds: dict[str, tuple[float, float]],
+                  nl: Mapping[str, float], key: str):
+    """v -> the exact profile chi^2 with the nonlinear parameter ``key`` at v (the others at
+    ``nl``): :func:`_linear_part`'s result, the same operations in the same order, with the
+    sums of the data taken once (Brent's minimum and the profile intervals evaluate it
+    dozens of times). Call it inside ``np.errstate(all="ignore")``."""
+    if "A" in fixed or "B" in fixed:
+        def general(v: float) -> float:
+            lin = _linear_part(law, u, y, w, fixed, bounds, {**nl, key: v})
+            if lin is None:
+                return math.inf
+            la, bb, g = lin
+            r = y - la - bb * g
+            c2 = float(w @ (r * r))
+            return c2 if math.isfinite(c2) else math.inf
+        return general
+    kw = {k: nl[k] for k in law.nonlinear}
+    basis = law.basis
+    sw = float(w.sum())
+    ym = float(w @ y) / sw
+    wy = w * (y - ym)
+    b_lo, b_hi = max(bounds["B"][0], 0.0), bounds["B"][1]
+
+    def chi2(v: float) -> float:
+        kw[key] = v
+        g = basis(u, **kw)
+        gm = float(g @ w) / sw
+        dg = g - gm
+        sgg = float((dg * dg) @ w)
+        bb = max(float(dg @ wy) / sgg if sgg > 0 else 0.0, b_lo)
+        la = ym - bb * gm
+        if not (math.isfinite(gm) and math.isfinite(bb) and abs(la) < LOG_RANGE):
+            return math.inf
+        r = y - la - min(bb, b_hi) * g
+        c2 = float(w @ (r * r))
+        return c2 if math.isfinite(c2) else math.inf
+
+    return chi2
+
+
+def _profile_slope(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
+                   fixed: dict[str, float], bounds: dict[str, tuple[float, float]]):
+    """v -> d chi^2 / d upsilon0 of the exact profile (a law of one nonlinear parameter,
+    ``upsilon0``, with ``basis_slope``, A and B free; else None): at the profile's optimum
+    (ln A, B) the chi^2 is stationary in them, so only upsilon0's own term remains,
+    ``-2 B sum_i w_i r_i dg_i/d upsilon0``. Call it inside ``np.errstate(all="ignore")``."""
+    if (law.basis_slope is None or law.nonlinear != ("upsilon0",) or "A" in fixed
+            or "B" in fixed):
+        return None
+    basis, slope = law.basis, law.basis_slope
+    sw = float(w.sum())
+    ym = float(w @ y) / sw
+    wy = w * (y - ym)
+    b_lo, b_hi = max(bounds["B"][0], 0.0), bounds["B"][1]
+
+    def d_chi2(v: float) -> float:
+        g = basis(u, upsilon0=v)
+        gm = float(g @ w) / sw
+        dg = g - gm
+        sgg = float((dg * dg) @ w)
+        bb = min(max(float(dg @ wy) / sgg if sgg > 0 else 0.0, b_lo), b_hi)
+        r = y - (ym - bb * gm) - bb * g
+        d = -2.0 * bb * float((w * r) @ slope(u, g, v))
+        return d if math.isfinite(d) else math.nan
+
+    return d_chi2
+
+
+#: :func:`_varpro_1d`'s answer for a start that cannot beat a better one
+_BEATEN = object()
+
+
 def _varpro_solve(law: _laws.Law, u: NDArray, y: NDArray, s: NDArray, w: NDArray,
                   fixed: dict[str, float], bounds: dict[str, tuple[float, float]],
-                  start: Mapping[str, float]) -> tuple[dict[str, float], float, str] | None:
+                  start: Mapping[str, float], beat: float = math.inf
+                  ) -> tuple[dict[str, float], float, str] | None:
     """Minimise chi^2 over the free nonlinear parameters with (ln A, B) profiled out exactly:
-    (parameters, chi^2, the solver's message)."""
+    (parameters, chi^2, the solver's message); None where it fails, or where this start
+    cannot give a chi^2 below ``beat`` (another start's, see :func:`_varpro_1d`)."""
     free_nl = [k for k in law.nonlinear if k not in fixed]
 
     def predict(params: Mapping[str, float]) -> NDArray:
@@ -80,7 +155,9 @@ def _varpro_solve(law: _laws.Law, u: NDArray, y: NDArray, s: NDArray, w: NDArray
             return la + bb * g
 
     nl_start = {k: start[k] for k in law.nonlinear}
-    one = _varpro_1d(law, u, y, w, fixed, bounds, nl_start, free_nl)
+    one = _varpro_1d(law, u, y, w, fixed, bounds, nl_start, free_nl, beat)
+    if one is _BEATEN:
+        return None
     if one is not None:
         nl, message = one
     elif free_nl:
@@ -120,10 +197,14 @@ def _varpro_solve(law: _laws.Law, u: NDArray, y: NDArray, s: NDArray, w: NDArray
 
 def _varpro_1d(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray, fixed: dict[str, float],
                bounds: dict[str, tuple[float, float]], nl_start: Mapping[str, float],
-               free_nl: Sequence[str]) -> tuple[dict[str, float], str] | None:
-    """One free nonlinear parameter: Brent's bounded minimum of the exact profile chi^2
-    between the start's neighbours on the starting grid; None (search with least squares)
-    for more parameters, or where the minimum lies at an end of that bracket."""
+               free_nl: Sequence[str], beat: float = math.inf):
+    """One free nonlinear parameter: the minimum of the exact profile chi^2 between the
+    start's neighbours on the starting grid (the root of its derivative, else Brent's bounded
+    minimum); None (search with least squares) for more parameters, or where the minimum lies
+    at an end of that bracket; ``_BEATEN`` where the derivative shows no minimum inside the
+    bracket and chi^2 at its three nodes exceeds ``beat`` (a better start's chi^2: this one
+    cannot win, short of structure finer than the grid, which the grid search assumes
+    away)."""
     if len(free_nl) != 1:
         return None
     key = free_nl[0]
@@ -136,26 +217,43 @@ def _varpro_1d(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray, fixed: dict[s
     if not (math.isfinite(a) and math.isfinite(b) and a < v0 < b):
         return None
     nl = dict(nl_start)
-
-    def chi2(v: float) -> float:
-        nl[key] = v
-        lin = _linear_part(law, u, y, w, fixed, bounds, nl)
-        if lin is None:
-            return math.inf
-        la, bb, g = lin
-        r = y - la - bb * g
-        c2 = float(w @ (r * r))
-        return c2 if math.isfinite(c2) else math.inf
-
+    chi2 = _profile_chi2(law, u, y, w, fixed, bounds, nl, key)
     scale = max(abs(v0), float(np.max(np.abs(u))) or 1.0)
-    res = optimize.minimize_scalar(chi2, bounds=(a, b), method="bounded",
-                                   options={"xatol": 1e-12 * scale, "maxiter": 200})
-    v = float(res.x)
     edge = 1e-6 * (b - a)
+    with np.errstate(all="ignore"):
+        d_chi2 = _profile_slope(law, u, y, w, fixed, bounds)
+        inside = d_chi2 is not None and d_chi2(a) < 0.0 < d_chi2(b)
+        if (d_chi2 is not None and not inside and math.isfinite(beat)
+                and min(chi2(a), chi2(v0), chi2(b)) > beat):
+            return _BEATEN
+        root = _slope_root(d_chi2, chi2, a, v0, b, 1e-12 * scale, edge) if inside else None
+        if root is not None:
+            nl[key] = root[0]
+            return nl, (f"root of the profile chi-square's derivative ({root[1]} evaluations "
+                        "of each)")
+        res = optimize.minimize_scalar(chi2, bounds=(a, b), method="bounded",
+                                       options={"xatol": 1e-12 * scale, "maxiter": 200})
+    v = float(res.x)
     if not res.success or not math.isfinite(res.fun) or v - a <= edge or b - v <= edge:
         return None
     nl[key] = v
     return nl, f"Brent's bounded minimum of the profile chi-square ({res.nfev} evaluations)"
+
+
+def _slope_root(d_chi2, chi2, a: float, v0: float, b: float, xtol: float, edge: float
+                ) -> tuple[float, int] | None:
+    """The profile's minimum in (a, b) as the root of its analytic derivative ``d_chi2``
+    (Brent's root finder, about ten evaluations where the bounded minimiser needs 10-25),
+    given that it changes sign from - at ``a`` to + at ``b``: the root if it lies clear of
+    both ends, is a minimum (the derivative's sign just around it) and is no worse than the
+    start ``v0``; else None (the caller minimises chi^2 itself)."""
+    v, info = optimize.brentq(d_chi2, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps,
+                              full_output=True, disp=False)
+    h = 1e-7 * (b - a)
+    if (not info.converged or v - a <= edge or b - v <= edge or not chi2(v) <= chi2(v0)
+            or not d_chi2(v - h) < 0.0 < d_chi2(v + h)):
+        return None
+    return float(v), info.function_calls + 2
 
 
 def _linear_profile(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
@@ -168,18 +266,13 @@ def _linear_profile(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
     if (len(nl_free) != 1 or "A" in fixed or "B" in fixed or bounds["A"] != (0.0, math.inf)
             or bounds["B"][1] != math.inf):
         return None
-    key = nl_free[0]
-    nl = {k: params[k] for k in law.nonlinear}
+    chi2 = _profile_chi2(law, u, y, w, fixed, bounds, dict(params), nl_free[0])
 
     def profiled(name: str, v: float) -> float | None:
-        if name != key:
+        if name != nl_free[0]:
             return None
-        lin = _linear_part(law, u, y, w, fixed, bounds, {**nl, key: v})
-        if lin is None:
-            return None
-        la, bb, g = lin
-        r = y - la - bb * g
-        c2 = float(w @ (r * r))
+        with np.errstate(all="ignore"):
+            c2 = chi2(v)
         return c2 if math.isfinite(c2) else None
 
     return profiled
@@ -262,8 +355,9 @@ def fit_law_logs(u: NDArray, y: NDArray, sigma: NDArray | None, law: _laws.Law,
     best = None
     if law.basis is not None and start is None:
         # variable projection: only the nonlinear parameters are searched, (ln A, B) exact
-        for c in cands:
-            vp = _varpro_solve(law, u, y, s, w, fixed, bounds, c)
+        for c in cands:  # the best node first: its chi^2 lets the others be dismissed
+            vp = _varpro_solve(law, u, y, s, w, fixed, bounds, c,
+                               math.inf if best is None else best[1])
             if vp is not None and (best is None or vp[1] < best[1]):
                 best = vp
         cands = [] if best is None else [best[0]]

@@ -3,6 +3,7 @@ linear ones solved exactly (:func:`granex.fit._linear_grid.linear_grid`)."""
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -16,6 +17,17 @@ __all__ = ["nonlinear_grid"]
 
 # ------------------------------------------------------------------------- starting values
 
+#: the steps of the upsilon0 grid below its upper bound, in units of its range
+_GAP_STEPS = np.geomspace(1e-4, 1.0, 48)
+
+
+@functools.lru_cache(maxsize=16)
+def _p_grid(lo: float, hi: float) -> NDArray:
+    vals = np.geomspace(max(lo, 0.1), min(hi, 10.0), 31)
+    if lo <= 1.0 <= hi:
+        vals = np.union1d(vals, [1.0])
+    return vals
+
 
 def nonlinear_grid(name: str, u: NDArray, bounds: dict[str, tuple[float, float]]) -> NDArray:
     lo, hi = bounds[name]
@@ -23,13 +35,9 @@ def nonlinear_grid(name: str, u: NDArray, bounds: dict[str, tuple[float, float]]
         umin, umax = float(u.min()), float(u.max())
         hi_e = hi
         lo_e = lo if math.isfinite(lo) else hi_e - 10.0 * (umax - umin) - abs(hi_e)
-        q = np.geomspace(1e-4, 1.0, 48)
-        return hi_e - (hi_e - lo_e) * q
+        return hi_e - (hi_e - lo_e) * _GAP_STEPS
     if name == "p":
-        vals = np.geomspace(max(lo, 0.1), min(hi, 10.0), 31)
-        if lo <= 1.0 <= hi:
-            vals = np.union1d(vals, [1.0])
-        return vals
+        return _p_grid(lo, hi).copy()
     if name == "beta":
         vals = np.array([0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0])
         vals = vals[(vals >= lo) & (vals <= hi)]

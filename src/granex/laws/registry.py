@@ -31,8 +31,10 @@ from granex.laws.tau import (
     power_gap_basis,
     sqrt_vft,
     sqrt_vft_basis,
+    sqrt_vft_basis_slope,
     vft,
     vft_basis,
+    vft_basis_slope,
     vft_p,
 )
 
@@ -70,6 +72,9 @@ class Law:
         ``(ln A, B)`` out exactly through it.
     nonlinear : tuple of str
         The parameters ``g`` depends on (``upsilon0``, ``p``, ``beta``).
+    basis_slope : callable or None
+        For a basis of ``upsilon0`` alone: ``dg/d upsilon0`` as ``slope(u, g, upsilon0)``
+        given ``g`` (the fits find the profile's minimum as a root of its derivative).
     options : mapping
         Fixed keyword options passed to ``function`` (``n`` for ``model``).
     kernel : callable or None
@@ -99,6 +104,7 @@ class Law:
     formula: str
     basis: Callable[..., NDArray] | None = None
     nonlinear: tuple[str, ...] = ()
+    basis_slope: Callable[[NDArray, NDArray, float], NDArray] | None = None
     options: Mapping[str, object] = field(default_factory=lambda: MappingProxyType({}))
     kernel: Callable[[NDArray, Mapping[str, float], Mapping[str, object]], NDArray] | None = None
     variable: str = "upsilon"
@@ -145,6 +151,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             formula="tau = A exp[B / (upsilon - upsilon0)]",
             basis=vft_basis,
             nonlinear=("upsilon0",),
+            basis_slope=vft_basis_slope,
         ),
         "vft_p": Law(
             name="vft_p",
@@ -175,6 +182,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             formula="tau = A exp[B / sqrt(upsilon^2 - upsilon0^2)]",
             basis=sqrt_vft_basis,
             nonlinear=("upsilon0",),
+            basis_slope=sqrt_vft_basis_slope,
         ),
         "model": Law(
             name="model",

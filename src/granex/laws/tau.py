@@ -55,9 +55,12 @@ def power_gap_basis(u: NDArray, upsilon0: float | NDArray, p: float | NDArray) -
     """(u - upsilon0)^-p, +inf where u <= upsilon0 (the arguments broadcast: a grid of
     upsilon0 and p against the points in one call)."""
     d = u - upsilon0
-    ok = d > 0
-    with np.errstate(over="ignore", divide="ignore"):
-        return np.where(ok, np.exp(-p * np.log(np.where(ok, d, 1.0))), np.inf)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        g = d ** np.negative(p)  # a scalar p = 1 is numpy's reciprocal, exactly rounded
+    bad = d <= 0
+    if bad.any():
+        g = np.where(bad, np.inf, g)
+    return g
 
 
 def vft_basis(u: NDArray, upsilon0: float) -> NDArray:
@@ -76,6 +79,16 @@ def sqrt_vft_basis(u: NDArray, upsilon0: float | NDArray) -> NDArray:
     with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
         g = np.exp(-0.5 * (np.log(np.where(ok, d, 1.0)) + np.log(np.where(ok, u + upsilon0, 1.0))))
     return np.where(ok, g, np.inf)
+
+
+def vft_basis_slope(u: NDArray, g: NDArray, upsilon0: float) -> NDArray:
+    """d/d upsilon0 of :func:`vft_basis`, given its value ``g``: g^2."""
+    return g * g
+
+
+def sqrt_vft_basis_slope(u: NDArray, g: NDArray, upsilon0: float) -> NDArray:
+    """d/d upsilon0 of :func:`sqrt_vft_basis`, given its value ``g``: upsilon0 g^3."""
+    return upsilon0 * g * g * g
 
 
 def linear_in_basis(ln_a: float, b: float, g: NDArray, u: NDArray, upsilon0: float) -> NDArray:
