@@ -106,6 +106,32 @@ if __name__ == "__main__":
 """
 
 
+def issue28_model_batch(repeats: int) -> None:
+    """Issue 28: a worker's cost per point of ``model`` batches (10^4 points: 2000 amplitudes
+    x 5 frequencies) on a grid whose top corner is fluid (30 points warn) against the same
+    grid stopped short of it (none warn), evaluated in this process as run_batch does."""
+    from granex.sweep._batch import BatchPlan, _Evaluator
+
+    def batch(a_hi: float):
+        a = tuple(np.geomspace(1e-8, a_hi, 2000).tolist())
+        f = (40.0, 60.0, 113.0, 200.0, 300.0)
+        plan = BatchPlan(store="", group="", kind_ref="model", kind_id="model",
+                         axes={"a_s": a, "f_s": f}, fixed={}, root_seed=0,
+                         shape=(len(a), len(f)), chunks=(len(a), len(f)), schema=())
+        ii, jj = np.meshgrid(np.arange(len(a)), np.arange(len(f)), indexing="ij")
+        return _Evaluator(plan), [ii.ravel(), jj.ravel(), np.zeros(ii.size, int)]
+
+    (e_fluid, i_fluid), (e_none, i_none) = batch(3e-6), batch(2.7e-6)  # max Gamma 1.09 / 0.98
+    warned = sum(1 for o in e_fluid.evaluate(i_fluid) if o[4])
+    t_fluid, t_none = interleaved_best([lambda: e_fluid.pieces(i_fluid),
+                                        lambda: e_none.pieces(i_none)], repeats)[0]
+    n = len(i_fluid[0])
+    print(f"issue 28, model kind (load average {os.getloadavg()[0]:.1f}, best of {repeats}, "
+          f"interleaved): {n} points with a fluid corner ({warned} warn) "
+          f"{t_fluid / n * 1e6:.2f} us per point, without it {t_none / n * 1e6:.2f} us "
+          f"(ratio {t_fluid / t_none:.2f}; goal <= 5 us per point)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=int, default=64)
@@ -115,7 +141,12 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs=2, default=(4000, 40000),
                         help="amplitudes of the two model sweeps (times 5 frequencies)")
     parser.add_argument("--million", action="store_true", help="run section 5")
+    parser.add_argument("--issue28", action="store_true",
+                        help="only issue 28's rows (model batches, short points, start-up)")
     args = parser.parse_args()
+    if args.issue28:
+        issue28_model_batch(max(args.repeats, 5))
+        return
 
     import dask
     from distributed import Client, LocalCluster

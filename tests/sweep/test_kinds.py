@@ -136,3 +136,52 @@ def test_fit_point_rejects_an_elastic_range():
     point = next(sweep.points())
     with pytest.raises(ValueError, match="elastic regime"):
         get_point_kind("fit").function(point.params, point.seed_sequence())
+
+
+def _model_batch_outcomes(a_s, f_s, **fixed):
+    """Every point's outcome from the sweep's batch evaluator (one batch of the grid)."""
+    from granex.sweep._batch import BatchPlan, _Evaluator
+
+    axes = {"a_s": tuple(a_s), "f_s": tuple(f_s)}
+    shape = (len(a_s), len(f_s))
+    plan = BatchPlan(store="", group="", kind_ref="model", kind_id="model", axes=axes,
+                     fixed=fixed, root_seed=0, shape=shape, chunks=shape, schema=())
+    ii, jj = np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing="ij")
+    return _Evaluator(plan).evaluate([ii.ravel(), jj.ravel(), np.zeros(ii.size, int)])
+
+
+def _alone(**params):
+    """One point evaluated on its own by model_point: (results, its warnings' texts)."""
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        out = _model_point(**params)
+    texts = []
+    for w in caught:
+        text = f"{w.category.__name__}: {w.message}"
+        if text not in texts:
+            texts.append(text)
+    return out, "\n".join(texts)
+
+
+@pytest.mark.parametrize("method", ["exact", "gumbel"])
+def test_batch_attributes_each_warning_to_the_points_alone_would_raise_it(method):
+    # issue 28: a batch with a fluid corner (and elastic points) gives each point the
+    # warnings, and the values, of that point evaluated alone (no bisection for the fluid
+    # regime's warning; method "gumbel" adds another warning, which still bisects)
+    m = model.default_material()
+    a_s = [0.5 * m.a0, 3e-7, 1e-6, 2.6e-6, 3e-6, 1e-5, 1e-4]
+    f_s = [60.0, 113.0, 300.0]
+    outcomes = _model_batch_outcomes(a_s, f_s, method=method)
+    warned = 0
+    for k, (status, results, _, _, texts) in enumerate(outcomes):
+        a, f = a_s[k // len(f_s)], f_s[k % len(f_s)]
+        ref, ref_texts = _alone(a_s=a, f_s=f, method=method)
+        assert status == "done"
+        assert texts == ref_texts, (a, f)
+        for name in ("log_tau", "gamma", "sigma"):
+            assert results[name] == ref[name], (a, f, name)
+        warned += bool(texts)
+    fluid = sum(m.gamma(a, f) > m.gamma_f for a in a_s for f in f_s)
+    assert fluid >= 4 and warned >= fluid

@@ -37,9 +37,18 @@ from granex.model.vft import norming_kind_of, vft_material
 from granex.units import G
 
 __all__ = ["ExtremeEventModel", "METHODS", "COUPLINGS", "ASYMPTOTIC_Z_MIN",
-           "ASYMPTOTIC_MAX_DECADES"]
+           "ASYMPTOTIC_MAX_DECADES", "fluid_regime_message"]
 
 Regime = Literal["elastic", "extreme", "fluid"]
+
+
+def fluid_regime_message(n_fluid: int, gamma_max: float, gamma_f: float) -> str:
+    """The text of the :class:`~granex.errors.FluidRegimeWarning` of ``n_fluid`` points with
+    Gamma up to ``gamma_max`` (also what a sweep stores for each such point)."""
+    return (f"{n_fluid} point(s) lie in the fluid regime, Gamma > gamma_f = {gamma_f:g} "
+            f"(max Gamma {gamma_max:.3g}): the extreme-event model does not hold there (for "
+            "that side: the compaction laws of granex.fit.fit_compaction and the parking-lot "
+            "model of granex.simulate.parking_lot)")
 
 
 @dataclass(frozen=True)
@@ -370,15 +379,8 @@ class ExtremeEventModel:
         fluid = gam > self.gamma_f
         if fluid.any():
             n_fluid = int(np.count_nonzero(np.broadcast_to(fluid, shape)))
-            warnings.warn(
-                f"{n_fluid} point(s) lie in the fluid regime, Gamma > gamma_f = "
-                f"{self.gamma_f:g} (max Gamma {float(gam.max()):.3g}): the extreme-event model "
-                "does not hold there (for that side: the compaction laws of "
-                "granex.fit.fit_compaction and the parking-lot model of "
-                "granex.simulate.parking_lot)",
-                FluidRegimeWarning,
-                stacklevel=stacklevel,
-            )
+            warnings.warn(fluid_regime_message(n_fluid, float(gam.max()), self.gamma_f),
+                          FluidRegimeWarning, stacklevel=stacklevel)
         log_s = self._log_fracture(a, method, stacklevel + 1,
                                    f=f if self.coupling == "rate" else None)
         # ln S = -inf exactly where elastic: finite - (-inf) = +inf, never NaN

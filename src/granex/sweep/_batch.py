@@ -266,7 +266,9 @@ class _Evaluator:
         out: list[tuple] = []
         for start, stop, payload in self.pieces(idx):
             if isinstance(payload, dict):
-                out.extend(("done", {k: v[i] for k, v in payload.items()}, "", "", "")
+                texts = payload.get("warnings")
+                out.extend(("done", {k: v[i] for k, v in payload.items() if k != "warnings"},
+                            "", "", "" if texts is None else texts[i])
                            for i in range(stop - start))
             else:
                 out.append(payload)
@@ -274,8 +276,9 @@ class _Evaluator:
 
     def pieces(self, idx: Sequence[np.ndarray]) -> list[tuple[int, int, Any]]:
         """``(start, stop, payload)`` covering the points in order: ``payload`` is a dict
-        of result arrays of ``stop - start`` points, all done without warnings (a
-        vectorised call), or one point's outcome tuple (``stop = start + 1``)."""
+        of result arrays of ``stop - start`` points, all done (a vectorised call; without
+        warnings, or with each point's own in ``"warnings"`` where the evaluator attributes
+        them), or one point's outcome tuple (``stop = start + 1``)."""
         n = len(idx[-1])
         if self.vector is not None:
             return self._bisect(idx, 0, n)
@@ -303,15 +306,27 @@ class _Evaluator:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             out = self.vector(columns, seeds)
+        # a vectorised evaluator may attribute its warnings itself: each point's own text
+        texts = out.get("warnings") if isinstance(out, Mapping) else None
+        if texts is not None:
+            out = {k: v for k, v in out.items() if k != "warnings"}
+            texts = np.asarray(texts, dtype=object)
+            if texts.shape != (n,) or not all(isinstance(t, str) for t in texts):
+                raise ValueError(f"the vectorised evaluator returned 'warnings' of shape "
+                                 f"{texts.shape} for {n} points (one string per point)")
         _check_names(out, self.plan.axes)
         arrays = {name: _as_result(name, v) for name, v in out.items()}
         for name, arr in arrays.items():
             if arr.ndim == 0 or arr.shape[0] != n:
                 raise ValueError(f"the vectorised evaluator returned {name!r} of shape "
                                  f"{arr.shape} for {n} points")
+        if texts is not None:
+            arrays["warnings"] = texts
         return arrays, list(caught)
 
     def _vector(self, idx, n) -> dict[str, np.ndarray]:
+        """Result arrays of a vectorised call without warnings of its own (those it
+        attributes to its points are in ``"warnings"``); _HadWarnings otherwise."""
         arrays, caught = self._call_vector(idx, n)
         if caught:
             raise _HadWarnings
@@ -319,7 +334,9 @@ class _Evaluator:
 
     def _vector_one(self, idx) -> tuple:
         arrays, caught = self._call_vector(idx, 1)
-        return ("done", {k: v[0] for k, v in arrays.items()}, "", "", _messages(caught))
+        own = arrays.pop("warnings", None)
+        text = "\n".join(t for t in (_messages(caught), "" if own is None else own[0]) if t)
+        return ("done", {k: v[0] for k, v in arrays.items()}, "", "", text)
 
     def _point(self, idx, i) -> tuple:
         params, replicate = self.params(idx, i)
@@ -435,6 +452,8 @@ def _compute(plan: BatchPlan, idx: list[np.ndarray], computed: np.ndarray, out: 
             statuses[where] = 1
             for name in out:
                 out[name][where] = payload[name]
+            if "warnings" in payload:  # the evaluator's own attribution
+                strings["warnings"][where] = payload["warnings"]
             continue
         p = pending[start] if stop is not None else start
         n_failures += _record(p, payload)

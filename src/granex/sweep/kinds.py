@@ -25,13 +25,16 @@ material file and a command-line flag.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from granex import analysis, fit, simulate, units
+from granex.errors import FluidRegimeWarning
 from granex.model import ExtremeEventModel
+from granex.model.extreme_event import fluid_regime_message
 from granex.sweep.points import register_point
 from granex.workflows import dem as _dem_workflow
 from granex.workflows.materials import (
@@ -74,7 +77,10 @@ def model_batch(columns: Mapping[str, Any], seeds) -> dict[str, np.ndarray]:
 
     ``columns``: each parameter as an array of shape (B,) (an axis) or a plain value (fixed).
     Points sharing their material and method (all parameters but ``a_s`` and ``f_s``) are
-    evaluated by one array call of each model method. Results: arrays of shape (B,).
+    evaluated by one array call of each model method. Results: arrays of shape (B,), and
+    ``warnings`` (each point's own, as :func:`model_point` would give them) where the only
+    warnings were the fluid regime's; any other warning propagates (the sweep then splits the
+    batch).
     """
     size = len(seeds)
     a_s = np.broadcast_to(np.asarray(columns["a_s"], dtype=float), (size,))
@@ -93,7 +99,17 @@ def model_batch(columns: Mapping[str, Any], seeds) -> dict[str, np.ndarray]:
         params = {k: (v[first].item() if isinstance(v, np.ndarray) else v)
                   for k, v in columns.items() if k not in SHAKING_PARAMETERS}
         a, f = a_s[index], f_s[index]
-        values = model_values(build_model(params), a, f, params.get("method", "exact"))
+        m = build_model(params)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            values = model_values(m, a, f, params.get("method", "exact"))
+        if caught:
+            texts = _fluid_warnings(m, values["gamma"], caught)
+            if texts is None:  # not the fluid regime's alone: the caller bisects
+                for w in caught:
+                    warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+            else:
+                out.setdefault("warnings", np.full(size, "", dtype=object))[index] = texts
         for name, value in values.items():
             value = np.broadcast_to(np.asarray(value), (len(index),))
             if name not in out:
@@ -102,6 +118,21 @@ def model_batch(columns: Mapping[str, Any], seeds) -> dict[str, np.ndarray]:
                 out[name] = out[name].astype(np.result_type(out[name], value))
             out[name][index] = value
     return out
+
+
+def _fluid_warnings(m: ExtremeEventModel, gamma: np.ndarray, caught: list
+                    ) -> np.ndarray | None:
+    """Each point's own warnings when a batch's only warnings are the fluid regime's: the
+    text a call on that point alone gives (``1 point(s) ... (max Gamma`` its Gamma``)``) at
+    the points with Gamma > gamma_f, none elsewhere; None when anything else warned."""
+    fluid = np.asarray(gamma) > m.gamma_f
+    if not fluid.any() or not all(w.category is FluidRegimeWarning for w in caught):
+        return None
+    texts = np.full(fluid.shape, "", dtype=object)
+    for i in np.flatnonzero(fluid):
+        texts[i] = (f"{FluidRegimeWarning.__name__}: "
+                    f"{fluid_regime_message(1, float(gamma[i]), m.gamma_f)}")
+    return texts
 
 
 @register_point(
