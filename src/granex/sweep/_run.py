@@ -29,6 +29,7 @@ from granex.sweep._manifest import Grid, Manifest, group_name
 from granex.sweep._reuse import lost_points, source_map
 from granex.sweep._spec import Sweep, canonical_json
 from granex.sweep._store import STRING_VARIABLES, Store, batch_chunks
+from granex.sweep._workers import explained_start
 from granex.sweep.points import get_point_kind
 
 __all__ = ["CHUNK_SECONDS", "DEFAULT_TARGET_SECONDS", "MAX_BATCH", "MIN_BATCHES",
@@ -159,10 +160,17 @@ def _check_memory_limit(memory_limit: Any) -> None:
 
 
 @contextlib.contextmanager
-def _client(scheduler, n_workers: int, memory_limit, cluster_config) -> Iterator[Any]:
+def _client(scheduler, n_workers: int, memory_limit, cluster_config,
+            check: Callable[[Any], None]) -> Iterator[Any]:
+    """A client of the scheduler the sweep runs on, ``check`` passed on its workers first.
+
+    A local cluster's start and ``check`` are watched (:func:`explained_start`): a worker
+    process dying there is an error naming what happened, not Dask's "Nanny failed to
+    start"."""
     from distributed import Client, LocalCluster
 
     if isinstance(scheduler, Client):
+        check(scheduler)
         yield scheduler
         return
     if isinstance(scheduler, str):
@@ -172,23 +180,27 @@ def _client(scheduler, n_workers: int, memory_limit, cluster_config) -> Iterator
             raise ValueError(f"cannot connect to the Dask scheduler at {scheduler!r}: "
                                f"{type(exc).__name__}: {exc}") from None
         with client:
+            check(client)
             yield client
         return
-    if cluster_config is not None:
-        cluster = cluster_from_config(cluster_config)
+    local = cluster_config is None or cluster_config.get("kind") == "local"
+    if cluster_config is not None and local:
+        memory_limit = cluster_config.get("memory", "auto")
+
+    def watch():
+        return explained_start(memory_limit) if local else contextlib.nullcontext()
+
+    # plain malloc for the cluster's life, so that restarted workers start the same way
+    with plain_malloc() if cluster_config is None else contextlib.nullcontext():
+        with watch():
+            cluster = (cluster_from_config(cluster_config) if cluster_config is not None else
+                       LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                                    host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                                    memory_limit=memory_limit, silence_logs=40))
         try:
             with Client(cluster) as client:
-                yield client
-        finally:
-            cluster.close()
-        return
-    # for the cluster's life, so that restarted workers start the same way
-    with plain_malloc():
-        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                               memory_limit=memory_limit, silence_logs=40)
-        try:
-            with Client(cluster) as client:
+                with watch():
+                    check(client)
                 yield client
         finally:
             cluster.close()
@@ -469,8 +481,8 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
         return SweepSummary(total=total, done=0, failed=0, skipped=total, lost=0,
                             store=str(Path(target)), batch_size=done_already)
     store.check_writable()  # points to compute: before a cluster starts
-    with _client(scheduler, n_workers, memory_limit, sweep.cluster) as client:
-        _check_workers(client, version)
+    with _client(scheduler, n_workers, memory_limit, sweep.cluster,
+                 lambda c: _check_workers(c, version)) as client:
         dashboard = _dashboard(client)
         say(f"dask dashboard: {dashboard}" if dashboard else
             "dask dashboard: not available (install bokeh to serve it)")
