@@ -55,3 +55,48 @@ def test_dem_refuses_a_box_wider_than_its_grains_at_once(tmp_path):
     assert line.count("\n") == 0 and line.startswith("granex: error: width=1000000000.0 grain "
                                                      "diameters is wider than n_grains=150")
     assert "at most n_grains" in line and not out.exists()
+
+
+def _dem(tmp_path, *args):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "granex.cli", "dem", "-f", "800Hz",
+                           "-o", str(tmp_path / "d.nc"), *args],
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_dem_estimates_its_cost_and_refuses_one_above_the_bound(tmp_path):
+    """``granex dem --grains 100000`` settled a bed for ~20 CPU hours: now the estimate
+    (atom-steps at the rate measured in docs/dem.md) is refused before any bed is built,
+    naming the arguments and the most grains within --max-cpu-hours."""
+    import re
+
+    from granex.dem import Bed
+    from granex.dem.cost import run_cost
+
+    run = _dem(tmp_path, "-a", "300nm", "--grains", "100000")
+    assert run.returncode == 2, run.stderr
+    line = run.stderr.strip()
+    assert line.count("\n") == 0 and "--grains 100000" in line and "--max-cpu-hours 1" in line
+    assert "atom-steps" in line and "docs/dem.md" in line
+    assert not (tmp_path / "d.nc").exists()
+    most = int(re.search(r"give at most --grains (\d+)", line).group(1))
+    # that many fit in the hour, one more does not (the CLI's box: width 12)
+    hours = [run_cost(Bed(n, width=12.0), 800.0, 100).cpu_seconds / 3600 for n in (most,
+                                                                                   most + 1)]
+    assert hours[0] <= 1.0 < hours[1]
+    run = _dem(tmp_path, "-a", "300nm", "--cycles", "100000")
+    assert run.returncode == 2 and "give at most --cycles " in run.stderr, run.stderr
+
+
+def test_dem_says_its_estimate_before_a_long_run(tmp_path):
+    """A run of more than a minute says its estimate on stderr first (here Gamma >= 1 then
+    stops it before any bed is built)."""
+    run = _dem(tmp_path, "-a", "100um", "--grains", "2000", "--cycles", "300")
+    assert run.returncode == 2, run.stderr
+    first, error = run.stderr.strip().splitlines()
+    assert first.startswith("granex: dem: about ") and "minutes of CPU" in first
+    assert "Gamma" in error
+    run = _dem(tmp_path, "-a", "100um")  # a short run says nothing of its cost
+    assert run.returncode == 2 and "granex: dem:" not in run.stderr

@@ -10,6 +10,7 @@ import click
 from granex import evt, model
 from granex.cli.group import echo_warnings
 from granex.cli.options import _FORCE, ANGLE, FREQ, LENGTH, TIME, UPSILON, _csv_list
+from granex.dem.ranks import world_rank
 from granex.workflows import dem as dem_workflow
 from granex.workflows import model_curves as model_workflow
 from granex.workflows import simulate_file as simulate_workflow
@@ -153,18 +154,89 @@ def model_cmd(frequencies: tuple[float, ...] | None, upsilon_range: tuple[float,
 @click.option("--seed", type=int, help="Seed of the run.")
 @click.option("--allow-fluid", is_flag=True, help="Allow Gamma >= 1.")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
+@click.option("--max-cpu-hours", type=click.FloatRange(0, min_open=True), default=1.0,
+              show_default=True,
+              help="Refuse a run whose estimated cost (atom-steps at the measured rate) is "
+                   "above this.")
 @click.option("--output", "-o", required=True, type=click.Path(dir_okay=False),
               help="Output file (.nc): theta(t), the floor force, every parameter.")
-def dem_cmd(output: str, seed: int | None, no_progress: bool, **kw: Any) -> None:
+def dem_cmd(output: str, seed: int | None, no_progress: bool, max_cpu_hours: float,
+            **kw: Any) -> None:
     """Shake a grain-level bed (LAMMPS, the 'dem' extra) and record the probe's angle.
 
     Under MPI (mpiexec -n K granex dem ...) the bed is split over K ranks; rank 0 writes.
+    The run's cost is estimated first (docs/dem.md, "Cost"): a run above --max-cpu-hours
+    is refused, one of more than a minute says its estimate on stderr.
 
     
     Example:
       granex dem -a 300nm -f 800Hz --cycles 200 --seed 1 -o dem.nc
     """
     params = {k: v for k, v in kw.items() if v is not None}
+    estimate = _dem_estimate(params, max_cpu_hours)
+    if estimate is not None and world_rank() == 0:
+        click.echo(f"granex: dem: {estimate}", err=True)
     line = dem_workflow.dem_file(output, params, seed=seed, progress=not no_progress)
     if line is not None:  # None on MPI ranks other than 0
         click.echo(line)
+
+
+#: A run estimated above this many CPU seconds says its estimate before it starts.
+_LONG_RUN_SECONDS = 60.0
+
+
+def _dem_estimate(params: dict[str, Any], max_cpu_hours: float) -> str | None:
+    """The run's estimated cost in words when it is long (None when short); a run above
+    ``max_cpu_hours`` is refused naming what to lower. No LAMMPS: the bed is only planned."""
+    from granex.dem.cost import MEASURED_RATE, run_cost
+
+    def cost_of(n_grains: int, n_cycles: int):
+        bed = dem_workflow.bed_from({**params, "n_grains": n_grains})
+        return run_cost(bed, params["f_s"], n_cycles, params["samples_per_cycle"])
+
+    cost = cost_of(params["n_grains"], params["n_cycles"])
+    hours = cost.cpu_seconds / 3600.0
+    what = (f"about {cost.atom_steps:.2g} atom-steps ({cost.atoms} atoms x (at most "
+            f"{cost.settle_steps:.3g} settling steps + {cost.shake_steps // cost.steps_per_cycle}"
+            f" cycles x {cost.steps_per_cycle} steps)), {_hours(hours)} of CPU at the measured "
+            f"{MEASURED_RATE[cost.dimensions]:.3g} atom-steps per CPU second (docs/dem.md)")
+    if hours <= max_cpu_hours:
+        return what if cost.cpu_seconds > _LONG_RUN_SECONDS else None
+    budget = max_cpu_hours * 3600.0
+    remedies = []
+    extra = cost.shake_steps // cost.steps_per_cycle - params["n_cycles"]
+    room = budget * MEASURED_RATE[cost.dimensions] / cost.atoms - cost.settle_steps
+    cycles = int(room // cost.steps_per_cycle) - extra
+    if cycles >= 1:
+        remedies.append(f"--cycles {cycles}")
+    grains = _most_grains(lambda n: cost_of(n, params["n_cycles"]).cpu_seconds <= budget,
+                          params["n_grains"])
+    if grains is not None:
+        remedies.insert(0, f"--grains {grains}")
+    fewer = f"give at most {' or '.join(remedies)}, or " if remedies else ""
+    raise click.BadParameter(
+        f"--grains {params['n_grains']} and --cycles {params['n_cycles']} would take {what}, "
+        f"above --max-cpu-hours {max_cpu_hours:g}: {fewer}raise --max-cpu-hours (on a "
+        "cluster, run it through the sweep kind 'dem')", param_hint="'--max-cpu-hours'")
+
+
+def _hours(hours: float) -> str:
+    return f"{hours:.2g} hours" if hours >= 1 else f"{hours * 60:.2g} minutes"
+
+
+def _most_grains(fits, n_grains: int) -> int | None:
+    """The most grains below ``n_grains`` for which ``fits`` (the cost grows with them):
+    halving until one fits, then bisecting; None when a bed too small for its box or probe
+    (a ValueError) comes first."""
+    hi, lo = n_grains, n_grains // 2
+    try:
+        while lo >= 20 and not fits(lo):
+            hi, lo = lo, lo // 2
+    except ValueError:  # too few grains for this box or probe
+        return None
+    if lo < 20:
+        return None
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+    return lo
