@@ -129,6 +129,7 @@ def test_fills_keep_leaves_the_record_alone(lab_record):
 @pytest.mark.parametrize("how", ["linear", "constant", "spline"])
 def test_two_sigma_coverage_with_filled_gaps(lab_record, how):
     zs = {"level": [], "tau": [], "D": []}
+    ratio = []
     for seed in range(6000, 6024):
         x, truth = lab_record(600.0, sample_rate=FS, tau=2.0, seed=seed)
         y, _ = _dropouts(x, seed)
@@ -139,5 +140,9 @@ def test_two_sigma_coverage_with_filled_gaps(lab_record, how):
         zs["level"].append(math.log(s.noise.value / truth["K2"]) / (s.noise.stderr / s.noise.value))
         zs["tau"].append(math.log(s.tau_x / truth["tau"]) / (s.tau_x_stderr / s.tau_x))
         zs["D"].append((s.diffusion.D - truth["D"]) / s.diffusion.stderr)
+        ratio.append(s.jumps.n_jumps / truth["n_jumps"])
     for name, z in zs.items():
         assert np.mean(np.abs(np.array(z)) <= 2) >= 0.9, (name, z)
+    # the jump count too, within a factor 2 of the truth (the target)
+    ratio = np.array(ratio)
+    assert np.mean((ratio > 0.5) & (ratio < 2.0)) >= 0.9, ratio

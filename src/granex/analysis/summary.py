@@ -312,7 +312,7 @@ def summarize(
     rule = _band_rule(band)
     sp = _spectral(x, fs, method, nperseg, rule, shaking_frequency, n_missing)
     st = _structure(x, fs, sp, lag_range, max_lag)
-    jumps = _jumps(x, fs, st.walk_window, sp.relaxation)
+    jumps = _jumps(x, fs, st.walk_fit, sp.relaxation)
     rel_jump = jumps.relative_variance if np.isfinite(jumps.relative_variance) else 0.0
     var_ln = sp.var_spec + rel_jump * (1.0 + _position_term(x, sp))
     k2, noise = _level(sp.walk.log_amplitude, var_ln, f_ref, fs)
@@ -518,7 +518,7 @@ class _Structure:
     reason: str
     #: the fit over the window of the walk seen (not shortened for a corner the test could
     #: miss): the jump statistics' lags, D and offset
-    walk_window: Any
+    walk_fit: Any
 
 
 def _structure(x: NDArray[np.float64], fs: float, sp: _Spectral,
@@ -568,7 +568,7 @@ def _structure(x: NDArray[np.float64], fs: float, sp: _Spectral,
                                         systematic_relaxation=hidden)
     walk_fit = diffusion if walk is None else fit_d(None, walk.lag_range, walk.n_blocks)
     return _Structure(structure=s[: k_max + 1], diffusion=diffusion, reason=reason,
-                      walk_window=walk_fit)
+                      walk_fit=walk_fit)
 
 
 def _jumps(x: NDArray[np.float64], fs: float, diffusion: Any, tau_r: float | None):

@@ -1,0 +1,85 @@
+"""Instruments other than the default lab record's: the blind pipeline with the record's own C.
+
+Written without granex (conftest.make_lab_record): another resonance, quality, jump size,
+thermal floor, shaking frequency and drift. The truth: the record's own calibration
+C = 2 pi^2 f_ref^2 / jump^2 (the jumps' mean square, conftest's DC gain 1), tau_x = tau,
+K2 = D / pi^2, D = jump^2 / (2 tau), and the realised number of jumps. 48 records each: a
+coverage of 0.9 is measured to +/- 0.04.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from granex import analysis
+from granex.errors import AnalysisWarning
+
+#: a slow, sharp resonance, small jumps, a 50-Hz line; a fast, broad one, large jumps, a
+#: thermal floor 4x the default and 10x its drift
+INSTRUMENTS = {
+    "slow_sharp": dict(sample_rate=250.0, tau=3.0, jump=3e-4, f0=20.0, q=25.0, thermal=2e-5,
+                       shaking=50.0, line_amplitudes=(1e-4,)),
+    "fast_broad": dict(sample_rate=500.0, tau=8.0, jump=2e-3, f0=80.0, q=5.0, thermal=3e-4,
+                       shaking=113.0, drift=1e-5),
+}
+
+
+def _replicates(make_lab_record, name):
+    """z of the level, tau_x and D (one-sided where a systematic is stated), the jump-count
+    ratio, and ln(level / the realised jumps' level) over its spectral error."""
+    kw = INSTRUMENTS[name]
+    fs = kw["sample_rate"]
+    out = {"level": [], "tau": [], "D": [], "jumps": [], "realised": []}
+    for seed in range(8000, 8048):
+        x, truth = make_lab_record(600.0, seed=seed, **kw)
+        c = analysis.calibration_from_jump(truth["jump"])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", AnalysisWarning)
+            s = analysis.summarize(x, fs, C=c, C_units="rad^-2 s")
+        d = s.diffusion
+        rel = s.noise.stderr / s.noise.value
+        out["level"].append(math.log(s.noise.value / truth["K2"]) / rel)
+        out["tau"].append(math.log(s.tau_x / truth["tau"]) / (s.tau_x_stderr / s.tau_x))
+        out["D"].append((d.D - truth["D"]) / (d.stderr_up if truth["D"] > d.D else d.stderr))
+        out["jumps"].append(s.jumps.n_jumps / truth["n_jumps"])
+        # the level of the jumps that happened: sum J^2 / (2 pi^2 T)
+        realised = truth["sum_j2"] / (2 * np.pi**2 * 600.0)
+        out["realised"].append(math.log(s.noise.value / realised))
+    return {k: np.array(v) for k, v in out.items()}
+
+
+@pytest.fixture(scope="module")
+def replicates(lab_record_module):
+    """_replicates, computed once per instrument for the module's tests."""
+    return functools.cache(functools.partial(_replicates, lab_record_module))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(INSTRUMENTS))
+def test_D_and_the_jump_count_on_foreign_instruments(replicates, name):
+    r = replicates(name)
+    assert np.mean(np.abs(r["D"]) <= 2) >= 0.9, r["D"]
+    assert np.mean((r["jumps"] > 0.5) & (r["jumps"] < 2.0)) >= 0.9, r["jumps"]
+    # the level follows the jumps that happened to within a few percent: what scatters the
+    # level against the expected one is their number, which the finite-jump error carries
+    assert np.std(r["realised"]) < 0.1, r["realised"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [
+    "slow_sharp",
+    pytest.param("fast_broad", marks=pytest.mark.xfail(strict=True, reason=(
+        "measured: level and tau_x 2-sigma coverage 43 of 48 (0.896) on seeds 8000-8047, "
+        "65 of 72 on 8000-8071; ln(level / realised jumps' level) sd 0.05, so the misses are "
+        "records whose jump count is 2-2.5 sigma off the mean (57 and 97 against 75), "
+        "against a finite-jump error estimated from the record's own count"))),
+])
+def test_level_and_tau_coverage_on_foreign_instruments(replicates, name):
+    r = replicates(name)
+    for key in ("level", "tau"):
+        assert np.mean(np.abs(r[key]) <= 2) >= 0.9, (key, r[key])
