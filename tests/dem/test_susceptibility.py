@@ -97,3 +97,30 @@ def test_shaken_stand_in_against_the_closed_form(bed3d):
     assert chi.attrs["a_s"] == 1e-6 and chi.attrs["gamma"] > 0
     # the lines subtracted, what is left is the release transient's tail: nothing
     assert float(np.std(run.noise.values)) < 1e-3 * 1e-5 * np.abs(expect).min() * k
+
+
+@needs_lammps
+def test_shaken_bed_dissipates():
+    """With grains, under shaking (the reduced scan's bed at A = a_s/delta = 12, Gamma =
+    0.07): the medium's part of chi^-1, Z = chi^-1 - (K - I w^2 + i w c), has Im Z > 0 at
+    both probe frequencies (passivity: Im chi < 0, the sign a causal dissipative response
+    has) and Re Z > 0 (the shaken bed still stiffens the probe); the record minus the lines,
+    the bed's own noise, is finite and not zero."""
+    shape = {"n_grains": 250, "width": 7.0, "dimensions": 3, "seed": 1}
+    hertz = dem.Bed(**shape).normal_stiffness
+    bed = dem.Bed(**shape, normal_stiffness=hertz / 100)    # examples/dem_calibration.py's
+    kb = bed.torsional_stiffness
+    f_s = 110.0
+    run = dem.susceptibility(bed, [f_s * 3 / 16, f_s / 4], torque=2 * kb * bed.torsion.angle,
+                             seed=1, a_s=12 * bed.contact_deflection, f_s=f_s, n_settle=2,
+                             precondition_amplitude=1.3e-5, n_precondition=2, n_ramp=2,
+                             full_output=True)
+    chi = run.chi
+    inertia, c, k = (chi.attrs[a] for a in ("probe_inertia", "probe_damping",
+                                            "probe_stiffness"))
+    w = 2 * np.pi * chi["frequency"].values
+    z = 1 / chi.values - (k - inertia * w**2 + 1j * w * c)
+    err = chi["chi_stderr"].values / np.abs(chi.values) ** 2
+    assert np.all(z.imag > 3 * err), (z / kb, err / kb)
+    assert np.all(z.real > 3 * err)
+    assert np.all(np.isfinite(run.noise.values)) and float(np.std(run.noise.values)) > 0

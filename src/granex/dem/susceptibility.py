@@ -19,8 +19,9 @@ sum_k cos(omega_k t)`` from the start of the measured cycles: the record is a wh
 shaking cycles ``T`` holding ``n_periods`` periods of the lowest frequency, and each frequency
 is moved to the nearest multiple of ``1 / T`` (the ``frequency`` coordinate holds the ones
 used), so the lines, the shaking's own line and its harmonics are orthogonal over the record
-and each is demodulated alone (an error of the others' leakage would be ~1/(2 pi n) of their
-amplitude otherwise). The first ``n_settle`` periods of the lowest frequency are run and
+and each is demodulated alone, the other lines subtracted (so that none lies in the side bins
+of another's noise estimate; the others' leakage would be ~1/(2 pi n) of their amplitude
+otherwise). The first ``n_settle`` periods of the lowest frequency are run and
 dropped. ``full_output=True`` also returns the record with the fitted lines subtracted: the
 bed's own theta(t) noise under the same shaking (:func:`granex.dem.calibration.calibrate`).
 """
@@ -209,11 +210,15 @@ def _shaken(bed: Bed, plan: tuple[float, np.ndarray, np.ndarray, int, int], m0: 
     t = start + np.arange(x.size) / rate
     chi = np.empty(used.size, complex)
     err = np.empty(used.size)
-    resid = x.copy()
+    # the lines are orthogonal over the record: one pass gives each amplitude; the second
+    # demodulates each line with the others subtracted, so that none of them lies in the
+    # side bins of another's noise estimate
+    lines = np.array([(lock_in(x, rate, float(fp), m0, start=start).amplitude
+                       * np.exp(2j * math.pi * fp * t)).real for fp in used])
+    resid = x - lines.sum(axis=0)
     for i, fp in enumerate(used):
-        res = lock_in(x, rate, float(fp), m0, start=start)
+        res = lock_in(resid + lines[i], rate, float(fp), m0, start=start)
         chi[i], err[i] = res.chi, res.chi_stderr
-        resid -= (res.amplitude * np.exp(2j * math.pi * fp * t)).real
     noise = xr.DataArray(resid, dims=("time",), coords={"time": t - start}, name="theta",
                          attrs={**th.attrs, "long_name": "oscillator angle, torque lines "
                                 "subtracted", "n_cycles": n_rec, "n_samples": resid.size,
