@@ -19,7 +19,8 @@ SMALL = {"n_grains": 60, "width": 8.0, "probe_radius": 2.0, "min_depth": 2.0, "b
 def test_dem_kind_is_registered_with_its_parameters():
     kind = get_point_kind("dem")
     assert {"a_s", "f_s", "n_cycles", "n_grains"} <= kind.required
-    kind.check_parameters({"a_s", "f_s"}, {"n_grains", "n_cycles", "frame", "jump_angle"})
+    kind.check_parameters({"a_s", "f_s"}, {"n_grains", "n_cycles", "frame", "jump_angle",
+                                           "jump_scale", "wait_cycles"})
     with pytest.raises(ValueError, match="unknown axis 'duration' for kind 'dem'"):
         kind.check_parameters({"duration"}, {"a_s", "f_s", "n_grains", "n_cycles"})
     with pytest.raises(ValueError, match="needs parameter"):
