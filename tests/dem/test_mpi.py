@@ -26,6 +26,7 @@ a ratio of 3.
 from __future__ import annotations
 
 import importlib.util
+import json
 import math
 import os
 import re
@@ -40,7 +41,10 @@ import pytest
 from granex import dem
 from granex.dem import ranks
 
-from . import mpi_script  # the script the MPI ranks run, imported for the serial run
+from . import (
+    mpi_script,  # the script the MPI ranks run, imported for the serial run
+    reference3d,
+)
 from .conftest import HAVE_LAMMPS
 
 SCRIPT = Path(mpi_script.__file__)
@@ -167,3 +171,33 @@ def test_mpiexec_without_mpi4py_names_it(tmp_path):
     assert len(texts) == 2
     assert all(re.search(r"refused: LAMMPS runs on 2 MPI ranks but mpi4py is not installed",
                          text) for text in texts), texts
+
+
+@pytest.fixture(scope="module")
+def parallel3d(tmp_path_factory) -> list[dict[str, np.ndarray]]:
+    out = tmp_path_factory.mktemp("mpi3d")
+    proc = subprocess.run([MPIEXEC, "-n", "2", sys.executable, str(SCRIPT), str(out), "3"],
+                          env=_env(), capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return [dict(np.load(out / f"rank{r}.npz")) for r in range(2)]
+
+
+@pytest.mark.slow
+@needs_mpi
+def test_3d_bed_on_two_ranks_is_statistically_the_serial_one(parallel3d):
+    """The 3-D bed on 2 ranks: the ranks agree exactly; its observables (phi, Z, ln delta,
+    ln k_bed) differ from the serial bed of the same seed by less than 4 sqrt(2) sds of the
+    reference summary's scatter between beds (tests/dem/test_reproducibility.py)."""
+    a, b = parallel3d
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    assert int(a["mpi_ranks"]) == 2 and str(a["mpi_grid"]).count("x") == 2
+    serial = mpi_script.run3d(dem.Bed(**reference3d.BED, seed=2))
+    assert list(serial["names"]) == list(a["names"])
+    ref = json.loads(reference3d.PATH.read_text())["observables"]
+    for name, par, ser in zip(a["names"], a["observables"], serial["observables"],
+                              strict=True):
+        assert abs(par - ser) < 4 * math.sqrt(2) * ref[str(name)]["sd"], name
+    n = mpi_script.SHAKE3D["n_cycles"] * mpi_script.SHAKE3D["samples_per_cycle"]
+    assert a["theta"].shape == (n,) and np.all(np.isfinite(a["theta"]))
+    assert a["floor_force"].min() >= 0 and a["floor_force"].mean() > 0
