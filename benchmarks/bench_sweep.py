@@ -38,6 +38,7 @@ import argparse  # noqa: E402
 import contextlib  # noqa: E402
 import json  # noqa: E402
 import logging  # noqa: E402
+import math  # noqa: E402
 import shutil  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
@@ -75,6 +76,11 @@ def _simulate_point(args):
     params, entropy, spawn_key = args
     seed = np.random.SeedSequence(entropy, spawn_key=spawn_key)
     POINT_KINDS["simulate"].function(params, seed)
+
+
+def _simulate_points(jobs):
+    for job in jobs:
+        _simulate_point(job)
 
 
 def model_sweep(n_amplitudes: int):
@@ -132,6 +138,77 @@ def issue28_model_batch(repeats: int) -> None:
           f"(ratio {t_fluid / t_none:.2f}; goal <= 5 us per point)")
 
 
+def issue28_short_points(repeats: int, n_points: int = 16) -> None:
+    """Issue 28: ``n_points`` ``simulate`` points of ~0.1 s each (the kind's estimate). (a) On a
+    running 2-worker cluster (granex's own settings: plain_malloc, one thread per worker)
+    against the plain loop in one clean process: efficiency = loop / (2 x sweep), beside
+    the machine's ceiling now (the same points on 2 plain processes). (b) ``run_sweep(...,
+    scheduler=None)``, which starts (and closes) its own cluster, against the same loop, and
+    that cluster's start and close alone (the cost a sweep this short cannot amortise)."""
+    import time
+
+    from distributed import Client, LocalCluster
+
+    from granex.sweep import Sweep, run_sweep
+    from granex.sweep._cluster import plain_malloc
+
+    sweep = Sweep(kind="simulate", axes={"a_s": list(np.geomspace(3e-7, 1e-6, n_points))},
+                  fixed={"f_s": 113.0, "duration": 6700.0, "sample_rate": 50.0,
+                         "band": [0.01, 5.0]})
+    jobs = [(p.params, p.entropy, p.spawn_key) for p in sweep.points()]
+    halves = [jobs[0::2], jobs[1::2]]
+    scratch = Path(tempfile.mkdtemp(prefix="bench_sweep28_"))
+    counter = iter(range(10**6))
+
+    def fresh() -> Path:
+        return scratch / f"store{next(counter)}"
+
+    def start_close():
+        with plain_malloc():
+            with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                              host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                              silence_logs=logging.ERROR) as cluster, Client(cluster):
+                pass
+
+    try:
+        with contextlib.ExitStack() as stack:
+            pools = {n: stack.enter_context(ProcessPoolExecutor(n)) for n in (1, 2)}
+            for n, executor in pools.items():
+                list(executor.map(_simulate_points, halves[:n]))
+            stack.enter_context(plain_malloc())
+            cluster = stack.enter_context(LocalCluster(
+                n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR))
+            client = stack.enter_context(Client(cluster))
+            client.run(_warm)
+            run_sweep(sweep, client, out=fresh(), progress=False)  # warm
+            t_loop, t_two, t_sweep = interleaved_best(
+                [lambda: pools[1].submit(_simulate_points, jobs).result(),
+                 lambda: list(pools[2].map(_simulate_points, halves)),
+                 lambda: run_sweep(sweep, client, out=fresh(), progress=False)],
+                repeats)[0]
+            summary = run_sweep(sweep, client, out=fresh(), progress=False)
+        print(f"issue 28, {n_points} simulate points (load average {os.getloadavg()[0]:.1f}, "
+              f"best of {repeats}, interleaved): loop in one plain process {t_loop:.3f} s "
+              f"({t_loop / n_points * 1e3:.0f} ms per point); sweep on a running 2-worker "
+              f"cluster {t_sweep:.3f} s ({summary.batches} batches of {summary.batch_size}): "
+              f"efficiency {t_loop / (2 * t_sweep):.2f} (goal >= 0.8); 2 plain processes "
+              f"{t_two:.3f} s: the machine's ceiling now {t_loop / (2 * t_two):.2f}")
+        t_own, t_cluster = math.inf, math.inf
+        for _ in range(max(1, repeats // 2)):
+            t0 = time.perf_counter()
+            run_sweep(sweep, None, out=fresh(), progress=False)
+            t_own = min(t_own, time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            start_close()
+            t_cluster = min(t_cluster, time.perf_counter() - t0)
+        print(f"   run_sweep(scheduler=None) {t_own:.2f} s, of which its 2-worker cluster's "
+              f"start and close alone {t_cluster:.2f} s (efficiency {t_loop / (2 * t_own):.2f};"
+              f" {t_loop / (2 * max(t_own - t_cluster, 1e-9)):.2f} without that start-up)")
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=int, default=64)
@@ -146,6 +223,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.issue28:
         issue28_model_batch(max(args.repeats, 5))
+        issue28_short_points(args.repeats)
         return
 
     import dask

@@ -8,6 +8,7 @@ scheduled.
 from __future__ import annotations
 
 import os
+import re
 import signal
 import sys
 import time
@@ -208,7 +209,9 @@ def test_one_worker_and_two_workers_store_the_same_bytes(client, tmp_path):
                     progress=False, retries=0, announce=messages.append)
     assert (two.done, two.failed) == (one.done, one.failed) == (12, 4)
     assert_same_store(tmp_path / "one", tmp_path / "two")
-    assert len(messages) == 1 and messages[0].startswith("dask dashboard: ")
+    # the cluster's start-up is said (issue 28: seconds a short sweep cannot amortise)
+    assert len(messages) == 2 and messages[1].startswith("dask dashboard: ")
+    assert re.match(r"started a local Dask cluster of 1 worker\(s\) in \d+\.\d s", messages[0])
     if one.dashboard is not None:
         assert one.dashboard.startswith("http://127.0.0.1:")
 
@@ -591,7 +594,8 @@ def test_a_cluster_table_starts_its_cluster(tmp_path):
     messages = []
     summary = run_sweep(sweep, progress=False, announce=messages.append)
     assert summary.done == 3
-    assert messages[0].startswith("dask dashboard: http://127.0.0.1:")
+    assert messages[0].startswith("started the [cluster] table's local cluster in ")
+    assert messages[1].startswith("dask dashboard: http://127.0.0.1:")
     with pytest.raises(ValueError, match=r"\[cluster\] kind must be one of slurm, pbs"):
         Sweep(kind="model", axes={"a_s": [1e-7]}, fixed={"f_s": 1.0}, cluster={"kind": "k8s"})
     with pytest.raises(ValueError, match=r"\[cluster\] jobs must be an integer >= 1"):

@@ -7,6 +7,7 @@ import dataclasses
 import hashlib
 import math
 import os
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -159,8 +160,15 @@ def _check_memory_limit(memory_limit: Any) -> None:
 
 
 @contextlib.contextmanager
-def _client(scheduler, n_workers: int, memory_limit, cluster_config) -> Iterator[Any]:
+def _client(scheduler, n_workers: int, memory_limit, cluster_config,
+            say: Callable[[str], None] = lambda message: None) -> Iterator[Any]:
+    """A client of ``scheduler``; for a cluster started here, its start-up is said (its
+    workers start fresh interpreters: seconds that a short sweep cannot amortise)."""
     from distributed import Client, LocalCluster
+
+    def started(what: str, t0: float) -> None:
+        say(f"started {what} in {time.perf_counter() - t0:.1f} s (closed at the end; a "
+            "running cluster, given as the scheduler, saves this for short sweeps)")
 
     if isinstance(scheduler, Client):
         yield scheduler
@@ -175,7 +183,9 @@ def _client(scheduler, n_workers: int, memory_limit, cluster_config) -> Iterator
             yield client
         return
     if cluster_config is not None:
+        t0 = time.perf_counter()
         cluster = cluster_from_config(cluster_config)
+        started(f"the [cluster] table's {cluster_config['kind']} cluster", t0)
         try:
             with Client(cluster) as client:
                 yield client
@@ -184,9 +194,11 @@ def _client(scheduler, n_workers: int, memory_limit, cluster_config) -> Iterator
         return
     # for the cluster's life, so that restarted workers start the same way
     with plain_malloc():
+        t0 = time.perf_counter()
         cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
                                host="127.0.0.1", dashboard_address="127.0.0.1:0",
                                memory_limit=memory_limit, silence_logs=40)
+        started(f"a local Dask cluster of {n_workers} worker(s)", t0)
         try:
             with Client(cluster) as client:
                 yield client
@@ -447,7 +459,7 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
         return SweepSummary(total=total, done=0, failed=0, skipped=total, lost=0,
                             store=str(Path(target)), batch_size=done_already)
     store.check_writable()  # points to compute: before a cluster starts
-    with _client(scheduler, n_workers, memory_limit, sweep.cluster) as client:
+    with _client(scheduler, n_workers, memory_limit, sweep.cluster, say) as client:
         _check_workers(client, version)
         dashboard = _dashboard(client)
         say(f"dask dashboard: {dashboard}" if dashboard else
