@@ -30,6 +30,7 @@ from granex.sweep._manifest import Grid, Manifest, group_name
 from granex.sweep._reuse import lost_points, source_map
 from granex.sweep._spec import Sweep, canonical_json
 from granex.sweep._store import STRING_VARIABLES, Store, batch_chunks
+from granex.sweep._workers import explained_start
 from granex.sweep.points import get_point_kind
 
 __all__ = ["CHUNK_SECONDS", "DEFAULT_TARGET_SECONDS", "MAX_BATCH", "MIN_BATCHES",
@@ -161,16 +162,19 @@ def _check_memory_limit(memory_limit: Any) -> None:
 
 @contextlib.contextmanager
 def _client(scheduler, n_workers: int, memory_limit, cluster_config,
+            check: Callable[[Any], None],
             say: Callable[[str], None] = lambda message: None) -> Iterator[Any]:
-    """A client of ``scheduler``; for a cluster started here, its start-up is said (its
-    workers start fresh interpreters: seconds that a short sweep cannot amortise)."""
+    """A client of the scheduler the sweep runs on, ``check`` passed on its workers first.
+    A cluster started here has its start-up said (its workers start fresh interpreters:
+    seconds that a short sweep cannot amortise).
+
+    A local cluster's start and ``check`` are watched (:func:`explained_start`): a worker
+    process dying there is an error naming what happened, not Dask's "Nanny failed to
+    start"."""
     from distributed import Client, LocalCluster
 
-    def started(what: str, t0: float) -> None:
-        say(f"started {what} in {time.perf_counter() - t0:.1f} s (closed at the end; a "
-            "running cluster, given as the scheduler, saves this for short sweeps)")
-
     if isinstance(scheduler, Client):
+        check(scheduler)
         yield scheduler
         return
     if isinstance(scheduler, str):
@@ -180,27 +184,32 @@ def _client(scheduler, n_workers: int, memory_limit, cluster_config,
             raise ValueError(f"cannot connect to the Dask scheduler at {scheduler!r}: "
                                f"{type(exc).__name__}: {exc}") from None
         with client:
+            check(client)
             yield client
         return
-    if cluster_config is not None:
+    local = cluster_config is None or cluster_config.get("kind") == "local"
+    if cluster_config is not None and local:
+        memory_limit = cluster_config.get("memory", "auto")
+
+    def watch():
+        return explained_start(memory_limit) if local else contextlib.nullcontext()
+
+    # plain malloc for the cluster's life, so that restarted workers start the same way
+    with plain_malloc() if cluster_config is None else contextlib.nullcontext():
         t0 = time.perf_counter()
-        cluster = cluster_from_config(cluster_config)
-        started(f"the [cluster] table's {cluster_config['kind']} cluster", t0)
+        with watch():
+            cluster = (cluster_from_config(cluster_config) if cluster_config is not None else
+                       LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                                    host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                                    memory_limit=memory_limit, silence_logs=40))
+        what = (f"a local Dask cluster of {n_workers} worker(s)" if cluster_config is None
+                else f"the [cluster] table's {cluster_config['kind']} cluster")
+        say(f"started {what} in {time.perf_counter() - t0:.1f} s (closed at the end; a "
+            "running cluster, given as the scheduler, saves this for short sweeps)")
         try:
             with Client(cluster) as client:
-                yield client
-        finally:
-            cluster.close()
-        return
-    # for the cluster's life, so that restarted workers start the same way
-    with plain_malloc():
-        t0 = time.perf_counter()
-        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                               memory_limit=memory_limit, silence_logs=40)
-        started(f"a local Dask cluster of {n_workers} worker(s)", t0)
-        try:
-            with Client(cluster) as client:
+                with watch():
+                    check(client)
                 yield client
         finally:
             cluster.close()
@@ -304,17 +313,39 @@ def _probe(client, plan: BatchPlan, total: int, sweep: Sweep):
 
 
 def _stored_codes(store: Store, manifest: Manifest) -> list[tuple[Grid, np.ndarray]]:
-    """Each grid of the store whose group exists, with its status codes."""
-    return [(g, store.read_status(g.name)) for g in manifest.grids
-            if (store.group_path(g.name) / "zarr.json").is_file()]
+    """Each grid of the store whose group exists, with its status codes.
+
+    A group whose status array is missing, unreadable or not of its manifest entry's shape
+    (a group half deleted, or a manifest another granex wrote) is refused naming it: its
+    points would be read at the manifest's indices, out of range or from the wrong place."""
+    out = []
+    for g in manifest.grids:
+        if not (store.group_path(g.name) / "zarr.json").is_file():
+            continue
+        try:
+            codes = store.read_status(g.name)
+            found = f"status codes of shape {codes.shape}"
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            codes, found = None, f"no readable status codes ({type(exc).__name__})"
+        if codes is None or codes.shape != g.shape:
+            raise ValueError(f"the store {str(store.path)!r} holds a group {g.name!r} with "
+                             f"{found}, but its manifest entry is a grid of shape {g.shape}: "
+                             "the store is damaged or was written by another granex; rerun "
+                             "the sweep into a new directory (or delete that group and its "
+                             "manifest entry)")
+        out.append((g, codes))
+    return out
 
 
 def _check_replace(store: Store, manifest: Manifest | None, spec, version: str,
                    replace: bool) -> None:
-    """Refuse a grid that would delete stored points it does not share, unless ``replace``."""
-    if manifest is None or replace:
+    """Refuse a grid that would delete stored points it does not share, unless ``replace``
+    (and, replace or not, a group unlike its manifest entry: :func:`_stored_codes`)."""
+    if manifest is None:
         return
     grids = _stored_codes(store, manifest)
+    if replace:
+        return
     lost, stored = lost_points(spec, version, [(g.sweep, g.granex_version, codes)
                                                 for g, codes in grids])
     if not lost:
@@ -459,8 +490,8 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
         return SweepSummary(total=total, done=0, failed=0, skipped=total, lost=0,
                             store=str(Path(target)), batch_size=done_already)
     store.check_writable()  # points to compute: before a cluster starts
-    with _client(scheduler, n_workers, memory_limit, sweep.cluster, say) as client:
-        _check_workers(client, version)
+    with _client(scheduler, n_workers, memory_limit, sweep.cluster,
+                 lambda c: _check_workers(c, version), say) as client:
         dashboard = _dashboard(client)
         say(f"dask dashboard: {dashboard}" if dashboard else
             "dask dashboard: not available (install bokeh to serve it)")
@@ -539,8 +570,7 @@ def _grid_for(store: Store, manifest: Manifest | None, sweep: Sweep, client, ver
         store.verify(current.name)  # the stored batches read back, before more are added
         return manifest, {}
     _check_replace(store, manifest, spec, version, replace)
-    previous = [g for g in (manifest.grids if manifest is not None else ())
-                if (store.group_path(g.name) / "zarr.json").is_file()]
+    previous = [g for g, _ in (_stored_codes(store, manifest) if manifest is not None else ())]
     earlier = next((g for g in previous if g.schema and g.sweep["kind"] == spec["kind"]
                     and g.granex_version == version), None)
     outcomes: dict[int, tuple] = {}
