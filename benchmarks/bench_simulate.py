@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 
 import numpy as np
 from _timing import best_time, interleaved_best
-from scipy import optimize
+from scipy import optimize, signal
 
 from granex import model, simulate
 from granex.simulate.engine import run_engine
@@ -51,7 +52,25 @@ def bench_floor(n_samples: int, repeats: int) -> None:
               f"{t_engine / t_normal:6.2f} {t_vib:14.4f} {t_vib / t_normal:6.2f} "
               f"{c_engine / c_normal:6.2f} {c_vib / c_normal:5.2f}")
     print("   target: ratio <= 2 at the typical point (tau_x = 1 s); cpu ratios: engine, "
-          "vibration by process_time\n")
+          "vibration by process_time")
+    # issue 28's floor: the work no implementation of the engine avoids at the typical point,
+    # the normal draws and the Ornstein-Uhlenbeck recursion y_k = a y_(k-1) + b z_k (scipy's
+    # lfilter, a sequential C loop), against vibration and the draws alone, interleaved
+    a_s = amplitude_for_tau(m, 1.0, f_s)
+    engine = simulate.shaking_engine(m, a_s, f_s)
+    a = engine.ou_decay
+
+    def floor():
+        z = rng.standard_normal(n_samples)
+        return signal.lfilter([1.0], [1.0, -a], z)
+
+    t_normal, t_floor, t_vib = interleaved_best([
+        lambda: rng.standard_normal(n_samples), floor,
+        lambda: simulate.vibration(m, a_s, f_s, duration, seed=1)], repeats)[0]
+    print(f"   issue 28 (load average {os.getloadavg()[0]:.1f}, interleaved best of {repeats}): "
+          f"vibration at tau_x = 1 s {t_vib / t_normal:.2f}x the draws (goal <= 1.5); the "
+          f"floor, draws + OU recursion, {t_floor / t_normal:.2f}x; vibration / floor "
+          f"{t_vib / t_floor:.2f}\n")
 
 
 def bench_cycle(duration: float, repeats: int) -> None:
