@@ -9,6 +9,10 @@ size) and, with ``--loadtxt``, ``numpy.loadtxt(dtype=float64)``. The readers tak
 above the interpreter's (in bytes per row; 16 bytes per row is the two float64 columns
 themselves; a reader that maps the file counts its pages), and granex's ratios to the others.
 
+Then, in this process (issue 28: interleaved, best of ``--repeats``, with the load average):
+``read_series`` against ``pandas.read_csv`` and against granex's parse alone (``read_columns``,
+pandas' C reader on chunks in threads): the rest is the checks (time grid, NaN, units).
+
 Run: ``python benchmarks/bench_read.py [--rows N] [--repeats R] [--loadtxt]``.
 """
 
@@ -92,14 +96,36 @@ def main() -> None:
                 old = best.setdefault(w, dict(got))
                 for k in got:
                     old[k] = min(old[k], got[k])
-    print(f"{'reader':>8} {'wall [s]':>9} {'cpu [s]':>8} {'peak [B/row]':>13} {'held [B/row]':>13}")
-    for w, r in best.items():
-        print(f"{w:>8} {r['wall']:>9.3f} {r['cpu']:>8.3f} {r['peak'] / args.rows:>13.1f} "
-              f"{r['held'] / args.rows:>13.1f}")
-    g = best["granex"]
-    for w in readers[1:]:
-        print(f"granex / {w}: wall {g['wall'] / best[w]['wall']:.2f}x, cpu "
-              f"{g['cpu'] / best[w]['cpu']:.2f}x, peak memory {g['peak'] / best[w]['peak']:.2f}x")
+        print(f"{'reader':>8} {'wall [s]':>9} {'cpu [s]':>8} {'peak [B/row]':>13} "
+              f"{'held [B/row]':>13}")
+        for w, r in best.items():
+            print(f"{w:>8} {r['wall']:>9.3f} {r['cpu']:>8.3f} {r['peak'] / args.rows:>13.1f} "
+                  f"{r['held'] / args.rows:>13.1f}")
+        g = best["granex"]
+        for w in readers[1:]:
+            print(f"granex / {w}: wall {g['wall'] / best[w]['wall']:.2f}x, cpu "
+                  f"{g['cpu'] / best[w]['cpu']:.2f}x, peak memory "
+                  f"{g['peak'] / best[w]['peak']:.2f}x")
+        in_process(path, args.repeats)
+
+
+def in_process(path: Path, repeats: int) -> None:
+    """Issue 28's row: the readers timed in turns in this process."""
+    import pandas as pd
+    import xarray as xr
+    from _timing import interleaved_best
+
+    from granex import io
+    from granex.io.read.delimited import inspect_layout, read_columns
+
+    xr.DataArray(np.zeros(2), dims="t")  # xarray's first-use imports, untimed
+    wall, cpu = interleaved_best(
+        [lambda: io.read_series(path), lambda: pd.read_csv(path, engine="c"),
+         lambda: read_columns(inspect_layout(path), [1, 0])], repeats)
+    print(f"in one process (load average {os.getloadavg()[0]:.1f}, interleaved best of "
+          f"{repeats}): read_series / pandas.read_csv wall {wall[0] / wall[1]:.2f}x, cpu "
+          f"{cpu[0] / cpu[1]:.2f}x (goal <= 1.2); granex's parse alone (read_columns) "
+          f"{wall[2] / wall[1]:.2f}x wall, {cpu[2] / cpu[1]:.2f}x cpu")
 
 
 if __name__ == "__main__":

@@ -311,14 +311,14 @@ def _parse_fast(block: bytes, lay: _Layout, cols: Sequence[int]
         return None
     if frame.shape[1] != lay.ncols:
         return None
-    values = frame.to_numpy(dtype=np.float64)
     # a short row reads as NaN in the last column: where that column has NaN cells, the
     # delimiters must number (ncols - 1) per row (runs of blanks cannot be counted)
-    if np.isnan(values[:, -1]).any() and (
+    if np.isnan(frame.iloc[:, -1].to_numpy(dtype=np.float64)).any() and (
             lay.delimiter is None or
-            block.count(lay.delimiter.encode()) != values.shape[0] * (lay.ncols - 1)):
+            block.count(lay.delimiter.encode()) != frame.shape[0] * (lay.ncols - 1)):
         return None
-    return [np.ascontiguousarray(values[:, j]) for j in cols]
+    # each column as the frame holds it (contiguous float64: no transposed copy of the chunk)
+    return [frame.iloc[:, j].to_numpy(dtype=np.float64) for j in cols]
 
 
 def _blocks(lay: _Layout) -> Iterator[tuple[bytes, int | None]]:
