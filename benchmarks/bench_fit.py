@@ -21,6 +21,7 @@ Times are the best of the repeats; the machine is shared, so read the ratios, no
 from __future__ import annotations
 
 import argparse
+import os
 
 import lmfit
 import numpy as np
@@ -93,6 +94,12 @@ def main() -> None:
           "   (goal <= 10)")
     print(f"(absolute: fit_law vft {1e3 * t_law:.2f} ms, curve_fit {1e3 * t_cf:.2f} ms, "
           f"compare_laws {1e3 * t_cmp:.1f} ms, 4 curve_fit {1e3 * t_cf4:.2f} ms)")
+    # what bounds compare_laws: its vft_p fit, two 2-D least-squares searches of (upsilon0, p)
+    # with (ln A, B) projected out, from the grid's best node and the other half's
+    t_p, t_cmp2 = best_times([lambda: fit.fit_law(u30, t30, "vft_p", profile=False),
+                              lambda: fit.compare_laws(u30, t30)], 3 * r)
+    print(f"   its vft_p fit alone: {1e3 * t_p:.1f} ms = {t_p / t_cmp2:.2f} of compare_laws, "
+          f"{t_p / t_cf4:.1f}x the 4 curve_fit (load average {os.getloadavg()[0]:.1f})")
 
     many = np.tile(u, 25)
     t_sqrt = best_time(lambda: laws.sqrt_vft(many, A=6.5e-4, B=0.004, upsilon0=1.37e-4), 20 * r)
