@@ -7,9 +7,11 @@ scheduled.
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import signal
+import subprocess
 import sys
 import time
 import warnings
@@ -615,3 +617,14 @@ def test_a_slurm_table_builds_its_job_script():
         cluster.close()
     for line in ("#SBATCH -p short", "#SBATCH -t 01:30:00", "#SBATCH --cpus-per-task=4"):
         assert line in script, script
+    # issue 28: the jobs' workers start without Dask's malloc setting, as local ones do:
+    # what a nanny started under the script's line would set in its workers' environment
+    line = next(x for x in script.splitlines() if "PRE_SPAWN_ENVIRON" in x)
+    name, value = line.removeprefix("export ").split("=", 1)
+    probe = ("import json, distributed.nanny as n; print(json.dumps("
+             "n._get_env_variables('distributed.nanny.pre-spawn-environ')))")
+    env = {k: v for k, v in os.environ.items() if k != "MALLOC_TRIM_THRESHOLD_"}
+    out = subprocess.run([sys.executable, "-c", probe], env={**env, name: value.strip("'")},
+                         capture_output=True, text=True, check=True).stdout
+    environ = json.loads(out.strip().splitlines()[-1])
+    assert "MALLOC_TRIM_THRESHOLD_" not in environ and environ["OMP_NUM_THREADS"] == "1", line

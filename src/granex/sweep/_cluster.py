@@ -31,6 +31,10 @@ __all__ = ["CLUSTER_KINDS", "check_cluster_config", "cluster_from_config", "plai
 
 MALLOC_VARIABLE = "MALLOC_TRIM_THRESHOLD_"
 LOCAL_ENVIRON_KEY = f"distributed.nanny.pre-spawn-environ.{MALLOC_VARIABLE}"
+#: the line of a batch job's script that does for its workers what plain_malloc does locally
+#: (Dask reads its config from DASK_* variables; None unsets an entry of pre-spawn-environ)
+JOB_MALLOC_LINE = ("export DASK_DISTRIBUTED__NANNY__PRE_SPAWN_ENVIRON="
+                   f"'{{\"{MALLOC_VARIABLE}\": None}}'")
 
 
 @contextlib.contextmanager
@@ -127,6 +131,12 @@ def cluster_from_config(config: Mapping[str, Any], scale: bool = True):
         raise RuntimeError(f"[cluster] kind = {config['kind']!r} needs dask-jobqueue: "
                            f"pip install 'granex[hpc]' ({exc})") from exc
     cls = getattr(dask_jobqueue, CLUSTER_KINDS[config["kind"]])
+    # the batch jobs' nannies start their workers as plain_malloc does here (their
+    # pre-spawn-environ from the job's Dask config: MALLOC_TRIM_THRESHOLD_ unset, Dask's
+    # one thread per worker kept), before any prologue the table gives
+    prologue = options.get("job_script_prologue", [])
+    options["job_script_prologue"] = [JOB_MALLOC_LINE, *(
+        [prologue] if isinstance(prologue, str) else prologue)]
     cluster = cls(**options)
     if scale:
         cluster.scale(jobs=config["jobs"])
