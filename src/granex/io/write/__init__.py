@@ -9,6 +9,8 @@ Layout, one concept per module (this package re-exports the public names of all)
   :class:`OutputDirectory` and :data:`OUTPUT_MARKER` (results folders, all or nothing);
 - :mod:`granex.io.write.files`: :func:`write_bytes`, :func:`write_text`, :func:`write_json`,
   :func:`write_csv`, :func:`write_netcdf`, :func:`netcdf_engine` and :func:`to_jsonable`;
+- :mod:`granex.io.write.timing`: :data:`TIMING_FIELDS`, the wall-clock fields of the outputs
+  (the only ones two runs of the same seed write differently);
 - private helpers: ``_registry`` (the record of each process's temporaries) and ``_commit``
   (the commit journal of a results folder, and finishing an interrupted commit).
 """
@@ -30,9 +32,11 @@ from granex.io.write.folders import (
     output_directory,
 )
 from granex.io.write.temporaries import atomic_path, clean_stale_temporaries, staged_outputs
+from granex.io.write.timing import TIMING_FIELDS
 
 __all__ = [
     "OUTPUT_MARKER",
+    "TIMING_FIELDS",
     "OutputDirectory",
     "atomic_path",
     "check_output_directory",
