@@ -7,6 +7,7 @@ import dataclasses
 import hashlib
 import math
 import os
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -161,8 +162,11 @@ def _check_memory_limit(memory_limit: Any) -> None:
 
 @contextlib.contextmanager
 def _client(scheduler, n_workers: int, memory_limit, cluster_config,
-            check: Callable[[Any], None]) -> Iterator[Any]:
+            check: Callable[[Any], None],
+            say: Callable[[str], None] = lambda message: None) -> Iterator[Any]:
     """A client of the scheduler the sweep runs on, ``check`` passed on its workers first.
+    A cluster started here has its start-up said (its workers start fresh interpreters:
+    seconds that a short sweep cannot amortise).
 
     A local cluster's start and ``check`` are watched (:func:`explained_start`): a worker
     process dying there is an error naming what happened, not Dask's "Nanny failed to
@@ -192,11 +196,16 @@ def _client(scheduler, n_workers: int, memory_limit, cluster_config,
 
     # plain malloc for the cluster's life, so that restarted workers start the same way
     with plain_malloc() if cluster_config is None else contextlib.nullcontext():
+        t0 = time.perf_counter()
         with watch():
             cluster = (cluster_from_config(cluster_config) if cluster_config is not None else
                        LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
                                     host="127.0.0.1", dashboard_address="127.0.0.1:0",
                                     memory_limit=memory_limit, silence_logs=40))
+        what = (f"a local Dask cluster of {n_workers} worker(s)" if cluster_config is None
+                else f"the [cluster] table's {cluster_config['kind']} cluster")
+        say(f"started {what} in {time.perf_counter() - t0:.1f} s (closed at the end; a "
+            "running cluster, given as the scheduler, saves this for short sweeps)")
         try:
             with Client(cluster) as client:
                 with watch():
@@ -482,7 +491,7 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
                             store=str(Path(target)), batch_size=done_already)
     store.check_writable()  # points to compute: before a cluster starts
     with _client(scheduler, n_workers, memory_limit, sweep.cluster,
-                 lambda c: _check_workers(c, version)) as client:
+                 lambda c: _check_workers(c, version), say) as client:
         dashboard = _dashboard(client)
         say(f"dask dashboard: {dashboard}" if dashboard else
             "dask dashboard: not available (install bokeh to serve it)")
