@@ -129,3 +129,14 @@ def test_repr_is_short_and_report_is_detailed(lab_record):
         assert len(text) < 600 and "array(" not in text, text
     rep = s.report()
     assert "resonance at" in rep and "lines masked at" in rep and "jumps: about" in rep
+
+
+def test_the_D_check_takes_the_one_sided_systematic_below_only():
+    # D 5 sigma below the spectrum's: a corner too slow to detect (systematic 6e-8) explains
+    # it; 5 sigma above, it cannot (a hidden corner reads D low, never high)
+    sig = np.hypot(1e-8, 5e-9)
+    low = {**GOOD, "D": 1.05e-7 - 5 * sig, "D_systematic_up": 6e-8}
+    assert "D_mismatch" in codes(analysis.cross_checks(**{**low, "D_systematic_up": 0.0}))
+    assert "D_mismatch" not in codes(analysis.cross_checks(**low))
+    high = {**low, "D": 1.05e-7 + 5 * sig}
+    assert "D_mismatch" in codes(analysis.cross_checks(**high))

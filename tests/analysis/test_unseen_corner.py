@@ -158,3 +158,13 @@ def test_the_detection_limit_predicts_the_detection_rate(lab_record):
             found.append(_run(x, truth).corner is not None)
         rate[factor] = float(np.mean(found))
     assert rate[0.5] >= 0.8 and 0.25 <= rate[1.0] <= 0.85 and rate[2.0] <= 0.3, rate
+
+
+def test_the_window_ends_before_an_unseen_corner():
+    # 10 samples at 100 Hz start the window (0.1 s): 0.1..1 s for a free walk; an unseen
+    # corner of 2.4 s ends it by 2.4 / 8 = 0.3 s; one of 80 s (80 / 8 > 1 s) changes nothing
+    free = analysis.choose_lag_window(60_000, 100.0)
+    assert free.lag_range == pytest.approx((0.1, 1.0))
+    near = analysis.choose_lag_window(60_000, 100.0, unseen=2.4)
+    assert near.lag_range == pytest.approx((0.1, 0.3))
+    assert analysis.choose_lag_window(60_000, 100.0, unseen=80.0) == free
