@@ -1,8 +1,10 @@
 """C from grains up (reduced): the shaken 3-D bed's susceptibility over a_s and its own noise.
 
-Run ``python examples/dem_calibration.py run OUT [WORKERS]`` (one LAMMPS run per amplitude,
-each in its own process; an amplitude already in OUT is skipped), then ``python
-examples/dem_calibration.py report OUT`` for the table of docs/dem.md ("chi under shaking").
+Run ``python examples/dem_calibration.py run OUT [WORKERS [SCAN]]`` (one LAMMPS run per
+amplitude, each in its own process; an amplitude already in OUT is skipped; SCAN "high", the
+default, or "low": :data:`SCANS`), then ``python examples/dem_calibration.py report OUT
+[BAND]`` for the tables of docs/dem.md ("chi under shaking"), the level read around BAND x
+F_S (default 0.15).
 
 Each run: the reduced scan's bed (250 spheres, 7 d box, contacts 100x softer than glass,
 Delta = 1 at rest), shaken at F_S with the probe torque at four frequencies in one run
@@ -22,8 +24,10 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+import xarray as xr
 
 from granex import dem, instrument
+from granex.dem.calibration import grain_calibration
 
 BED = dict(n_grains=250, width=7.0, dimensions=3)
 BED_SEED = 1
@@ -149,6 +153,27 @@ def report(out: Path, band: float = 0.15) -> str:
             f"{c1:.3g} +/- {cal.C_stderr * c1 / cal.C:.2g} mrad^-2 s"
             + "".join(f"; warning: {w.message}" for w in caught
                       if "divide" not in str(w.message)))
+    for r in rows:                        # the frequency scan of each amplitude
+        chi = xr.DataArray(r["chi"], dims=("frequency",), coords={"frequency": f},
+                           attrs={k: float(r[k]) for k in ("probe_stiffness", "probe_inertia",
+                                                            "probe_damping")})
+        chi = chi.assign_coords(chi_stderr=("frequency", r["chi_stderr"]))
+        noise = xr.DataArray(r["noise"], dims=("time",),
+                             attrs={"sample_rate": float(r["sample_rate"])})
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                cal = grain_calibration(chi, noise, band * F_S)
+            except Exception as exc:  # a line per amplitude, whatever failed
+                lines.append(f"- A = {float(r['amp']):g}: no frequency-scan fit ({exc})")
+                continue
+        lines.append(
+            f"- A = {float(r['amp']):g}, over f_p: tau = {cal.tau * 1e3:.3g} +/- "
+            f"{cal.tau_stderr * 1e3:.2g} ms, Delta = {cal.delta:.3g} ({cal.regime}), peak "
+            f"{cal.peak_frequency:.3g} Hz, 2 pi f_b tau = {cal.omega_tau:.3g}, C(1 Hz) = "
+            f"{cal.C:.3g} +/- {cal.C_stderr:.2g} {cal.C_units}"
+            + "".join(f"; warning: {w.message}" for w in caught
+                      if "divide" not in str(w.message)))
     cpu = sum(float(r["cpu"]) for r in rows)
     lines.append(f"CPU: {cpu:.0f} s for {len(rows)} runs ({cpu / 3600:.2f} core-hours), "
                  f"{float(rows[0]['atom_steps_per_second']):.3g} atom-steps/s (first run)")
@@ -161,5 +186,5 @@ if __name__ == "__main__":
     if sys.argv[1] == "run":
         run(Path(sys.argv[2]), int(sys.argv[3]) if len(sys.argv) >= 4 else 1,
             sys.argv[4] if len(sys.argv) == 5 else "high")
-    else:
-        print(report(Path(sys.argv[2])))
+    else:       # report OUT [BAND]: the level's band at BAND x F_S (default 0.15)
+        print(report(Path(sys.argv[2]), *(float(b) for b in sys.argv[3:4])))

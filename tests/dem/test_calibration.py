@@ -46,6 +46,7 @@ def test_c_from_a_maxwell_chi_and_a_random_walk():
     assert cal.delta == pytest.approx(K_G / K, abs=3 * cal.delta_stderr)
     assert cal.C == pytest.approx(expect, abs=3 * cal.C_stderr)
     assert cal.C_stderr < 0.1 * cal.C
+    assert cal.spectral_slope == pytest.approx(-2.0, abs=3 * cal.spectral_slope_stderr)
     assert cal.regime == "stiff medium"
     assert cal.naive_error == pytest.approx(math.sqrt(1 + cal.delta) - 1)
     # the loss peak at omega_p tau = (1 + Delta)^(-1/2), not 1
@@ -57,6 +58,16 @@ def test_c_from_a_maxwell_chi_and_a_random_walk():
     rng = np.random.default_rng(27)
     cal_m = grain_calibration(_chi(rng), _walk(rng), 150.0)
     assert cal_m.C == pytest.approx(cal.C * 1e-6, rel=1e-12)
+
+
+def test_a_spectrum_that_is_not_1_over_f2_warns():
+    # a walk of a walk (1/f^4), generated here: the level carried by the 1/f^2 law is wrong
+    rng = np.random.default_rng(5)
+    walk2 = xr.DataArray(np.cumsum(np.cumsum(STEP * rng.standard_normal(2**17))) / RATE,
+                         dims=("time",), attrs={"sample_rate": RATE})
+    with pytest.warns(CalibrationRegimeWarning, match=r"not 1/f\^2 around the band"):
+        cal = grain_calibration(_chi(rng), walk2, 150.0)
+    assert cal.spectral_slope == pytest.approx(-4.0, abs=0.3)
 
 
 def test_a_band_below_the_1_over_f2_regime_warns():

@@ -82,6 +82,9 @@ class GrainCalibration:
         S1(f_ref) [rad^2/Hz] by the 1/f^2 law from the band.
     band : NoiseLevelAt
         The level as read in the band around ``band_frequency``.
+    spectral_slope, spectral_slope_stderr : float
+        d ln S1 / d ln f between the octaves below and above f_b (-2 where the 1/f^2 law
+        that carries the level to f_ref holds; a warning when it differs by > 3 errors).
     reference_frequency, band_frequency : float
         [Hz].
     omega_tau : float
@@ -108,6 +111,8 @@ class GrainCalibration:
     level: float
     level_stderr: float
     band: NoiseLevelAt
+    spectral_slope: float
+    spectral_slope_stderr: float
     reference_frequency: float
     band_frequency: float
     omega_tau: float
@@ -140,8 +145,8 @@ def grain_calibration(chi: xr.DataArray, noise: xr.DataArray, band_frequency: fl
     Warns
     -----
     CalibrationRegimeWarning
-        ``2 pi f_b tau < 5`` (not above the loss peak) or f_b above a third of the probe's
-        resonance.
+        ``2 pi f_b tau < 5`` (not above the loss peak), f_b above a third of the probe's
+        resonance, or a spectrum that is not 1/f^2 around f_b.
     LossPeakRangeWarning, LossPeakFitWarning
         From the loss-peak fit (a peak outside the probe frequencies; a misfit).
     """
@@ -167,7 +172,18 @@ def grain_calibration(chi: xr.DataArray, noise: xr.DataArray, band_frequency: fl
     tan_err = s_z * np.sqrt(1.0 / den**2 + Z.imag**2 / den**4)
     fit = fit_loss_peak(f, tan_g, sigma=tan_err, variable="frequency")
     tau, tau_err = fit.tau, fit.tau_stderr
-    band = noise_level_at(noise.values, float(noise.attrs["sample_rate"]), f_b)
+    rate = float(noise.attrs["sample_rate"])
+    band = noise_level_at(noise.values, rate, f_b)
+    # the 1/f^2 law checked where it is used: f^2 S1 in the octaves below and above f_b
+    lo, hi = (noise_level_at(noise.values, rate, f_b * r) for r in (2**-0.5, 2**0.5))
+    slope = -2.0 + math.log(hi.amplitude / lo.amplitude) / math.log(2.0)
+    slope_err = math.hypot(lo.stderr / lo.value, hi.stderr / hi.value) / math.log(2.0)
+    if abs(slope + 2.0) > 3.0 * slope_err:
+        warnings.warn(
+            f"the noise is not 1/f^2 around the band at {f_b:.4g} Hz (local slope "
+            f"{slope:.2f} +/- {slope_err:.2f}): C carried to {f_ref:.4g} Hz by the 1/f^2 law "
+            "depends on the band; read the level where the spectrum is 1/f^2 (another "
+            "band_frequency)", CalibrationRegimeWarning, stacklevel=2)
     level = band.amplitude / f_ref**2
     level_err = band.stderr * (f_b / f_ref) ** 2
     unit = C_UNITS[C_units]
@@ -190,7 +206,8 @@ def grain_calibration(chi: xr.DataArray, noise: xr.DataArray, band_frequency: fl
         C=C, C_stderr=C_err, C_units=C_units, tau=tau, tau_stderr=tau_err, delta=fit.delta,
         delta_stderr=fit.delta_stderr, peak_frequency=fit.peak_frequency,
         naive_error=math.sqrt(1.0 + fit.delta) - 1.0, regime=regime, level=level,
-        level_stderr=level_err, band=band, reference_frequency=f_ref, band_frequency=f_b,
+        level_stderr=level_err, band=band, spectral_slope=slope,
+        spectral_slope_stderr=slope_err, reference_frequency=f_ref, band_frequency=f_b,
         omega_tau=x_b, f_over_f0=f_b / f0, fit=fit, medium=med, tan_phi=tan_g,
         tan_phi_stderr=tan_err)
 
