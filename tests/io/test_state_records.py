@@ -205,3 +205,34 @@ def test_writers_started_together_share_one_whole_key(tmp_path, state):
     assert len(keys) == 1 and len(bytes.fromhex(keys.pop())) == 32
     assert sorted(p.name for p in state.iterdir()) == [".key"]
     assert (state / ".key").stat().st_mode & 0o777 == 0o600
+
+
+def test_a_second_commit_into_a_folder_being_committed_is_refused_and_leaves_nothing(
+        tmp_path, state):
+    """Issue 29 item 8: two commits into one folder at once. A real writer is paused half way
+    through its commit (holding the folder's lock); a second granex output into that folder
+    is refused naming the other writer, its staged folder is removed, and the first one's
+    commit completes with its own files."""
+    out = tmp_path / "out"
+    with io.output_directory(out) as stage:
+        for name in ("a.txt", "b.txt"):
+            (stage / name).write_text("old " + name)
+    script = tmp_path / "commit.py"
+    script.write_text(_PAUSED_COMMIT)
+    writer = subprocess.Popen([sys.executable, "-c",
+                               "exec(open(__import__('sys').argv[1]).read())", str(script),
+                               str(out)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True, env=_env(state))
+    try:
+        assert writer.stdout.readline().strip() == "moving", writer.stderr.read()
+        before = sorted(p.name for p in tmp_path.iterdir())
+        res = CliRunner().invoke(cli.main, ["model", "--points", "5", "-f", "113Hz",
+                                            "--out", str(out)])
+        assert res.exit_code != 0 and "being written by another granex process" in res.stderr
+        assert sorted(p.name for p in tmp_path.iterdir()) == before  # no staged folder left
+        stdout, stderr = writer.communicate("\n", timeout=60)
+    finally:
+        writer.kill()
+    assert writer.returncode == 0 and "done" in stdout, stderr
+    assert [(out / n).read_text() for n in ("a.txt", "b.txt")] == ["new a.txt", "new b.txt"]
+    assert not (out / "model.json").exists() and not (out / ".granex-commit").exists()
