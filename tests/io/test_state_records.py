@@ -236,3 +236,37 @@ def test_a_second_commit_into_a_folder_being_committed_is_refused_and_leaves_not
     assert writer.returncode == 0 and "done" in stdout, stderr
     assert [(out / n).read_text() for n in ("a.txt", "b.txt")] == ["new a.txt", "new b.txt"]
     assert not (out / "model.json").exists() and not (out / ".granex-commit").exists()
+
+
+def test_a_journal_whose_pid_is_reused_by_a_live_process_is_finished(tmp_path, state):
+    """Issue 29 item 15: a commit killed half way whose pid now belongs to another live
+    process (a pid reused, after a reboot or not) no longer refuses the folder for ever: the
+    folder's lock is free, so the next output finishes the commit, then writes its own."""
+    import signal
+
+    out = tmp_path / "out"
+    with io.output_directory(out) as stage:
+        for name in ("a.txt", "b.txt"):
+            (stage / name).write_text("old " + name)
+    script = tmp_path / "commit.py"
+    script.write_text(_PAUSED_COMMIT)
+    writer = subprocess.Popen([sys.executable, "-c",
+                               "exec(open(__import__('sys').argv[1]).read())", str(script),
+                               str(out)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True, env=_env(state))
+    assert writer.stdout.readline().strip() == "moving", writer.stderr.read()
+    writer.send_signal(signal.SIGKILL)  # half committed: a.txt new, b.txt old
+    writer.wait(timeout=30)
+    journal = json.loads((out / ".granex-commit").read_text())
+    live = os.getpid()  # the dead writer's pid, now this live process's
+    staged = tmp_path / journal["staged"]
+    reused = journal["staged"].replace(f".{journal['pid']}.", f".{live}.")
+    staged.rename(tmp_path / reused)
+    (out / ".granex-commit").write_text(json.dumps({**journal, "pid": live,
+                                                    "staged": reused}))
+    res = CliRunner().invoke(cli.main, ["model", "--points", "5", "-f", "113Hz", "--force",
+                                        "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert [(out / n).read_text() for n in ("a.txt", "b.txt")] == ["new a.txt", "new b.txt"]
+    assert (out / "model.json").is_file() and not (out / ".granex-commit").exists()
+    assert not (tmp_path / reused).exists()
