@@ -101,7 +101,7 @@ def test_a_record_without_a_corner_states_the_systematic(lab_record):
     x, truth = lab_record(600.0, sample_rate=FS, tau=2.0, relax=3.0, seed=101)
     s = _run(x, truth)
     assert s.corner is not None and s.diffusion.systematic_up == 0.0
-    assert np.isnan(s.diffusion.systematic_relaxation)
+    assert s.diffusion.systematic_relaxation == np.inf
     rec = analysis_record(s)
     assert rec["D_systematic_up"] == 0.0 and rec["D_systematic_corner"] is None
     assert "one-sided systematic" not in s.report() + analysis_html(rec, {})

@@ -209,7 +209,8 @@ class DiffusionResult:
         such bias, so it is a bound, not a scatter). D's interval is ``D - stderr`` ..
         ``D + stderr_up``.
     systematic_relaxation : float
-        The relaxation time [s] of that corner (NaN where none is stated).
+        The relaxation time [s] of that corner (+inf where none is stated: no corner
+        assumed, the free walk's S(t)).
     """
 
     D: float
@@ -226,7 +227,7 @@ class DiffusionResult:
     line_powers: tuple[float, ...] = ()
     curvature_z: float = float("nan")
     systematic_up: float = 0.0
-    systematic_relaxation: float = float("nan")
+    systematic_relaxation: float = float("inf")
 
     @property
     def stderr_up(self) -> float:
