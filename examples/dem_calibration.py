@@ -124,10 +124,10 @@ def report(out: Path, band: float = 0.15) -> str:
         te.append(t_err)
         lv.append(lev.value)
         le.append(lev.stderr)
-        cells = " | ".join(f"{x:+.3f} +/- {e:.3f}" for x, e in zip(t, t_err, strict=True))
+        cells = " | ".join(f"{x:+.3f} +/- {e:.1g}" for x, e in zip(t, t_err, strict=True))
         lines.append(f"| {float(r['amp']):g} | {float(r['gamma']):.3f} | "
                      f"{int(r['n_record_cycles'])} | {zk.real.min():+.2f} to "
-                     f"{zk.real.max():+.2f} (+/- {zk_err.max():.2f}) | {cells} | "
+                     f"{zk.real.max():+.2f} (+/- {zk_err.max():.1g}) | {cells} | "
                      f"{lev.value:.2g} |")
     lines.append("")
     tg, te = np.array(tg), np.array(te)
