@@ -13,9 +13,7 @@ from granex.sweep._run import (
     DEFAULT_TARGET_SECONDS,
     MAX_BATCH,
     MIN_BATCHES,
-    MIN_SHARED_BATCHES,
     OVERHEAD_SHARE,
-    SHARED_OVERHEAD_SHARE,
     TASK_SECONDS,
 )
 
@@ -33,13 +31,7 @@ def test_the_rule_over_a_grid_of_sweeps(n, n_arrays):
         assert size >= 1 and size & (size - 1) == 0, where          # a power of two
         assert size <= min(MAX_BATCH, n), where
         amortised = bookkeeping / (OVERHEAD_SHARE * cost)
-        shared = math.ceil(n / MIN_SHARED_BATCHES)
-        if (bookkeeping <= SHARED_OVERHEAD_SHARE * shared * cost and shared < amortised
-                and shared <= min(MAX_BATCH, n)):
-            # a short sweep: workers share it, bookkeeping at most the larger share
-            assert size <= shared, where
-            assert bookkeeping / (size * cost) <= 2 * SHARED_OVERHEAD_SHARE, where
-        elif amortised <= min(MAX_BATCH, n):
+        if amortised <= min(MAX_BATCH, n):
             # bookkeeping at most the share (twice it: rounding down to a power of two)
             assert bookkeeping / (size * cost) <= 2 * OVERHEAD_SHARE, where
         else:  # points too cheap to amortise: as large as allowed
@@ -51,7 +43,7 @@ def test_the_rule_over_a_grid_of_sweeps(n, n_arrays):
 
 
 @pytest.mark.parametrize(("n", "cost", "n_arrays", "expected"), [
-    (16, 0.1, 27, 4),          # a small simulate + analysis sweep (23 results): 4 batches
+    (16, 0.1, 27, 8),          # a small simulate + analysis sweep (23 results): 2 batches
     (256, 0.1, 27, 8),         # a larger one: 32 batches of 0.8 s
     (64, 100.0, 27, 1),        # DEM runs: one per task
     (10**6, 1e-5, 9, 65536),   # the model on a fine grid: 16 batches

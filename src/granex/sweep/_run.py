@@ -54,10 +54,6 @@ TASK_SECONDS = 0.003
 CHUNK_SECONDS = 0.0004
 #: The largest share of a batch's time its bookkeeping may take (:func:`choose_batch_size`).
 OVERHEAD_SHARE = 0.01
-#: A short sweep is still cut into this many batches (so that workers share it) when their
-#: bookkeeping stays below :data:`SHARED_OVERHEAD_SHARE` of their work.
-MIN_SHARED_BATCHES = 4
-SHARED_OVERHEAD_SHARE = 0.1
 #: Seconds to wait for a scheduler given by address.
 CONNECT_TIMEOUT = 10.0
 
@@ -134,18 +130,11 @@ def choose_batch_size(n_points: int, seconds_per_point: float,
     share a sweep and its progress shows), and no less than what keeps a batch's bookkeeping
     (:func:`batch_bookkeeping` of the ``n_arrays`` arrays a batch writes: results, messages,
     status) at most :data:`OVERHEAD_SHARE` of its work -- this last rule wins: batches of
-    cheap points must not spend the sweep on bookkeeping -- except in a short sweep, which
-    keeps :data:`MIN_SHARED_BATCHES` batches while their bookkeeping stays below
-    :data:`SHARED_OVERHEAD_SHARE` of their work (16 points of 0.1 s: 4 batches, not the 2
-    that left one worker the heavier half).
+    cheap points must not spend the sweep on bookkeeping.
     """
     cost = max(float(seconds_per_point), 1e-9)
     size = min(target_seconds / cost, math.ceil(n_points / MIN_BATCHES))
-    floor = batch_bookkeeping(n_arrays) / (OVERHEAD_SHARE * cost)
-    shared = math.ceil(n_points / MIN_SHARED_BATCHES)
-    if batch_bookkeeping(n_arrays) <= SHARED_OVERHEAD_SHARE * shared * cost:
-        floor = min(floor, shared)
-    size = max(size, floor)
+    size = max(size, batch_bookkeeping(n_arrays) / (OVERHEAD_SHARE * cost))
     size = max(1, int(min(size, MAX_BATCH, max(1, n_points))))
     return 1 << (size.bit_length() - 1)
 
