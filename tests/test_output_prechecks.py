@@ -113,3 +113,38 @@ def test_a_folder_where_granex_s_file_was_is_refused_before_reading(tmp_path, mo
     assert sorted(p.name for p in tmp_path.iterdir()) == before  # no staged folder left
     assert not (out / ".granex-commit").exists()
     assert (out / "analysis.json" / "mine.txt").read_text() == "mine"
+
+
+def _limited(args, limit_bytes: int):
+    """``granex ARGS`` as a process whose file-size limit (``ulimit -f``) is ``limit_bytes``."""
+    import resource
+    import sys
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit_bytes, limit_bytes))
+
+    return subprocess.run([sys.executable, "-m", "granex.cli", *map(str, args)],
+                          capture_output=True, text=True, timeout=300, preexec_fn=limit)
+
+
+@pytest.mark.parametrize("command", ["simulate", "analyze"])
+def test_a_netcdf_write_over_the_file_size_limit_names_the_limit_and_the_output(command,
+                                                                                 tmp_path):
+    """The HDF5 library reported it as "NetCDF: HDF error", naming neither the cause nor
+    the file; now the operating system's refusal in words, on the output's own path."""
+    if command == "simulate":
+        out = tmp_path / "s.nc"
+        args = ["simulate", "-a", "0.6um", "-f", "113Hz", "-d", "10min", "--seed", "1",
+                "-o", out]
+        named = out
+    else:
+        out = tmp_path / "an"
+        args = ["analyze", SERIES, "--out", out]
+        named = out / "analysis.nc"
+    run = _limited(args, 20_000)
+    assert run.returncode == 2, run.stderr
+    line = run.stderr.strip().splitlines()[-1]
+    assert line.startswith(f"granex: error: writing {str(named)!r} failed: the file would "
+                           "exceed the file-size limit of this process (ulimit -f)"), line
+    assert "HDF" not in run.stderr and ".tmp" not in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # nothing left behind

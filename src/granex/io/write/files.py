@@ -202,5 +202,28 @@ def write_netcdf(path: str | os.PathLike, obj: xr.Dataset | xr.DataArray,
                 ds.attrs["empty_variables"] = ", ".join(map(str, empty))
             tmp.write_bytes(bytes(ds.to_netcdf(engine="scipy")))
         else:
-            ds.to_netcdf(tmp, engine=engine)
+            try:
+                ds.to_netcdf(tmp, engine=engine)
+            except (RuntimeError, OSError) as exc:
+                refusal = _os_refusal(tmp)
+                if refusal is None:
+                    raise
+                raise OSError(refusal.errno, refusal.strerror, str(path)) from exc
     return Path(path)
+
+
+def _os_refusal(tmp: Path) -> OSError | None:
+    """The operating system's refusal behind a netCDF library's failed write, or None.
+
+    The HDF5 library reports a full disk, a file-size limit (``ulimit -f``) or a read-only
+    filesystem as "NetCDF: HDF error", naming neither; a plain write of 1 MiB at the end of
+    the same temporary meets the same refusal and says which (the temporary is removed
+    after)."""
+    try:
+        with open(tmp, "ab") as f:
+            f.write(bytes(2**20))
+            f.flush()
+            os.fsync(f.fileno())
+    except OSError as exc:
+        return exc if exc.errno is not None else None
+    return None

@@ -280,6 +280,13 @@ def output_directory(path: str | os.PathLike, *, force: bool = False,
         except BaseException:
             os.close(lock)
             raise
+    except OSError as exc:  # a refusal while staging names the output, not the staged copy
+        shutil.rmtree(tmp, ignore_errors=True)
+        inside = exc.filename is not None and Path(exc.filename).is_relative_to(tmp)
+        if not inside:
+            raise
+        raise OSError(exc.errno, exc.strerror,
+                      str(dest / Path(exc.filename).relative_to(tmp))) from exc
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
