@@ -1,11 +1,13 @@
 """Issue 29's crash-consistency test: ``granex analyze`` and ``granex sweep`` killed with
-SIGKILL at random points (20 kills each, seeded delays over the run's measured length), real
-processes. After each kill the folder (or store) holds the old or the new complete result --
-never a mix -- and a rerun makes the new result byte for byte.
+SIGKILL at random points (20 kills each, seeded delays over 1.3 times the run's measured
+length), real processes. After each kill the folder (or store) holds the old or the new
+complete result -- never a mix -- and a rerun makes the new result byte for byte.
 
-The runs are forked from one helper process that imported granex once (a start of Python and
-granex costs seconds on the shared test machine; a fork, milliseconds), so the kills land
-inside the work, not in start-up. In that helper a figure's bytes are a PNG signature and the
+The runs are forked from one helper process that imported granex once, and the modules the
+commands import lazily (matplotlib, zarr, netCDF4, distributed: a start of Python and granex
+costs seconds on the shared test machine, and each forked run imported these again, 330
+modules for a sweep; a fork costs milliseconds), so the kills land inside the work, not in
+start-up. In that helper a figure's bytes are a PNG signature and the
 figure's titles instead of its drawing (drawing is 93 % of an analysis of the example,
 profiled; what is under test is how the files are committed, and the analysis writes the
 same 9 files). The sweeps run on the session's Dask cluster; after each kill the test waits
@@ -39,6 +41,8 @@ KILLS = 20
 _ZYGOTE = r"""
 import json, os, sys
 import granex.cli, granex.sweep, granex.workflows.analyze, granex.plots  # imported once
+import granex.cli.data_commands, granex.workflows.sweep_page  # and what the commands import
+import distributed, matplotlib.pyplot, netCDF4, xarray.backends.zarr, zarr  # lazily
 from granex import cli
 
 def figure_bytes(fig, fmt="png", dpi=None):  # see the module's docstring
@@ -110,6 +114,31 @@ def zygote(tmp_path):
     z.close()
 
 
+class Delay:
+    """One run's kill delay [s]; ``code``: the run's exit status (-9: it was killed)."""
+
+    def __init__(self, seconds: float):
+        self.seconds, self.code = seconds, None
+
+    def __repr__(self) -> str:
+        return f"Delay({self.seconds:.3f} s, exit {self.code})"
+
+
+def killing_delays(seed: int, length: float):
+    """Seeded delays over 1.3 times a run's measured ``length``, until :data:`KILLS` runs were
+    killed (a delay past a run's end kills nothing: its run counts as finished, not as a
+    kill; a run's length varies by tens of percent on the loaded machine)."""
+    rng = np.random.default_rng(seed)
+    kills = 0
+    for _ in range(3 * KILLS):
+        delay = Delay(float(rng.uniform(0.0, 1.3 * length)))
+        yield delay
+        kills += delay.code == -9
+        if kills == KILLS:
+            return
+    raise AssertionError(f"only {kills} of {3 * KILLS} runs were killed")
+
+
 def tree(path: Path, skip=(".lock",)) -> dict[str, bytes]:
     return {str(p.relative_to(path)): p.read_bytes() for p in sorted(path.rglob("*"))
             if p.is_file() and p.name not in skip}
@@ -130,12 +159,11 @@ def test_analyze_killed_anywhere_leaves_the_old_or_the_new_result(zygote, tmp_pa
     work = tmp_path / "work"
     work.mkdir()
     out = work / "out"
-    rng = np.random.default_rng(29)
     seen = {"old": 0, "new": 0}
-    for delay in rng.uniform(0.0, 1.1 * length, KILLS):
+    for delay in killing_delays(29, length):
         shutil.rmtree(out, ignore_errors=True)
         shutil.copytree(refs["old"], out)
-        zygote.run([*new_args, "--out", out], kill_after=float(delay))
+        delay.code = zygote.run([*new_args, "--out", out], kill_after=delay.seconds)
         recover(out)  # what the next granex output there does first
         now = tree(out)
         assert now in (old, new), (delay, sorted(set(now) ^ set(new)))
@@ -171,6 +199,8 @@ def _wait_idle(client, timeout=30.0):
 
 def test_a_sweep_killed_anywhere_keeps_each_stored_batch_and_a_rerun_completes_it(
         zygote, client, tmp_path):
+    import dask
+
     from granex.sweep import open_results
 
     old_spec, new_spec = tmp_path / "old.toml", tmp_path / "new.toml"
@@ -187,14 +217,15 @@ def test_a_sweep_killed_anywhere_keeps_each_stored_batch_and_a_rerun_completes_i
     values = {"old": open_results(ref_old).log_tau.values,
               "new": open_results(ref_new).log_tau.values}
     store = tmp_path / "store"
-    rng = np.random.default_rng(2029)
     grids = set()
-    for delay in rng.uniform(0.0, 1.1 * length, KILLS):
+    for delay in killing_delays(2029, length):
         shutil.rmtree(store, ignore_errors=True)
         shutil.copytree(ref_old, store)
-        zygote.run(["sweep", new_spec, "--out", store, *opts], kill_after=float(delay))
+        delay.code = zygote.run(["sweep", new_spec, "--out", store, *opts],
+                                kill_after=delay.seconds)
         _wait_idle(client)
-        ds = open_results(store)  # readable: the manifest and the group it names
+        with dask.config.set(scheduler="synchronous"):  # a small store: no round trips
+            ds = open_results(store).load()  # readable: the manifest and the group it names
         grid = "old" if ds.sizes["a_s"] == 6 else "new"
         grids.add((grid, ds.attrs["n_done"] == ds.status.size))
         done = ds.status.values == "done"
