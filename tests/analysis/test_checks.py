@@ -140,3 +140,7 @@ def test_the_D_check_takes_the_one_sided_systematic_below_only():
     assert "D_mismatch" not in codes(analysis.cross_checks(**low))
     high = {**low, "D": 1.05e-7 + 5 * sig}
     assert "D_mismatch" in codes(analysis.cross_checks(**high))
+    # a systematic too small to explain it is named in the warning
+    (w,) = [w for w in analysis.cross_checks(**{**low, "D_systematic_up": 1e-9})
+            if w.code == "D_mismatch"]
+    assert "one-sided systematic +1e-09 included" in str(w)

@@ -85,7 +85,9 @@ def cross_checks(
                 "D_mismatch",
                 f"D from the structure factor ({D:.4g} +/- {D_stderr:.2g} rad^2/s) and from the "
                 f"spectrum (pi^2 K = {D_spectrum:.4g} +/- {D_spectrum_stderr:.2g}) differ by "
-                f"{abs(D - D_spectrum) / sig:.1f} sigma: one of the windows is not on the walk "
+                f"{abs(D - D_spectrum) / sig:.1f} sigma"
+                + (f" (D's one-sided systematic +{up:.2g} included)" if up > 0 else "")
+                + ": one of the windows is not on the walk "
                 "(check the spectrum and S(t) plots; give band= or lag_range=)",
             ))
     if alpha_stderr > 0 and abs(alpha - 2.0) > 3.0 * alpha_stderr:
