@@ -40,6 +40,8 @@ def test_a_good_analysis_passes_every_check():
         ({"n_jumps": 8.0}, "few_jumps", "about 8 jumps"),
         ({"n_jumps": float("nan")}, "few_jumps", "an unknown number of jumps"),
         ({"curvature_z": -5.0}, "curvature", "S\\(t\\) is curved"),
+        ({"n_jumps": 1400.0, "n_jumps_is_bound": True}, "jumps_unresolved",
+         "jump count \\(1.4e\\+03\\) is not resolved"),
     ],
 )
 def test_each_check_names_the_problem_and_what_to_do(change, code, match):

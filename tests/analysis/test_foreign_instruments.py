@@ -35,7 +35,7 @@ def _replicates(make_lab_record, name):
     ratio, and ln(level / the realised jumps' level) over its spectral error."""
     kw = INSTRUMENTS[name]
     fs = kw["sample_rate"]
-    out = {"level": [], "tau": [], "D": [], "jumps": [], "realised": []}
+    out = {"level": [], "tau": [], "D": [], "jumps": [], "realised": [], "bound": []}
     for seed in range(8000, 8048):
         x, truth = make_lab_record(600.0, seed=seed, **kw)
         c = analysis.calibration_from_jump(truth["jump"])
@@ -48,6 +48,9 @@ def _replicates(make_lab_record, name):
         out["tau"].append(math.log(s.tau_x / truth["tau"]) / (s.tau_x_stderr / s.tau_x))
         out["D"].append((d.D - truth["D"]) / (d.stderr_up if truth["D"] > d.D else d.stderr))
         out["jumps"].append(s.jumps.n_jumps / truth["n_jumps"])
+        flagged = any(getattr(w, "code", "") == "jumps_unresolved" for w in s.warnings)
+        assert flagged == s.jumps.count_is_bound
+        out["bound"].append(flagged)
         # the level of the jumps that happened: sum J^2 / (2 pi^2 T)
         realised = truth["sum_j2"] / (2 * np.pi**2 * 600.0)
         out["realised"].append(math.log(s.noise.value / realised))
@@ -65,7 +68,10 @@ def replicates(lab_record_module):
 def test_D_and_the_jump_count_on_foreign_instruments(replicates, name):
     r = replicates(name)
     assert np.mean(np.abs(r["D"]) <= 2) >= 0.9, r["D"]
-    assert np.mean((r["jumps"] > 0.5) & (r["jumps"] < 2.0)) >= 0.9, r["jumps"]
+    within = (r["jumps"] > 0.5) & (r["jumps"] < 2.0)
+    assert np.mean(within) >= 0.9, r["jumps"]
+    # a count off by more than 2x is one the record says is no count
+    assert np.all(within | r["bound"]), (r["jumps"], r["bound"])
     # the level follows the jumps that happened to within a few percent: what scatters the
     # level against the expected one is their number, which the finite-jump error carries
     assert np.std(r["realised"]) < 0.1, r["realised"]
@@ -103,3 +109,16 @@ def test_a_compound_poisson_sum_is_covered_by_its_symmetric_log_interval():
     ln_sum = np.log(rng.gamma(np.maximum(n, 1) / 2.0, 2.0) / 75.0)
     assert 0.19 < np.std(ln_sum) < 0.215
     assert 0.94 < np.mean(np.abs(ln_sum) <= 2 * math.sqrt(3 / 75)) < 0.96
+
+
+def test_a_count_at_the_detection_limit_says_so(lab_record):
+    # slow_sharp seed 8032 (193 jumps): near-Gaussian increments at the jumps' lag; on main
+    # it reported about 1400 jumps as a count, with no warning
+    x, truth = lab_record(600.0, seed=8032, **INSTRUMENTS["slow_sharp"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AnalysisWarning)
+        s = analysis.summarize(x, 250.0)
+    assert s.jumps.n_jumps > 2 * truth["n_jumps"]
+    assert s.jumps.count_is_bound
+    assert "jumps_unresolved" in [getattr(w, "code", "") for w in s.warnings]
+    assert "not resolved" in s.report()

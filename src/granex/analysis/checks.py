@@ -18,6 +18,8 @@ The checks
 - The band reaches above a quarter of the resonance, or its narrowest form still departs
   from 1/f^2 (``band_resonance``, ``band_minimum``).
 - Fewer than :data:`MIN_JUMPS` jumps (``few_jumps``).
+- A jump count that is only k_4's detection limit (``jumps_unresolved``,
+  :attr:`~granex.analysis.jumps.JumpStatistics.count_is_bound`).
 - S(t) curved over the lag window (``curvature``).
 - A record that looks scaled wrongly for its unit (``scale``).
 - C taken from the paper by default: it is the paper's instrument's (``paper_C``).
@@ -62,6 +64,7 @@ def cross_checks(
     slope_band: tuple[float, float] | None = None,
     resonance: float | None,
     n_jumps: float,
+    n_jumps_is_bound: bool = False,
     curvature_z: float,
     lag_range: tuple[float, float],
 ) -> list[AnalysisWarning]:
@@ -124,6 +127,15 @@ def cross_checks(
             f"the record holds {shown} jumps (fewer than {MIN_JUMPS}): the level, tau_x and D "
             "are dominated by how many jumps happened to occur; their errors include it, but "
             "a longer record is needed for a measurement",
+        ))
+    if n_jumps_is_bound:
+        out.append(warning(
+            "jumps_unresolved",
+            f"the jump count ({n_jumps:.3g}) is not resolved: the increments are near Gaussian "
+            "(their fourth cumulant is within its error of zero), so n_jumps is three times "
+            "N_eff at the detection limit, not a count, and the finite-jump share of the "
+            "errors of the level, tau_x and D is taken at that limit and may be low; use a "
+            "longer record",
         ))
     if math.isfinite(curvature_z) and abs(curvature_z) > 3.0:
         out.append(warning(

@@ -27,7 +27,11 @@ sinusoidal line of amplitude A adds the negative cumulant ``-3 B^4 / 8``, ``B^2 
 cos 2 pi f L)``, which is added back (A^2 from the structure-factor fit). Where ``k_4`` is
 not resolved from zero (a walk of many small jumps, or noise-dominated increments) it is
 replaced by its standard error under Gaussian increments, ``sqrt(24 / M) m_2^2``: the term
-is then an upper bound, not a guess of zero.
+is then N_eff at the fourth cumulant's detection limit, not a guess of zero; where the
+mixture (below) does not count the jumps either, ``n_jumps`` is 3 times that limit, not a
+count (``count_is_bound``): on one slow_sharp record of tests/analysis/test_foreign_instruments.py
+(tau = 3 s, increments at 4.5 s, M = 131) the sample k_4 fell below its Gaussian error, where
+heavy-tailed increments have a larger one, and the limit read 1400 jumps against 193.
 
 Lines: L is moved (within L/2 .. 2L) to where the lines' increments nearly vanish, a near
 whole number of periods of each (their powers from the structure-factor fit); what remains
@@ -243,6 +247,9 @@ class JumpStatistics:
         L [s].
     n_increments : int
         M.
+    count_is_bound : bool
+        ``n_jumps`` is ``3 n_eff`` at k_4's detection limit (neither k_4 nor the mixture
+        resolved, no more steps counted), not a count; ``1 / n_eff`` may then be low too.
     """
 
     n_jumps: float
@@ -254,6 +261,7 @@ class JumpStatistics:
     lag: float
     n_increments: int
     n_steps: float = float("nan")
+    count_is_bound: bool = False
 
 
 def jump_statistics(
@@ -340,10 +348,12 @@ def jump_statistics(
     n_steps = -m * np.log1p(-n_big / m) if n_big < m else float(m)
     mu = _poisson_mixture_rate(sample) if mixture else np.inf
     source = "assumed Gaussian"
-    n_jumps = mu * d.size / k if mu <= _MAX_MIXTURE_RATE else 3.0 * n_eff
+    counted = mu <= _MAX_MIXTURE_RATE
+    n_jumps = mu * d.size / k if counted else 3.0 * n_eff
+    bound = not (counted or resolved)
     kurt = n_jumps / n_eff
     if n_steps > n_jumps:
-        n_jumps, kurt, source = n_steps, n_steps / n_eff, "counted steps"
+        n_jumps, kurt, source, bound = n_steps, n_steps / n_eff, "counted steps", False
     return JumpStatistics(
         n_jumps=float(n_jumps),
         n_eff=float(n_eff),
@@ -354,4 +364,5 @@ def jump_statistics(
         lag=lag_s,
         n_increments=m,
         n_steps=float(n_steps),
+        count_is_bound=bool(bound),
     )

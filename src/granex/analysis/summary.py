@@ -334,7 +334,8 @@ def summarize(
         band=sp.band, band_points=sp.walk.n_points, band_limit=sp.limit,
         slope_band=sp.fit.band,
         resonance=None if sp.resonance is None else sp.resonance.frequency,
-        n_jumps=jumps.n_jumps, curvature_z=diffusion.curvature_z,
+        n_jumps=jumps.n_jumps, n_jumps_is_bound=jumps.count_is_bound,
+        curvature_z=diffusion.curvature_z,
         lag_range=diffusion.lag_range,
     )
     if warn:

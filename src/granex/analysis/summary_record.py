@@ -176,8 +176,10 @@ class AnalysisSummary:
                          "(1 - exp(-t/tau_r))")
         if self.jumps is not None:
             j = self.jumps
-            lines.append(f"jumps: about {j.n_jumps:.3g} (N_eff = {j.n_eff:.3g}, kurtosis "
-                         f"{j.kurtosis:.3g}, {j.kurtosis_source}; increments at {j.lag:.3g} s)")
+            count = (f"not resolved (3 N_eff = {j.n_jumps:.3g} at the detection limit, not a "
+                     "count" if j.count_is_bound else f"about {j.n_jumps:.3g} (N_eff = "
+                     f"{j.n_eff:.3g}, kurtosis {j.kurtosis:.3g}, {j.kurtosis_source}")
+            lines.append(f"jumps: {count}; increments at {j.lag:.3g} s)")
         lines += [f"WARNING: {w}" for w in self.warnings] if warnings else []
         return "\n".join(lines)
 
