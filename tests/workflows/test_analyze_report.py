@@ -3,6 +3,7 @@ slope it found, theta(t), the resonance, lines, jump count and D from the spectr
 
 from __future__ import annotations
 
+import html
 import json
 
 import numpy as np
@@ -55,3 +56,19 @@ def test_report_shows_the_slope_fit_and_the_blind_choices(tmp_path, monkeypatch)
     assert any(abs(f - 113.0) < 0.1 for f in rec["line_frequencies"])
     # each warning shown as its message, not as the record's dict
     assert "{&#x27;code&#x27;" not in page and "{'code'" not in page
+
+
+def test_report_text_is_escaped_once(tmp_path):
+    """The calibration, band and kurtosis cells were escaped twice: the shipped example's
+    "the file's stated jump" read "the file&#x27;s" on the page."""
+    from importlib.resources import files
+
+    src = files("granex") / "data" / "example_series.csv"
+    res = CliRunner().invoke(cli.main, ["analyze", str(src), "--out", str(tmp_path / "a")],
+                             catch_exceptions=False)
+    assert res.exit_code == 0, res.output
+    rec = json.loads((tmp_path / "a" / "analysis.json").read_text())
+    assert "'" in rec["calibration"]
+    page = (tmp_path / "a" / "report.html").read_text()
+    assert "&amp;#" not in page and "&amp;quot;" not in page
+    assert html.escape(rec["calibration"], quote=True) in page

@@ -69,14 +69,14 @@ def analysis_html(record: Mapping[str, Any], images: Mapping[str, bytes]) -> str
         ["K (level at 1 Hz)", Cell(f"{fmt(r.get('K'))} ± {fmt(r.get('K_stderr'))}"),
          "rad²/Hz"],
         ["band of the level fit K₂/f² + W", Cell(f"{fmt(band[0])} .. {fmt(band[1])}"
-                                                 f" ({esc(r.get('band_limit', '?'))})"), "Hz"],
+                                                 f" ({r.get('band_limit', '?')})"), "Hz"],
         ["1/f² amplitude K₂", Cell(f"{fmt(r.get('amplitude'))} ± "
                                    f"{fmt(r.get('amplitude_stderr'))}"), "rad²/s"],
         ["f where |θ(f)|² is read", r.get("noise_frequency"), "Hz"],
         ["noise level |θ(f)|²", Cell(f"{fmt(r.get('noise_level'))} ± "
                                       f"{fmt(r.get('noise_level_stderr'))}"),
          _unit(r.get("noise_level_units"))],
-        ["calibration C", Cell(f"{fmt(r.get('C'))} ({esc(r.get('calibration', '?'))})"),
+        ["calibration C", Cell(f"{fmt(r.get('C'))} ({r.get('calibration', '?')})"),
          _unit(r.get("C_units"))],
         ["τ_x = 1/(C |θ(f)|²)", Cell(f"{fmt(r.get('tau_x'))} ± {fmt(r.get('tau_x_stderr'))}"),
          "s"],
@@ -90,7 +90,7 @@ def analysis_html(record: Mapping[str, Any], images: Mapping[str, bytes]) -> str
                                            f"{fmt(r.get('D_spectrum_stderr'))}"), "rad²/s"],
         ["jumps in the record", Cell(f"about {fmt(r.get('n_jumps'))} (N_eff = "
                                      f"{fmt(r.get('n_eff'))}, "
-                                     f"{esc(r.get('jump_kurtosis_source') or '?')})"), ""],
+                                     f"{r.get('jump_kurtosis_source') or '?'})"), ""],
         ["resonance", Cell("none seen" if r.get("resonance_frequency") is None else
                            f"{fmt(r.get('resonance_frequency'))} Hz, ring-down "
                            f"{fmt(r.get('ring_down'))} s"), ""],
