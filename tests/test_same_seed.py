@@ -52,6 +52,7 @@ def run(*args):
     return result
 
 
+@pytest.mark.slow  # two runs of four commands with their figures: ~30 s on 2 loaded cores
 def test_simulate_analyze_model_and_fit_write_the_same_bytes_twice(tmp_path):
     from importlib.resources import files as data
 

@@ -93,10 +93,18 @@ def test_dem_estimates_its_cost_and_refuses_one_above_the_bound(tmp_path):
 def test_dem_says_its_estimate_before_a_long_run(tmp_path):
     """A run of more than a minute says its estimate on stderr first (here Gamma >= 1 then
     stops it before any bed is built)."""
-    run = _dem(tmp_path, "-a", "100um", "--grains", "2000", "--cycles", "300")
-    assert run.returncode == 2, run.stderr
+    from click.testing import CliRunner
+
+    from granex.cli import main
+
+    def dem(*args):
+        return CliRunner().invoke(main, ["dem", "-f", "800Hz", "-o", str(tmp_path / "d.nc"),
+                                         *args])
+
+    run = dem("-a", "100um", "--grains", "2000", "--cycles", "300")
+    assert run.exit_code == 2, run.stderr
     first, error = run.stderr.strip().splitlines()
     assert first.startswith("granex: dem: about ") and "minutes of CPU" in first
     assert "Gamma" in error
-    run = _dem(tmp_path, "-a", "100um")  # a short run says nothing of its cost
-    assert run.returncode == 2 and "granex: dem:" not in run.stderr
+    run = dem("-a", "100um")  # a short run says nothing of its cost
+    assert run.exit_code == 2 and "granex: dem:" not in run.stderr

@@ -63,6 +63,7 @@ def test_a_worker_raising_at_start_is_named_with_its_error(tmp_path):
     assert not (tmp_path / "store").exists()
 
 
+@pytest.mark.slow  # the nanny restarts its workers a few times first
 def test_a_memory_limit_a_worker_cannot_start_in_names_the_option(tmp_path):
     line = error_line(sweep(tmp_path, "--memory-limit", "1MiB"))
     assert "went over 95 % of its memory limit ('1MiB'" in line
