@@ -214,10 +214,10 @@ def _dem_estimate(params: dict[str, Any], max_cpu_hours: float) -> str | None:
     if grains is not None:
         remedies.insert(0, f"--grains {grains}")
     fewer = f"give at most {' or '.join(remedies)}, or " if remedies else ""
-    raise click.BadParameter(
+    raise click.UsageError(
         f"--grains {params['n_grains']} and --cycles {params['n_cycles']} would take {what}, "
         f"above --max-cpu-hours {max_cpu_hours:g}: {fewer}raise --max-cpu-hours (on a "
-        "cluster, run it through the sweep kind 'dem')", param_hint="'--max-cpu-hours'")
+        "cluster, run it through the sweep kind 'dem')")
 
 
 def _hours(hours: float) -> str:
