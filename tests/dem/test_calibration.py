@@ -87,6 +87,13 @@ def test_bad_calibration_input(kw, match):
         grain_calibration(_chi(rng), _walk(rng), **args)
 
 
+def test_a_record_without_noise_is_refused():
+    rng = np.random.default_rng(1)
+    quiet = xr.DataArray(np.zeros(2**14), dims=("time",), attrs={"sample_rate": RATE})
+    with pytest.raises(ValueError, match="theta is constant"):     # e.g. the grains deleted
+        grain_calibration(_chi(rng), quiet, 150.0)
+
+
 def test_chi_without_the_probe_attrs_is_refused():
     rng = np.random.default_rng(1)
     chi = _chi(rng)
