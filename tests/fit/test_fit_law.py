@@ -259,7 +259,7 @@ def test_bad_input_raises_value_error_naming_the_problem():
 
 
 def test_non_convergence_raises_fit_error(monkeypatch):
-    from granex.fit import _least_squares
+    from granex.fit import _law_fit, _least_squares
 
     real = _least_squares.optimize.least_squares
 
@@ -268,6 +268,8 @@ def test_non_convergence_raises_fit_error(monkeypatch):
         return real(*args, **kwargs)
 
     monkeypatch.setattr(_least_squares.optimize, "least_squares", starved)
+    # and vft_p's Levenberg-Marquardt on the profiled residual declining (as towards a bound)
+    monkeypatch.setattr(_law_fit, "_varpro_gauss_newton", lambda *args, **kwargs: None)
     tau = _noisy("vft_p", seed=10)
     with pytest.raises(FitError, match="did not converge"):
         fit.fit_law(U, tau, "vft_p")

@@ -127,7 +127,7 @@ def _profile_slope(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
         sgg = float((dg * dg) @ w)
         bb = min(max(float(dg @ wy) / sgg if sgg > 0 else 0.0, b_lo), b_hi)
         r = y - (ym - bb * gm) - bb * g
-        d = -2.0 * bb * float((w * r) @ slope(u, g, v))
+        d = -2.0 * bb * float((w * r) @ slope(u, g, upsilon0=v)[0])
         return d if math.isfinite(d) else math.nan
 
     return d_chi2
@@ -158,6 +158,8 @@ def _varpro_solve(law: _laws.Law, u: NDArray, y: NDArray, s: NDArray, w: NDArray
     one = _varpro_1d(law, u, y, w, fixed, bounds, nl_start, free_nl, beat)
     if one is _BEATEN:
         return None
+    if one is None and len(free_nl) > 1:
+        one = _varpro_gauss_newton(law, u, y, w, fixed, bounds, nl_start)
     if one is not None:
         nl, message = one
     elif free_nl:
@@ -238,6 +240,95 @@ def _varpro_1d(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray, fixed: dict[s
         return None
     nl[key] = v
     return nl, f"Brent's bounded minimum of the profile chi-square ({res.nfev} evaluations)"
+
+
+def _varpro_gauss_newton(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
+                         fixed: dict[str, float], bounds: dict[str, tuple[float, float]],
+                         nl_start: Mapping[str, float], max_iter: int = 100):
+    """All nonlinear parameters free, (ln A, B) free: Levenberg-Marquardt steps on the
+    profiled residual with its exact Jacobian (Golub & Pereyra's, from the law's
+    ``basis_slope``), each step's (ln A, B) in closed form: (parameters, message), or None
+    (search with least squares) where a step leaves the bounds, B reaches its bound 0, or
+    the steps do not settle in ``max_iter`` (2 x 2 solves in place of least_squares' calls,
+    the same minimum: stationary to rounding, checked by the caller's tests)."""
+    keys = law.nonlinear
+    if (law.basis_slope is None or len(keys) < 2 or any(k in fixed for k in keys)
+            or "A" in fixed or "B" in fixed or bounds["B"] != (0.0, math.inf)):
+        return None
+    basis, slope = law.basis, law.basis_slope
+    lo = np.array([bounds[k][0] for k in keys])
+    hi = np.array([bounds[k][1] for k in keys])
+    sw = float(w.sum())
+    ym = float(w @ y) / sw
+    wy = w * (y - ym)
+    rw = np.sqrt(w)
+
+    def project(theta: NDArray):
+        """(chi^2, g, B, residual) at ``theta``; None where B <= 0 or g is not finite."""
+        g = basis(u, **dict(zip(keys, theta.tolist(), strict=True)))
+        gm = float(g @ w) / sw
+        dg = g - gm
+        sgg = float((dg * dg) @ w)
+        if not (math.isfinite(sgg) and sgg > 0):
+            return None
+        bb = float(dg @ wy) / sgg
+        r = y - (ym - bb * gm) - bb * g
+        c2 = float(w @ (r * r))
+        if not (bb > 0 and math.isfinite(c2) and abs(ym - bb * gm) < LOG_RANGE):
+            return None
+        return c2, g, bb, r, dg, sgg
+
+    theta = np.array([float(nl_start[k]) for k in keys])
+    scale = np.maximum(np.abs(theta), np.array(
+        [float(np.max(np.abs(u))) or 1.0 if k == "upsilon0" else 1e-3 for k in keys]))
+    with np.errstate(all="ignore"):
+        cur = project(theta)
+        if cur is None:
+            return None
+        lam = 1e-3
+        for steps in range(1, max_iter + 1):  # noqa: B007 (named in the message)
+            c2, g, bb, r, dg, sgg = cur
+            jac = np.empty((u.size, len(keys)))
+            for i, x in enumerate(slope(u, g, **dict(zip(keys, theta.tolist(), strict=True)))):
+                # d(residual)/d theta_i with (ln A, B) re-solved (Golub & Pereyra): the
+                # projection of B dg/dtheta off the span of (1, g), and B's own response
+                xc = x - float(x @ w) / sw
+                jac[:, i] = -rw * (bb * (xc - float(dg @ (w * xc)) / sgg * dg)
+                                   + float(x @ (w * r)) / sgg * dg)
+            e = rw * r
+            jtj = jac.T @ jac
+            grad = jac.T @ e
+            if not (np.all(np.isfinite(jtj)) and np.all(np.isfinite(grad))):
+                return None
+            diag = np.diag(jtj).copy()
+            done = False
+            while True:
+                try:
+                    step = np.linalg.solve(jtj + lam * np.diag(diag), -grad)
+                except np.linalg.LinAlgError:
+                    return None
+                # settled: a step of nearly Gauss-Newton's length (not one damped to nothing
+                # against a bound) that would move the parameters by rounding only
+                done = lam <= 1.0 and bool(np.all(np.abs(step) <= 1e-10 * scale))
+                trial = theta + step
+                if not (np.all(trial > lo) and np.all(trial < hi)):
+                    return None  # towards a bound: least squares' reflective steps
+                new = project(trial)
+                if new is not None and new[0] <= c2:
+                    theta, cur = trial, new
+                    lam = max(lam / 3.0, 1e-12)
+                    break
+                if done:
+                    break
+                lam *= 4.0
+                if lam > 1e12:
+                    return None
+            if done:
+                break
+        else:
+            return None
+    return (dict(zip(keys, theta.tolist(), strict=True)),
+            f"Levenberg-Marquardt on the profiled residual ({steps} steps)")
 
 
 def _slope_root(d_chi2, chi2, a: float, v0: float, b: float, xtol: float, edge: float

@@ -29,6 +29,7 @@ from granex.laws.tau import (
     model_kernel,
     model_law,
     power_gap_basis,
+    power_gap_basis_slope,
     sqrt_vft,
     sqrt_vft_basis,
     sqrt_vft_basis_slope,
@@ -73,8 +74,10 @@ class Law:
     nonlinear : tuple of str
         The parameters ``g`` depends on (``upsilon0``, ``p``, ``beta``).
     basis_slope : callable or None
-        For a basis of ``upsilon0`` alone: ``dg/d upsilon0`` as ``slope(u, g, upsilon0)``
-        given ``g`` (the fits find the profile's minimum as a root of its derivative).
+        The derivatives of ``g`` in its nonlinear parameters, given ``g``:
+        ``slope(u, g, **nonlinear)``, one array per name of :attr:`nonlinear`, in order
+        (the fits find the profile's minimum as a root of its derivative, or by Gauss-Newton
+        steps on the profiled residual).
     options : mapping
         Fixed keyword options passed to ``function`` (``n`` for ``model``).
     kernel : callable or None
@@ -104,7 +107,7 @@ class Law:
     formula: str
     basis: Callable[..., NDArray] | None = None
     nonlinear: tuple[str, ...] = ()
-    basis_slope: Callable[[NDArray, NDArray, float], NDArray] | None = None
+    basis_slope: Callable[..., tuple[NDArray, ...]] | None = None
     options: Mapping[str, object] = field(default_factory=lambda: MappingProxyType({}))
     kernel: Callable[[NDArray, Mapping[str, float], Mapping[str, object]], NDArray] | None = None
     variable: str = "upsilon"
@@ -162,6 +165,7 @@ LAWS: Mapping[str, Law] = MappingProxyType(
             formula="tau = A exp[B / (upsilon - upsilon0)^p]",
             basis=power_gap_basis,
             nonlinear=("upsilon0", "p"),
+            basis_slope=power_gap_basis_slope,
         ),
         "arrhenius": Law(
             name="arrhenius",

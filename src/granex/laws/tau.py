@@ -81,14 +81,22 @@ def sqrt_vft_basis(u: NDArray, upsilon0: float | NDArray) -> NDArray:
     return np.where(ok, g, np.inf)
 
 
-def vft_basis_slope(u: NDArray, g: NDArray, upsilon0: float) -> NDArray:
-    """d/d upsilon0 of :func:`vft_basis`, given its value ``g``: g^2."""
-    return g * g
+def vft_basis_slope(u: NDArray, g: NDArray, upsilon0: float) -> tuple[NDArray]:
+    """d/d upsilon0 of :func:`vft_basis`, given its value ``g``: (g^2,)."""
+    return (g * g,)
 
 
-def sqrt_vft_basis_slope(u: NDArray, g: NDArray, upsilon0: float) -> NDArray:
-    """d/d upsilon0 of :func:`sqrt_vft_basis`, given its value ``g``: upsilon0 g^3."""
-    return upsilon0 * g * g * g
+def power_gap_basis_slope(u: NDArray, g: NDArray, upsilon0: float, p: float
+                          ) -> tuple[NDArray, NDArray]:
+    """(d/d upsilon0, d/d p) of :func:`power_gap_basis`, given its value ``g``:
+    (p g / (u - upsilon0), -ln(u - upsilon0) g)."""
+    d = u - upsilon0
+    return p * g / d, -np.log(d) * g
+
+
+def sqrt_vft_basis_slope(u: NDArray, g: NDArray, upsilon0: float) -> tuple[NDArray]:
+    """d/d upsilon0 of :func:`sqrt_vft_basis`, given its value ``g``: (upsilon0 g^3,)."""
+    return (upsilon0 * g * g * g,)
 
 
 def linear_in_basis(ln_a: float, b: float, g: NDArray, u: NDArray, upsilon0: float) -> NDArray:
