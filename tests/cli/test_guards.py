@@ -48,7 +48,7 @@ def test_dem_refuses_a_box_wider_than_its_grains_at_once(tmp_path):
     pytest.importorskip("lammps")
     out = tmp_path / "d.nc"
     run = subprocess.run([sys.executable, "-m", "granex.cli", "dem", "-a", "300nm", "-f", "800Hz",
-                          "--cycles", "2", "--width", "1e9", "-o", str(out)],
+                          "--cycles", "4", "--width", "1e9", "-o", str(out)],
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 2, run.stderr
     line = run.stderr.strip()

@@ -31,9 +31,11 @@ def test_workflow_bad_input_before_any_simulation():
     with pytest.raises(ValueError, match="needs n_cycles"):
         wf.dem_summary({"a_s": 1e-7, "f_s": 400.0, "n_grains": 150})
     with pytest.raises(ValueError, match=r"Gamma = .* >= 1"):
-        wf.dem_summary({"a_s": 1e-4, "f_s": 400.0, "n_grains": 150, "n_cycles": 3})
+        wf.dem_summary({"a_s": 1e-4, "f_s": 400.0, "n_grains": 150, "n_cycles": 4})
+    with pytest.raises(ValueError, match=r"n_cycles=3: .* at least 4 recorded cycles"):
+        wf.dem_summary({"a_s": 1e-8, "f_s": 400.0, "n_grains": 150, "n_cycles": 3})
     with pytest.raises(ValueError, match="must end in .nc"):
-        wf.dem_file("x.csv", {"a_s": 1e-8, "f_s": 400.0, "n_grains": 150, "n_cycles": 3})
+        wf.dem_file("x.csv", {"a_s": 1e-8, "f_s": 400.0, "n_grains": 150, "n_cycles": 4})
 
 
 def test_cli_dem_help_and_errors(tmp_path):
@@ -44,6 +46,10 @@ def test_cli_dem_help_and_errors(tmp_path):
                                str(tmp_path / "x.nc")])
     assert res.exit_code == 2
     assert "Gamma" in res.output and "allow_fluid" in res.output
+    # refused before the run (it failed after the whole LAMMPS run, on the record's summary)
+    res = runner.invoke(main, ["dem", "-a", "300nm", "-f", "800Hz", "--cycles", "3", "-o",
+                               str(tmp_path / "x.nc")])
+    assert res.exit_code == 2 and "--cycles" in res.output and "x>=4" in res.output
 
 
 @needs_lammps
@@ -61,6 +67,9 @@ def test_dem_point_in_its_own_process_and_cli_file(tmp_path):
     ds = xr.load_dataset(path)
     assert ds["theta"].sizes["time"] == 32 and "floor_force" in ds
     assert ds.attrs["a_s"] == 1e-7 and "lammps_version" in ds.attrs
+    # an energy budget not recorded is absent from the file, not NaN
+    numbers = [v for v in ds.attrs.values() if isinstance(v, (float, np.floating))]
+    assert numbers and np.all(np.isfinite(numbers)) and "energy_work" not in ds.attrs
 
 
 SMALL3D = {"n_grains": 250, "dimensions": 3, "width": 7.0, "min_depth": 2.0, "bed_seed": 2,
@@ -88,7 +97,7 @@ def test_3d_point_through_the_sweep_kind():
 
 def _point_in_daemon(queue):
     try:
-        wf.dem_point({"a_s": 1e-4, "f_s": 400.0, "n_grains": 150, "n_cycles": 3},
+        wf.dem_point({"a_s": 1e-4, "f_s": 400.0, "n_grains": 150, "n_cycles": 4},
                      np.random.SeedSequence(1))
     except Exception as exc:  # noqa: BLE001 - the type is the result
         queue.put(f"{type(exc).__name__}: {exc}")

@@ -84,3 +84,33 @@ def test_profile_interval_matches_the_linear_profile(seed):
     ref_hi = optimize.brentq(lambda v: _profile(y, w, v) - target, best.x,
                              min(best.x + 10 * step, U[0] * (1 - 1e-9)), xtol=1e-15, rtol=1e-13)
     np.testing.assert_allclose([lo, hi], [ref_lo, ref_hi], rtol=1e-6, atol=0)
+
+
+def _glycerol(wt):
+    """(T [K], ln viscosity) of glycerol at ``wt`` weight percent, Segur & Oberstar (1951)."""
+    import csv
+    import importlib.resources
+
+    path = importlib.resources.files("granex") / "data" / \
+        "glycerol_viscosity_segur_oberstar_1951.csv"
+    with path.open() as fh:
+        rows = [r for r in csv.DictReader(line for line in fh if not line.startswith("#"))
+                if float(r["glycerol_wt_pct"]) == wt]
+    return (np.array([float(r["T_C"]) for r in rows]) + 273.15,
+            np.log([float(r["viscosity_cP"]) for r in rows]))
+
+
+@pytest.mark.parametrize("wt", [100.0, 90.0, 50.0])
+def test_vft_p_on_published_data_matches_curve_fit(wt):
+    """The two-parameter variable projection (Levenberg-Marquardt on the profiled residual)
+    on measured data: the optimum and errors of curve_fit on all four parameters."""
+    t, y = _glycerol(wt)
+    r = fit.fit_law(t, np.exp(y), "vft_p", profile=False)
+    assert not r.at_bounds
+    p0 = [math.log(r.params["A"]) * 1.001] + [r.params[k] * 1.001 for k in _ORDER["vft_p"]]
+    ref, cov = optimize.curve_fit(_LN["vft_p"], t, y, p0=p0, method="trf", jac=_JAC["vft_p"],
+                                  ftol=1e-15, xtol=1e-15, gtol=1e-15, max_nfev=10_000)
+    got = [math.log(r.params["A"])] + [r.params[k] for k in _ORDER["vft_p"]]
+    np.testing.assert_allclose(got, ref, rtol=1e-6, atol=0)
+    se_got = [r.stderr["A"] / r.params["A"]] + [r.stderr[k] for k in _ORDER["vft_p"]]
+    np.testing.assert_allclose(se_got, np.sqrt(np.diag(cov)), rtol=1e-5, atol=0)

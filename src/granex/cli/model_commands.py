@@ -140,8 +140,9 @@ def model_cmd(frequencies: tuple[float, ...] | None, upsilon_range: tuple[float,
               help="Shaking amplitude a_s, e.g. 300nm.")
 @click.option("--frequency", "-f", "f_s", type=FREQ, required=True,
               help="Shaking frequency, e.g. 800Hz.")
-@click.option("--cycles", "n_cycles", type=click.IntRange(1), default=100, show_default=True,
-              help="Measured shaking cycles.")
+@click.option("--cycles", "n_cycles", type=click.IntRange(4), default=100, show_default=True,
+              help="Measured shaking cycles (at least 4: the record's summary needs 3 whole "
+                   "cycles' changes).")
 @click.option("--grains", "n_grains", type=click.IntRange(20), default=150, show_default=True,
               help="Number of grains.")
 @click.option("--width", type=float, default=12.0, show_default=True,

@@ -428,7 +428,8 @@ def shake_run(bed: Bed, a_s: float, f_s: float, n_cycles: int, frame: Frame = "l
         "atom_steps_per_cpu_second": n_meas * n_atoms / cpu_meas,
         "mpi_ranks": n_ranks, "mpi_grid": grid,
         "floor_force_min": float(force.min()), "floor_force_mean": float(force.mean()),
-        "energy_work": budget.work, "energy_dissipated": budget.dissipated,
+        **({"energy_work": budget.work, "energy_dissipated": budget.dissipated}
+           if record_energy else {}),  # not recorded: absent, never NaN
         "grains": int(grains),
         **({"probe_torque": np.array(lines).ravel()} if lines else {}),
         **bed_diag,

@@ -97,6 +97,9 @@ def _run(params: Mapping[str, Any], seed: Any, progress: Any = None
 
 
 def _wait(value: Any, n_cycles: int) -> int | str:
+    if n_cycles < 4:  # checked before the run: the record's summary needs 3 whole changes
+        raise ValueError(f"n_cycles={n_cycles}: a DEM run's summary needs at least 4 recorded "
+                         "cycles (3 whole cycles' changes); give n_cycles >= 4")
     if value == "auto":
         return "auto"
     try:
