@@ -137,14 +137,24 @@ def _profile_slope(law: _laws.Law, u: NDArray, y: NDArray, w: NDArray,
 _BEATEN = object()
 
 
+class _Joined(Exception):
+    """A start's search has entered a better start's basin (:func:`_varpro_solve`)."""
+
+
 def _varpro_solve(law: _laws.Law, u: NDArray, y: NDArray, s: NDArray, w: NDArray,
                   fixed: dict[str, float], bounds: dict[str, tuple[float, float]],
-                  start: Mapping[str, float], beat: float = math.inf
+                  start: Mapping[str, float], beat: float = math.inf,
+                  better: Mapping[str, float] | None = None
                   ) -> tuple[dict[str, float], float, str] | None:
     """Minimise chi^2 over the free nonlinear parameters with (ln A, B) profiled out exactly:
     (parameters, chi^2, the solver's message); None where it fails, or where this start
-    cannot give a chi^2 below ``beat`` (another start's, see :func:`_varpro_1d`)."""
+    cannot give a chi^2 below ``beat`` (another start's, see :func:`_varpro_1d`), or where its
+    least-squares search enters the basin of ``better`` (that start's optimum, of chi^2
+    ``beat``): a point within 3 % of it, chi^2 within 1 % of ``beat``, from which
+    Levenberg-Marquardt steps reach it to 1e-6 (a descent from there ends at the same
+    minimum)."""
     free_nl = [k for k in law.nonlinear if k not in fixed]
+    tries = [3]
 
     def predict(params: Mapping[str, float]) -> NDArray:
         lin = _linear_part(law, u, y, w, fixed, bounds, params)
@@ -152,7 +162,20 @@ def _varpro_solve(law: _laws.Law, u: NDArray, y: NDArray, s: NDArray, w: NDArray
             return np.full(u.shape, np.inf)
         la, bb, g = lin
         with np.errstate(invalid="ignore", over="ignore"):
-            return la + bb * g
+            fit = la + bb * g
+        if better is not None and tries[0] > 0:
+            _check_joined(params, fit)
+        return fit
+
+    def _check_joined(params: Mapping[str, float], fit: NDArray) -> None:
+        sc = _scales(law, u, better)
+        near = all(abs(params[k] - better[k]) <= 0.03 * sc[k] for k in free_nl)
+        if not near or not float(w @ (y - fit) ** 2) <= 1.01 * beat:
+            return
+        tries[0] -= 1
+        lm = _varpro_gauss_newton(law, u, y, w, fixed, bounds, params)
+        if lm is not None and all(abs(lm[0][k] - better[k]) <= 1e-6 * sc[k] for k in free_nl):
+            raise _Joined
 
     nl_start = {k: start[k] for k in law.nonlinear}
     one = _varpro_1d(law, u, y, w, fixed, bounds, nl_start, free_nl, beat)
@@ -180,8 +203,11 @@ def _varpro_solve(law: _laws.Law, u: NDArray, y: NDArray, s: NDArray, w: NDArray
             r[~np.isfinite(chi2)] = np.inf
             return np.where(np.isfinite(r), r, PENALTY)
 
-        nl, res = solve(problem, nl_start, free_nl, max_nfev=400 * (len(free_nl) + 1),
-                        rows=None if "A" in fixed or "B" in fixed else rows)
+        try:
+            nl, res = solve(problem, nl_start, free_nl, max_nfev=400 * (len(free_nl) + 1),
+                            rows=None if "A" in fixed or "B" in fixed else rows)
+        except _Joined:
+            return None
         if res.status <= 0 or not np.isfinite(res.cost):
             return None
         message = str(res.message)
@@ -448,7 +474,8 @@ def fit_law_logs(u: NDArray, y: NDArray, sigma: NDArray | None, law: _laws.Law,
         # variable projection: only the nonlinear parameters are searched, (ln A, B) exact
         for c in cands:  # the best node first: its chi^2 lets the others be dismissed
             vp = _varpro_solve(law, u, y, s, w, fixed, bounds, c,
-                               math.inf if best is None else best[1])
+                               math.inf if best is None else best[1],
+                               None if best is None else best[0])
             if vp is not None and (best is None or vp[1] < best[1]):
                 best = vp
         cands = [] if best is None else [best[0]]
