@@ -167,8 +167,9 @@ def _varpro_solve(law: _laws.Law, u: NDArray, y: NDArray, s: NDArray, w: NDArray
             _check_joined(params, fit)
         return fit
 
+    sc = _scales(law, u, better) if better is not None else {}
+
     def _check_joined(params: Mapping[str, float], fit: NDArray) -> None:
-        sc = _scales(law, u, better)
         near = all(abs(params[k] - better[k]) <= 0.03 * sc[k] for k in free_nl)
         if not near or not float(w @ (y - fit) ** 2) <= 1.01 * beat:
             return
