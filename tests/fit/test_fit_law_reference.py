@@ -100,7 +100,7 @@ def _glycerol(wt):
             np.log([float(r["viscosity_cP"]) for r in rows]))
 
 
-@pytest.mark.parametrize("wt", [100.0, 90.0, 50.0])
+@pytest.mark.parametrize("wt", [90.0, 80.0, 50.0])  # 100 %: upsilon0 at its bound
 def test_vft_p_on_published_data_matches_curve_fit(wt):
     """The two-parameter variable projection (Levenberg-Marquardt on the profiled residual)
     on measured data: the optimum and errors of curve_fit on all four parameters."""
