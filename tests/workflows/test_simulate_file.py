@@ -80,3 +80,18 @@ def test_simulate_refuses_gamma_above_one_unless_allow_fluid(run_cli, listing, t
     res = run_cli(*args, "--allow-fluid")
     assert res.exit_code == 0, res.output
     assert listing(tmp_path) == ["s.nc"]
+
+
+@pytest.mark.parametrize("command", ["simulate", "analyze"])
+def test_a_bare_jump_needs_its_unit(cli_error, tmp_path, command):
+    """--jump 1 would be 1 rad (a thousand times the paper's mrad scale): a bare angle is
+    refused on every command that takes one, naming the option and the units to give."""
+    rec = tmp_path / "rec.csv"
+    rec.write_text("t [s],theta [rad]\n" + "".join(f"{k / 100},{1e-6 * k}\n"
+                                                   for k in range(200)))
+    args = {"simulate": ("simulate", "-a", "0.64um", "-f", "113Hz", "-d", "2s", "-o",
+                         tmp_path / "s.nc"),
+            "analyze": ("analyze", rec, "--out", tmp_path / "out")}[command]
+    line = cli_error(*args, "--jump", "1")
+    assert "--jump" in line and "'1' has no unit: give one, e.g. 1mrad or 1rad" in line, line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rec.csv"]
