@@ -105,9 +105,11 @@ def test_reproduce_report_in_chromium(quick_results, tmp_path):
     out, summary, _ = quick_results
     r800, r1400 = _check(out / "report.html", tmp_path, n_images=len(FIGURES), n_links=8)
     # the page is reasonably short: the bulky tables are folded away and the figures stand
-    # two abreast on a wide window (measured with the eleven figures: ~10600 px at 800 px,
-    # ~8400 px at 1400 px; the page of nine figures before was ~9800 px and ~9500 px)
-    assert r800["height"] < 12000 and r1400["height"] < 0.85 * r800["height"], (
+    # two abreast on a wide window. Measured with the eleven figures in Debian's chromium 156
+    # (its fonts, the set .ci/run installs): 12037 px at 800 px, 10093 px at 1400 px (the same
+    # page one warning shorter, at 1cb7a2a: 11946 and 10025); another font set gave ~10600 and
+    # ~8400, the page of nine figures ~9800 and ~9500. The bound keeps that first margin (13 %)
+    assert r800["height"] < 13600 and r1400["height"] < 0.85 * r800["height"], (
         r800["height"], r1400["height"])
 
 
