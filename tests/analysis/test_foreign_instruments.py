@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import math
+import re
 import warnings
 
 import numpy as np
@@ -19,6 +20,8 @@ import scipy.stats
 
 from granex import analysis
 from granex.errors import AnalysisWarning
+from granex.workflows.analyze_fit_pages import analysis_html
+from granex.workflows.records import analysis_record
 
 #: a slow, sharp resonance, small jumps, a 50-Hz line; a fast, broad one, large jumps, a
 #: thermal floor 4x the default and 10x its drift
@@ -122,3 +125,10 @@ def test_a_count_at_the_detection_limit_says_so(lab_record):
     assert s.jumps.count_is_bound
     assert "jumps_unresolved" in [getattr(w, "code", "") for w in s.warnings]
     assert "not resolved" in s.report()
+    # analysis.json says so, and the report's results table shows no count (it read "about
+    # 1400" beside the warning)
+    rec = analysis_record(s)
+    assert rec["jump_count_is_bound"] is True
+    page = analysis_html(rec, {})
+    cell = re.search(r"jumps in the record</td><td>([^<]*)</td>", page).group(1)
+    assert cell.startswith("not resolved") and "about" not in cell, cell

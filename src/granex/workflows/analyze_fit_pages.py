@@ -88,9 +88,11 @@ def analysis_html(record: Mapping[str, Any], images: Mapping[str, bytes]) -> str
         ["lag window of the D fit", Cell(f"{fmt(lags[0])} .. {fmt(lags[1])}"), "s"],
         ["D from the spectrum, π² K₂", Cell(f"{fmt(r.get('D_spectrum'))} ± "
                                            f"{fmt(r.get('D_spectrum_stderr'))}"), "rad²/s"],
-        ["jumps in the record", Cell(f"about {fmt(r.get('n_jumps'))} (N_eff = "
-                                     f"{fmt(r.get('n_eff'))}, "
-                                     f"{r.get('jump_kurtosis_source') or '?'})"), ""],
+        ["jumps in the record", Cell(
+            f"not resolved (3 N_eff = {fmt(r.get('n_jumps'))} at the detection limit, not a "
+            "count)" if r.get("jump_count_is_bound") else
+            f"about {fmt(r.get('n_jumps'))} (N_eff = {fmt(r.get('n_eff'))}, "
+            f"{r.get('jump_kurtosis_source') or '?'})"), ""],
         ["resonance", Cell("none seen" if r.get("resonance_frequency") is None else
                            f"{fmt(r.get('resonance_frequency'))} Hz, ring-down "
                            f"{fmt(r.get('ring_down'))} s"), ""],

@@ -212,6 +212,8 @@ def analysis_record(summary: Any, input_units: str | None = None) -> dict[str, A
             "meaning": "the fastest bound-probe corner the corner test misses; a slower one "
                        "reads D less low"},
         "jump_kurtosis_source": None if jumps is None else jumps.kurtosis_source,
+        # n_jumps is 3 N_eff at k_4's detection limit, not a count (the jumps_unresolved warning)
+        "jump_count_is_bound": None if jumps is None else bool(jumps.count_is_bound),
         "resonance_frequency": None if res is None else res.frequency,
         "ring_down": None if res is None else res.ring_down,
         "line_frequencies": [] if summary.lines is None else list(summary.lines.frequencies),
