@@ -240,7 +240,8 @@ class JumpStatistics:
     n_steps : float
         Increments far out of the noise (Poisson-corrected): a lower bound on the jumps.
     relative_variance : float
-        ``1 / n_eff`` as used (an upper bound where k_4 was not resolved).
+        ``1 / n_eff`` as used (where k_4 was not resolved: at its detection limit, which
+        may be low for heavy-tailed increments, see ``count_is_bound``).
     resolved : bool
         Whether k_4 was resolved from zero (more than its standard error).
     lag : float
