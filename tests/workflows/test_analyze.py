@@ -40,9 +40,10 @@ def test_analyze_the_shipped_series(run_cli, copy_data, listing, tmp_path):
     assert "tau_x = 1/(C |theta(f)|^2)" in res.output
     # D's one-sided systematic (a corner too slow to detect), where D's error is shown
     assert rec["D_systematic_up"] == pytest.approx(ref.diffusion.systematic_up, rel=1e-6)
-    stated = rec["D_systematic_up"] > 0
-    assert ("one-sided systematic" in res.output) is stated
-    assert ("one-sided systematic" in (out / "report.html").read_text()) is stated
+    # stated here (docs/tutorials/own_record.md: +48 % of D, the window starting at 10 samples)
+    assert rec["D_systematic_up"] / rec["D"] == pytest.approx(0.48, abs=0.005)
+    assert "one-sided systematic" in res.output
+    assert "one-sided systematic" in (out / "report.html").read_text()
 
 
 def test_analyze_npy_needs_and_uses_sample_rate(run_cli, listing, tmp_path):
