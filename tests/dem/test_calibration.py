@@ -100,3 +100,16 @@ def test_chi_without_the_probe_attrs_is_refused():
     chi.attrs = {}
     with pytest.raises(ValueError, match="probe_stiffness"):
         grain_calibration(chi, _walk(rng), 150.0)
+
+
+@pytest.mark.parametrize(("kw", "match"), [
+    ({"band_frequency": 600.0}, "band_frequency 600 Hz: .* above the record's Nyquist"),
+    ({"noise": None}, "noise must be an xarray.DataArray .* got NoneType"),
+])
+def test_a_band_above_nyquist_or_no_noise_names_the_argument(kw, match):
+    # 2 x 600 Hz > 1000 Hz (the walk's Nyquist frequency): the octave check cannot be read;
+    # noise None is what an unshaken SusceptibilityRun holds
+    rng = np.random.default_rng(1)
+    args = {"chi": _chi(rng), "noise": _walk(rng), "band_frequency": 150.0, **kw}
+    with pytest.raises(ValueError, match=match):
+        grain_calibration(**args)

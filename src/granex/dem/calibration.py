@@ -153,6 +153,11 @@ def grain_calibration(chi: xr.DataArray, noise: xr.DataArray, band_frequency: fl
     check_choice("C_units", C_units, tuple(C_UNITS))
     f_b = check_scalar("band_frequency", band_frequency, positive=True)
     f_ref = check_scalar("reference_frequency", reference_frequency, positive=True)
+    for name, value in (("chi", chi), ("noise", noise)):
+        if not isinstance(value, xr.DataArray):
+            raise ValueError(f"{name} must be an xarray.DataArray (granex.dem.susceptibility("
+                             "..., a_s > 0, full_output=True)'s chi and noise; noise is None "
+                             f"at rest), got {type(value).__name__}")
     for key in ("probe_stiffness", "probe_inertia", "probe_damping"):
         if key not in chi.attrs:
             raise ValueError(f"chi has no attr {key!r}: pass granex.dem.susceptibility's "
@@ -173,6 +178,10 @@ def grain_calibration(chi: xr.DataArray, noise: xr.DataArray, band_frequency: fl
     fit = fit_loss_peak(f, tan_g, sigma=tan_err, variable="frequency")
     tau, tau_err = fit.tau, fit.tau_stderr
     rate = float(noise.attrs["sample_rate"])
+    if 2.0 * f_b > rate / 2.0:   # the octave above f_b reaches 2 f_b
+        raise ValueError(f"band_frequency {f_b:.4g} Hz: the level and its 1/f^2 check read the "
+                         f"noise up to 2 band_frequency = {2 * f_b:.4g} Hz, above the record's "
+                         f"Nyquist frequency {rate / 2:.4g} Hz; lower band_frequency")
     band = noise_level_at(noise.values, rate, f_b)
     # the 1/f^2 law checked where it is used: f^2 S1 in the octaves below and above f_b
     lo, hi = (noise_level_at(noise.values, rate, f_b * r) for r in (2**-0.5, 2**0.5))
