@@ -4,6 +4,7 @@ form and a random walk of known diffusion (one-sided PSD D / (pi^2 f^2)), genera
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -113,3 +114,21 @@ def test_a_band_above_nyquist_or_no_noise_names_the_argument(kw, match):
     args = {"chi": _chi(rng), "noise": _walk(rng), "band_frequency": 150.0, **kw}
     with pytest.raises(ValueError, match=match):
         grain_calibration(**args)
+
+
+def test_the_shaking_line_in_the_band_warns():
+    # a line at f_s = f_b on the walk, generated here, sets the level (C ~10x too small
+    # at this amplitude) while the slope check, its two octaves sharing the line, passes
+    rng = np.random.default_rng(27)
+    chi, walk = _chi(rng), _walk(rng)
+    t = np.arange(walk.size) / RATE
+    shaken = walk.copy(data=walk.values + 3e-6 * np.sin(2 * math.pi * 150.0 * t))
+    shaken.attrs["f_s"] = 150.0
+    with pytest.warns(CalibrationRegimeWarning, match=r"shaking's line at 150 Hz"):
+        wrong = grain_calibration(chi, shaken, 150.0)
+    assert wrong.C < 0.2 * grain_calibration(chi, walk, 150.0).C
+    # f_s above 2 f_b: no line in the bands read, no warning
+    walk.attrs["f_s"] = 400.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CalibrationRegimeWarning)
+        grain_calibration(chi, walk, 150.0)

@@ -146,7 +146,8 @@ def grain_calibration(chi: xr.DataArray, noise: xr.DataArray, band_frequency: fl
     -----
     CalibrationRegimeWarning
         ``2 pi f_b tau < 5`` (not above the loss peak), f_b above a third of the probe's
-        resonance, or a spectrum that is not 1/f^2 around f_b.
+        resonance, a spectrum that is not 1/f^2 around f_b, or the shaking's line (``f_s``
+        from chi's or the noise's attrs, or a harmonic) within ``[f_b / 2, 2 f_b]``.
     LossPeakRangeWarning, LossPeakFitWarning
         From the loss-peak fit (a peak outside the probe frequencies; a misfit).
     """
@@ -193,6 +194,17 @@ def grain_calibration(chi: xr.DataArray, noise: xr.DataArray, band_frequency: fl
             f"{slope:.2f} +/- {slope_err:.2f}): C carried to {f_ref:.4g} Hz by the 1/f^2 law "
             "depends on the band; read the level where the spectrum is 1/f^2 (another "
             "band_frequency)", CalibrationRegimeWarning, stacklevel=2)
+    f_s = chi.attrs.get("f_s", noise.attrs.get("f_s"))
+    if f_s is not None and float(f_s) > 0:
+        # the noise record keeps the shaking's own response at f_s and its harmonics
+        line = max(1, math.ceil(0.5 * f_b / float(f_s) - 1e-12)) * float(f_s)
+        if line <= 2.0 * f_b:
+            warnings.warn(
+                f"the shaking's line at {line:.4g} Hz (f_s = {float(f_s):.4g} Hz or a harmonic) "
+                f"lies in [{f_b / 2:.4g}, {2 * f_b:.4g}] Hz, where the level and its 1/f^2 "
+                "check are read: the noise record keeps the shaking's own response there, "
+                "which can set the level (C too small); give band_frequency below f_s / 2",
+                CalibrationRegimeWarning, stacklevel=2)
     level = band.amplitude / f_ref**2
     level_err = band.stderr * (f_b / f_ref) ** 2
     unit = C_UNITS[C_units]
