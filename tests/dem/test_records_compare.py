@@ -180,12 +180,13 @@ def test_jump_step_recovers_a_threshold_and_tells_a_smooth_rise():
                               "jump": ("cycle", np.zeros(40, bool))}))
 
 
-def _busy_record(rng, p_jump, n_cyc=2000, spc=16, sigma=1e-5, jump=2e-4):
+def _busy_record(rng, p_jump, n_cyc=2000, spc=16, sigma=1e-5, jump=2e-4, one_sign=False):
     """Written here: every sample carries Gaussian fluctuations (sd sigma) about a drifting
     stroboscopic angle and a fixed reversible cycle shape; a fraction p_jump of the cycles
-    rearranges, moving the angle by +-jump (20 sigma)."""
+    rearranges, moving the angle by +-jump (20 sigma; +jump only with one_sign)."""
     planted = rng.random(n_cyc) < p_jump
-    steps = np.where(planted, jump * rng.choice([-1.0, 1.0], n_cyc), 0.0)
+    sign = 1.0 if one_sign else rng.choice([-1.0, 1.0], n_cyc)
+    steps = np.where(planted, jump * sign, 0.0)
     strobe = np.concatenate([[0.0], np.cumsum(steps)])
     frac = np.arange(spc) / spc
     base = strobe[:-1, None] + steps[:, None] * frac[None, :]
@@ -211,6 +212,25 @@ def test_spread_scale_finds_the_planted_jumps_however_many(p_jump):
         # default rule then misses them, which is why scans use the spread
         mad = records.cycle_records(theta, samples_per_cycle=16)
         assert np.mean(mad["jump"].values[planted]) < 0.1
+
+
+def test_spread_scale_counts_about_the_median_change():
+    """Jumps are counted about the median change (a steady drift taken off): jumps of one
+    sign move that centre towards them, the quiet cycles' false alarms rise above the 4e-4 of
+    a centred record, and once they are most cycles the rule flags the quiet cycles instead."""
+    rng = np.random.default_rng(11)
+
+    def flags(p_jump):
+        theta, planted = _busy_record(rng, p_jump, one_sign=True)
+        rec = records.cycle_records(theta, samples_per_cycle=16, jump_scale="spread")
+        return rec["jump"].values, planted
+
+    found, planted = flags(0.3)
+    assert np.mean(found[planted]) > 0.99
+    found, planted = flags(0.45)
+    assert np.mean(found[planted]) > 0.99 and np.sum(found & ~planted) > 5
+    found, planted = flags(0.6)
+    assert np.mean(found[planted]) < 0.05 and np.mean(found[~planted]) > 0.95
 
 
 def test_bad_jump_scale():

@@ -78,9 +78,13 @@ def cycle_records(theta: xr.DataArray | NDArray, samples_per_cycle: int | None =
         are most cycles, so it finds only the largest); ``"spread"``, the median
         within-cycle spread (the reversible fluctuations of a cycle, the model's sigma):
         a jump moves the stroboscopic angle by more than ``threshold`` times the cycle's own
-        fluctuations, however many cycles jump. With 5 (the default), a cycle whose two
-        ends carry Gaussian fluctuations of that spread and no rearrangement exceeds it with
-        probability ``2 Phi(-5 / sqrt 2) = 4e-4``.
+        fluctuations, however many cycles jump in both directions. With 5 (the default), a
+        cycle whose two ends carry Gaussian fluctuations of that spread and no rearrangement
+        exceeds it with probability ``2 Phi(-5 / sqrt 2) = 4e-4``. Either scale counts
+        about the median change (a steady drift taken off): jumps of one sign move that
+        centre towards them (more false alarms among the quiet cycles), and when they are
+        most cycles the rule flags the quiet cycles instead (a drift and one-signed jumps on
+        every other cycle cannot be told apart by the changes).
 
     Returns
     -------
