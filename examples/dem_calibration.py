@@ -8,11 +8,13 @@ F_S (default 0.15).
 
 Each run: the reduced scan's bed (250 spheres, 7 d box, contacts 100x softer than glass,
 Delta = 1 at rest), shaken at F_S with the probe torque at four frequencies in one run
-(:func:`granex.dem.susceptibility`, ``a_s > 0``), 24 periods of the lowest recorded; the
-record with the lines subtracted is the bed's own noise. The report gives, per a_s, the
-medium's impedance Z = chi^-1 - (K - I w^2 + i w c) over k_bed, its Maxwell tau point by
-point, and the loss peak over a_s at each probe frequency (:func:`granex.instrument.
-calibrate_C` on the medium's loss factor, the level read in a band above the peak).
+(:func:`granex.dem.susceptibility`, ``a_s > 0``), 24 ("high") or 20 ("low") periods of the
+lowest recorded; the record with the lines subtracted is the bed's own noise. The report
+gives, per a_s, the medium's impedance Z = chi^-1 - (K - I w^2 + i w c) over k_bed, its
+Maxwell tau point by point, the warnings the run raised, the loss peak over a_s at each
+probe frequency (:func:`granex.instrument.calibrate_C` on the medium's loss factor, the
+level read in a band above the peak) and each amplitude's frequency-scan calibration
+(:func:`granex.dem.grain_calibration`).
 """
 
 from __future__ import annotations
@@ -53,12 +55,12 @@ def _path(out: Path, amp: float) -> Path:
 
 def _run_point(out: Path, amp: float, scan: str) -> str:
     _, lines, periods = SCANS[scan]
-    bed = _bed()
-    kb, th0 = bed.torsional_stiffness, bed.torsion.angle
-    a_s = amp * bed.contact_deflection
-    t0, c0 = time.perf_counter(), time.process_time()
-    with warnings.catch_warnings(record=True) as caught:
+    with warnings.catch_warnings(record=True) as caught:   # the settling's warnings too
         warnings.simplefilter("always")
+        bed = _bed()
+        kb, th0 = bed.torsional_stiffness, bed.torsion.angle
+        a_s = amp * bed.contact_deflection
+        t0, c0 = time.perf_counter(), time.process_time()    # the run's, as before
         run = dem.susceptibility(bed, F_S * np.array(lines), torque=2 * kb * th0, seed=SEED,
                                  a_s=a_s, f_s=F_S, full_output=True, n_settle=2,
                                  n_periods=periods,
@@ -130,6 +132,17 @@ def report(out: Path, band: float = 0.15) -> str:
                      f"{zk.real.max():+.2f} (+/- {zk_err.max():.1g}) | {cells} | "
                      f"{lev.value:.2g} |")
     lines.append("")
+    for r in rows:                        # tau point by point; what the run warned
+        f_r, chi_r, err_r = r["frequency"], r["chi"], r["chi_stderr"]
+        med = instrument.medium_response(
+            f_r, chi_r, stiffness=float(r["probe_stiffness"]),
+            inertia=float(r["probe_inertia"]), damping=float(r["probe_damping"]),
+            chi_stderr=err_r)
+        taus = ", ".join(f"{x * 1e3:.3g} +/- {e * 1e3:.2g}"
+                         for x, e in zip(med.tau, med.tau_stderr, strict=True))
+        lines.append(f"- A = {float(r['amp']):g}: Maxwell tau point by point [ms]: {taus}"
+                     + "".join(f"; run warning: {w}" for w in r["warnings"]))
+    lines.append("")
     tg, te = np.array(tg), np.array(te)
     delta_s = float(rows[0]["a_s"]) / float(rows[0]["amp"])
     for j, fp in enumerate(f):
@@ -155,8 +168,8 @@ def report(out: Path, band: float = 0.15) -> str:
                       if "divide" not in str(w.message)))
     for r in rows:                        # the frequency scan of each amplitude
         chi = xr.DataArray(r["chi"], dims=("frequency",), coords={"frequency": f},
-                           attrs={k: float(r[k]) for k in ("probe_stiffness", "probe_inertia",
-                                                            "probe_damping")})
+                           attrs={"f_s": F_S, **{k: float(r[k]) for k in (
+                               "probe_stiffness", "probe_inertia", "probe_damping")}})
         chi = chi.assign_coords(chi_stderr=("frequency", r["chi_stderr"]))
         noise = xr.DataArray(r["noise"], dims=("time",),
                              attrs={"sample_rate": float(r["sample_rate"])})
