@@ -38,7 +38,7 @@ RUN_PARAMETERS = ("a_s", "f_s", "n_cycles", "frame", "samples_per_cycle", "probe
                   "precondition_amplitude", "n_precondition", "n_ramp", "n_relax", "allow_fluid")
 #: :func:`granex.dem.records.cycle_records` arguments, and ``wait_cycles``: cycles after the
 #: ramp recorded but left out of the analysis (the waiting time), or ``"auto"``: the waiting
-#: time chosen from the run's own aging curve (:func:`record_summary`).
+#: time chosen from the run's own jump flags by the halves test (:func:`record_summary`).
 RECORD_PARAMETERS = ("threshold", "jump_angle", "jump_scale", "wait_cycles")
 #: Windows of the aging curve a summary keeps (NaN where a short record has fewer).
 AGING_WINDOWS = 8
