@@ -146,13 +146,19 @@ def grain_calibration(chi: xr.DataArray, noise: xr.DataArray, band_frequency: fl
     -----
     CalibrationRegimeWarning
         ``2 pi f_b tau < 5`` (not above the loss peak), f_b above a third of the probe's
-        resonance, or a spectrum that is not 1/f^2 around f_b.
+        resonance, a spectrum that is not 1/f^2 around f_b, or the shaking's line (``f_s``
+        from chi's or the noise's attrs, or a harmonic) within ``[f_b / 2, 2 f_b]``.
     LossPeakRangeWarning, LossPeakFitWarning
         From the loss-peak fit (a peak outside the probe frequencies; a misfit).
     """
     check_choice("C_units", C_units, tuple(C_UNITS))
     f_b = check_scalar("band_frequency", band_frequency, positive=True)
     f_ref = check_scalar("reference_frequency", reference_frequency, positive=True)
+    for name, value in (("chi", chi), ("noise", noise)):
+        if not isinstance(value, xr.DataArray):
+            raise ValueError(f"{name} must be an xarray.DataArray (granex.dem.susceptibility("
+                             "..., a_s > 0, full_output=True)'s chi and noise; noise is None "
+                             f"at rest), got {type(value).__name__}")
     for key in ("probe_stiffness", "probe_inertia", "probe_damping"):
         if key not in chi.attrs:
             raise ValueError(f"chi has no attr {key!r}: pass granex.dem.susceptibility's "
@@ -173,6 +179,10 @@ def grain_calibration(chi: xr.DataArray, noise: xr.DataArray, band_frequency: fl
     fit = fit_loss_peak(f, tan_g, sigma=tan_err, variable="frequency")
     tau, tau_err = fit.tau, fit.tau_stderr
     rate = float(noise.attrs["sample_rate"])
+    if 2.0 * f_b > rate / 2.0:   # the octave above f_b reaches 2 f_b
+        raise ValueError(f"band_frequency {f_b:.4g} Hz: the level and its 1/f^2 check read the "
+                         f"noise up to 2 band_frequency = {2 * f_b:.4g} Hz, above the record's "
+                         f"Nyquist frequency {rate / 2:.4g} Hz; lower band_frequency")
     band = noise_level_at(noise.values, rate, f_b)
     # the 1/f^2 law checked where it is used: f^2 S1 in the octaves below and above f_b
     lo, hi = (noise_level_at(noise.values, rate, f_b * r) for r in (2**-0.5, 2**0.5))
@@ -184,6 +194,17 @@ def grain_calibration(chi: xr.DataArray, noise: xr.DataArray, band_frequency: fl
             f"{slope:.2f} +/- {slope_err:.2f}): C carried to {f_ref:.4g} Hz by the 1/f^2 law "
             "depends on the band; read the level where the spectrum is 1/f^2 (another "
             "band_frequency)", CalibrationRegimeWarning, stacklevel=2)
+    f_s = chi.attrs.get("f_s", noise.attrs.get("f_s"))
+    if f_s is not None and float(f_s) > 0:
+        # the noise record keeps the shaking's own response at f_s and its harmonics
+        line = max(1, math.ceil(0.5 * f_b / float(f_s) - 1e-12)) * float(f_s)
+        if line <= 2.0 * f_b:
+            warnings.warn(
+                f"the shaking's line at {line:.4g} Hz (f_s = {float(f_s):.4g} Hz or a harmonic) "
+                f"lies in [{f_b / 2:.4g}, {2 * f_b:.4g}] Hz, where the level and its 1/f^2 "
+                "check are read: the noise record keeps the shaking's own response there, "
+                "which can set the level (C too small); give band_frequency below f_s / 2",
+                CalibrationRegimeWarning, stacklevel=2)
     level = band.amplitude / f_ref**2
     level_err = band.stderr * (f_b / f_ref) ** 2
     unit = C_UNITS[C_units]
