@@ -81,3 +81,23 @@ def test_between_beds_is_the_scatter_not_poisson():
         st.between_beds(vals[:3])
     with pytest.raises(ValueError, match="at least 2 finite"):
         st.between_beds([1.0])
+
+
+def test_waiting_time_finds_a_short_transient_and_rarely_cuts_a_stationary_record():
+    """A short record (300 cycles) with an early transient (0.3 per cycle for 60 cycles, then
+    0.02): the halves test, cut at 150, sees it on about half such records, and the old rule
+    (the shortest cut after which the rest passes it) waited under 60 cycles on all but 1 in
+    2000. The change point is found on ~92 % (measured), at ~59 cycles; stationary records of
+    the same length are cut on ~0.07 % (Poisson) and ~3 % (avalanches) of them (measured)."""
+    rng = np.random.default_rng(14)
+    rate = np.where(np.arange(300) < 60, 0.3, 0.02)
+    waits = np.array([st.waiting_time(rng.random(300) < rate) for _ in range(500)], float)
+    found = waits >= 40
+    # binomial sd of the found share at 0.92 over 500: 0.012
+    assert found.mean() >= 0.85, found.mean()
+    assert 52 <= np.median(waits[found]) <= 68
+    cut_poisson = np.mean([st.waiting_time(_poisson_flags(rng, 0.05, 300)) != 0
+                           for _ in range(1000)])
+    cut_bursts = np.mean([st.waiting_time(_clustered_flags(rng, 300, 6, 5)) != 0
+                          for _ in range(1000)])
+    assert cut_poisson <= 0.01 and cut_bursts <= 0.06, (cut_poisson, cut_bursts)

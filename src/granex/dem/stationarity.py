@@ -12,8 +12,9 @@ array, one entry per shaking cycle).
   ``z_max`` (3) fails and, unless ``warn=False``, says so with a :class:`DEMWarning`.
 - **Aging curve** (:func:`aging_curve`): the jump rate per cycle in windows doubling in length
   since the start of the record (the end of the preparation).
-- **Waiting time** (:func:`waiting_time`): the shortest initial cut, among geometric
-  candidates up to half the record, after which the rest passes the halves test.
+- **Waiting time** (:func:`waiting_time`): the cut where the rate changed (the cumulative
+  count's largest departure from a constant rate, CUSUM, significant at the halves test's
+  level), sought again in the rest; the rest must pass the halves test.
 - **Between beds** (:func:`between_beds`): the mean of a quantity over independently prepared
   beds with the standard error of their scatter (not a Poisson error), with a warning under
   :data:`MIN_BEDS` beds.
@@ -28,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
-from scipy import stats
+from scipy import special, stats
 
 from granex._validation import check_int, check_scalar
 from granex.errors import DEMWarning
@@ -165,18 +166,62 @@ def aging_curve(jumps: ArrayLike | xr.Dataset, f_s: float, n_windows: int = 8) -
     return ds
 
 
-def waiting_time(jumps: ArrayLike | xr.Dataset, *, z_max: float = 3.0, n_candidates: int = 12
+def _change_point(j: NDArray[np.bool_], block: int) -> tuple[int, float]:
+    """The cycle after which the jump rate changed most, and the significance of that change.
+
+    CUSUM: the cumulative count's largest departure from a constant rate's straight line,
+    ``max_k |S_k - k N/n|``, scaled by its null standard deviation ``sqrt(n p (1 - p) D_b)``
+    (``D_b``: the block counts' Allan overdispersion against Bernoulli flags, at least 1),
+    is the largest excursion of a Brownian bridge for a stationary record: its p-value is
+    Kolmogorov's distribution. Returns (k, p); (0, 1) without jumps or with every cycle one.
+    """
+    n, total = j.size, int(j.sum())
+    if total in (0, n):
+        return 0, 1.0
+    p = total / n
+    nb = n // block
+    d_b = 1.0
+    if nb >= 3:
+        counts = j[: nb * block].reshape(nb, block).sum(axis=1).astype(float)
+        d_b = max(1.0, 0.5 * float(np.mean(np.diff(counts) ** 2)) / (block * p * (1.0 - p)))
+    dev = np.cumsum(j) - np.arange(1, n + 1) * p
+    k = int(np.argmax(np.abs(dev)))
+    excursion = abs(float(dev[k])) / math.sqrt(n * p * (1.0 - p) * d_b)
+    return k + 1, float(special.kolmogorov(excursion))
+
+
+def waiting_time(jumps: ArrayLike | xr.Dataset, *, z_max: float = 3.0, block: int = 25
                  ) -> int | None:
-    """The shortest initial cut [cycles] after which the rest of the record passes the
-    halves test; candidates 0 and geometric up to half the record. None when none does."""
+    """The initial cut [cycles] after which the record's jump rate is stationary.
+
+    The cut is where the rate changed (:func:`_change_point`: the cumulative count's largest
+    departure from a constant rate), taken while that change is significant at the halves
+    test's level (the two-sided normal p of ``z_max``, 2.7e-3 at 3), and sought again in the
+    rest (a transient that relaxes in stages); 0 when the record shows no change. None when
+    the cuts pass half the record or the rest then fails the halves test: no stationary
+    part found. A cut is an estimate, not a bound: measured on seeded records (rate 0.3 per
+    cycle for 60 cycles, then 0.02; 300 cycles), the change is found on 91-92 % of them, at a
+    median cut of 59 cycles (10-90 %: 55-68); on stationary records of 300 cycles a cut is
+    taken on 0.07 % (Poisson) and 3 % (avalanches of 5 cycles: their overdispersion is
+    poorly estimated from 12 blocks) of them (tests/dem/test_stationarity.py).
+    """
     j = _flags(jumps)
-    n_candidates = check_int("n_candidates", n_candidates, 2)
-    cuts = np.unique(np.concatenate([[0], np.round(np.geomspace(1, j.size // 2,
-                                                                 n_candidates)).astype(int)]))
-    for cut in cuts:
-        if stationarity(j[cut:], z_max=z_max, warn=False).stationary:
-            return int(cut)
-    return None
+    z_max = check_scalar("z_max", z_max, positive=True)
+    block = check_int("block", block, 1)
+    alpha = float(2.0 * stats.norm.sf(z_max))
+    cut = 0
+    while True:
+        k, p = _change_point(j[cut:], block)
+        if p >= alpha:
+            break
+        cut += k
+        if cut > j.size // 2:
+            return None
+    rest = j[cut:]
+    if rest.size >= 2 and not stationarity(rest, z_max=z_max, block=block,
+                                            warn=False).stationary:
+        return None
+    return int(cut)
 
 
 @dataclass(frozen=True)

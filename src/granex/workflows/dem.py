@@ -118,11 +118,12 @@ def record_summary(theta: Any, wait_cycles: int | str = 0, **record_options: Any
     """The per-cycle analysis of one run's theta(t), as plain numbers and small arrays.
 
     ``wait_cycles="auto"``: the waiting time is :func:`granex.dem.stationarity.waiting_time`
-    of the whole record's jump flags (the shortest initial cut after which the rest passes
-    the halves test; half the record when none does, and the halves test then fails with its
-    warning). The aging curve (:func:`granex.dem.stationarity.aging_curve`, from the ramp's
-    end) and :func:`granex.dem.compare.jump_step` (P(jump | the cycle's largest fluctuation)
-    against a step, after the wait) are kept, so that a sweep's store holds what they need.
+    of the whole record's jump flags (the cycle where the jump rate changed, while the change
+    is significant; half the record when no stationary part is found, and the halves test
+    then fails with its warning). The aging curve
+    (:func:`granex.dem.stationarity.aging_curve`, from the ramp's end) and
+    :func:`granex.dem.compare.jump_step` (P(jump | the cycle's largest fluctuation) against a
+    step, after the wait) are kept, so that a sweep's store holds what they need.
 
     Returns
     -------
