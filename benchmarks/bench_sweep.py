@@ -115,7 +115,8 @@ if __name__ == "__main__":
 def issue28_model_batch(repeats: int) -> None:
     """Issue 28: a worker's cost per point of ``model`` batches (10^4 points: 2000 amplitudes
     x 5 frequencies) on a grid whose top corner is fluid (30 points warn) against the same
-    grid stopped short of it (none warn), evaluated in this process as run_batch does."""
+    grid stopped short of it (none warn), evaluated in this process by run_batch's evaluator
+    (its pieces; storing them, where the attributed warnings go, is not timed here)."""
     from granex.sweep._batch import BatchPlan, _Evaluator
 
     def batch(a_hi: float):

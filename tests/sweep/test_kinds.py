@@ -185,3 +185,27 @@ def test_batch_attributes_each_warning_to_the_points_alone_would_raise_it(method
         warned += bool(texts)
     fluid = sum(m.gamma(a, f) > m.gamma_f for a in a_s for f in f_s)
     assert fluid >= 4 and warned >= fluid
+
+
+def test_a_sweep_with_a_fluid_corner_stores_each_point_and_its_own_warnings(client, tmp_path):
+    # the batch's per-point warnings (the fluid regime's, attributed by model_batch) are
+    # stored as the points' warnings, not taken for a result: every point of such a batch
+    # failed with "results [..., 'warnings'] differ from the sweep's [...]"
+    from granex.sweep import open_results, run_sweep
+
+    m = model.default_material()
+    a_s = [0.5 * m.a0, 3e-7, 1e-6, 2.6e-6, 3e-6, 1e-5, 1e-4]
+    f_s = [60.0, 113.0, 300.0]
+    sweep = Sweep(kind="model", axes={"a_s": a_s, "f_s": f_s}, fixed={})
+    summary = run_sweep(sweep, client, out=tmp_path / "store", progress=False,
+                        batch_size=len(a_s) * len(f_s))
+    assert (summary.done, summary.failed) == (21, 0)
+    ds = open_results(tmp_path / "store")
+    warned = 0
+    for i, a in enumerate(a_s):
+        for j, f in enumerate(f_s):
+            ref, ref_texts = _alone(a_s=a, f_s=f)
+            assert str(ds.warnings.values[i, j, 0]) == ref_texts, (a, f)
+            assert ds.log_tau.values[i, j, 0] == ref["log_tau"], (a, f)
+            warned += bool(ref_texts)
+    assert warned >= 4

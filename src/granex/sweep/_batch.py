@@ -442,8 +442,9 @@ def _compute(plan: BatchPlan, idx: list[np.ndarray], computed: np.ndarray, out: 
     for start, stop, payload in pieces:
         if isinstance(payload, dict):  # a vectorised call: whole columns at once
             where = pending[start:stop]
-            try:
-                _conform_columns(payload, plan.schema)
+            try:  # the results only: "warnings" is the evaluator's own attribution
+                _conform_columns({k: v for k, v in payload.items() if k != "warnings"},
+                                 plan.schema)
             except ValueError as exc:
                 payload = ("failed", {}, _error_text(exc), "", "")
                 for p in where:
