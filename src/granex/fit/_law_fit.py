@@ -150,9 +150,10 @@ def _varpro_solve(law: _laws.Law, u: NDArray, y: NDArray, s: NDArray, w: NDArray
     (parameters, chi^2, the solver's message); None where it fails, or where this start
     cannot give a chi^2 below ``beat`` (another start's, see :func:`_varpro_1d`), or where its
     least-squares search enters the basin of ``better`` (that start's optimum, of chi^2
-    ``beat``): a point within 3 % of it, chi^2 within 1 % of ``beat``, from which
-    Levenberg-Marquardt steps reach it to 1e-6 (a descent from there ends at the same
-    minimum)."""
+    ``beat``): a point within 3 % of it in each parameter's scale (:func:`_scales`: the
+    largest |upsilon| for upsilon0, |p| for p), chi^2 within 1 % of ``beat``, from which
+    Levenberg-Marquardt steps reach it to 1e-6 of those scales (assumed: the search would
+    have ended at that minimum too)."""
     free_nl = [k for k in law.nonlinear if k not in fixed]
     tries = [3]
 
