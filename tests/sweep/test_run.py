@@ -628,3 +628,22 @@ def test_a_slurm_table_builds_its_job_script():
                          capture_output=True, text=True, check=True).stdout
     environ = json.loads(out.strip().splitlines()[-1])
     assert "MALLOC_TRIM_THRESHOLD_" not in environ and environ["OMP_NUM_THREADS"] == "1", line
+
+
+def _malloc_variable():
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_", "unset")
+
+
+@pytest.mark.slow
+def test_a_local_cluster_table_s_restarted_workers_keep_the_settings(monkeypatch):
+    # the [cluster] table's local cluster had granex's malloc setting only while it started:
+    # a worker the nanny starts again (after a restart, a memory kill) ran with Dask's
+    from granex.sweep._run import _client
+
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "65536")  # as a Dask nanny leaves it
+    config = {"kind": "local", "jobs": 1, "memory": "1GiB"}
+    with _client(None, 1, "1GiB", config, lambda c: None) as client:
+        assert set(client.run(_malloc_variable).values()) == {"unset"}
+        client.restart()
+        assert set(client.run(_malloc_variable).values()) == {"unset"}
+    assert os.environ["MALLOC_TRIM_THRESHOLD_"] == "65536"  # restored here

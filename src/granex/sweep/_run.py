@@ -194,8 +194,9 @@ def _client(scheduler, n_workers: int, memory_limit, cluster_config,
     def watch():
         return explained_start(memory_limit) if local else contextlib.nullcontext()
 
-    # plain malloc for the cluster's life, so that restarted workers start the same way
-    with plain_malloc() if cluster_config is None else contextlib.nullcontext():
+    # plain malloc for a local cluster's life (a [cluster] table's too), so that restarted
+    # workers start the same way
+    with plain_malloc() if local else contextlib.nullcontext():
         t0 = time.perf_counter()
         with watch():
             cluster = (cluster_from_config(cluster_config) if cluster_config is not None else
