@@ -29,8 +29,9 @@ LN2 = math.log(2.0)
 _CHUNK = 16384
 #: ln 1e-20: below e^this, log1p(-v) = -v and expm1(-v) = -v in double precision
 _LN_TINY = math.log(1e-20)
-#: above this fraction of points outside the far tail, the gather and scatter cost more than
-#: they save (measured: benchmarks/bench_evt.py)
+#: above this fraction of points outside the far tail, the gather and scatter no longer save
+#: (measured once, 1e6 Gaussian points on idle cores: 0.73x the whole pass at a fraction of
+#: 0.5, 0.94-1.06x from 0.7 to 0.95; not a benchmark row)
 _NEAR_FRACTION = 0.7
 _LN_EXP_MIN = -700.0
 
