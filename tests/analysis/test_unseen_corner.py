@@ -95,7 +95,7 @@ def test_a_record_without_a_corner_states_the_systematic(lab_record):
     assert float(ds["D_stderr_up"]) == pytest.approx(np.hypot(d.stderr, d.systematic_up))
     rec = analysis_record(s)
     assert rec["D_systematic_up"] == d.systematic_up
-    assert rec["D_systematic_corner"]["relaxation_time"] == d.systematic_relaxation
+    assert rec["D_systematic_relaxation"] == d.systematic_relaxation
     assert "one-sided systematic" in analysis_html(rec, {})
     # a bound probe whose corner is found carries none (its D is fitted with the corner)
     x, truth = lab_record(600.0, sample_rate=FS, tau=2.0, relax=3.0, seed=101)
@@ -103,7 +103,7 @@ def test_a_record_without_a_corner_states_the_systematic(lab_record):
     assert s.corner is not None and s.diffusion.systematic_up == 0.0
     assert s.diffusion.systematic_relaxation == np.inf
     rec = analysis_record(s)
-    assert rec["D_systematic_up"] == 0.0 and rec["D_systematic_corner"] is None
+    assert rec["D_systematic_up"] == 0.0 and rec["D_systematic_relaxation"] is None
     assert "one-sided systematic" not in s.report() + analysis_html(rec, {})
 
 

@@ -92,7 +92,7 @@ def test_simulate_point_equals_simulation_and_analysis_run_directly():
     assert out["n_fractures"] == theta.attrs["n_fractures"] > 0
     assert out["regime"] == "extreme"
     again, _ = _point("simulate", a_s=5e-7, **params)
-    assert again == out
+    np.testing.assert_equal(again, out)   # NaN (a quantity not stated) equal to NaN
 
 
 def test_simulate_replicates_differ():

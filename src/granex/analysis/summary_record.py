@@ -211,6 +211,10 @@ class AnalysisSummary:
                                 "corner too slow to detect would read D low by up to this"),
             "D_stderr_up": (d.stderr_up, "rad^2/s",
                             "upward error of D: D_stderr and D_systematic_up in quadrature"),
+            "D_systematic_relaxation": (
+                d.systematic_relaxation if d.systematic_up > 0 else float("nan"), "s",
+                "relaxation time of the corner behind D_systematic_up: the fastest bound-probe "
+                "corner the corner test misses (NaN where no systematic is stated)"),
             "D_spectrum": (self.D_spectrum, "rad^2/s", "pi^2 times the 1/f^2 amplitude"),
             "D_spectrum_stderr": (self.D_spectrum_stderr, "rad^2/s", "standard error"),
             "offset": (d.offset, "rad^2", "noise floor of the structure factor"),
@@ -267,10 +271,6 @@ class AnalysisSummary:
                 "diffusion_lag_range": list(d.lag_range),
                 "diffusion_lag_range_units": "s",
                 "warnings": "\n".join(str(w) for w in self.warnings),
-                # the corner behind D's one-sided systematic, only where one is stated
-                **({} if not d.systematic_up > 0 else {
-                    "D_systematic_relaxation": d.systematic_relaxation,
-                    "D_systematic_relaxation_units": "s"}),
                 # a bound probe's Lorentzian corner, only where one was found
                 **({} if self.corner is None else {
                     "corner_frequency": self.corner.frequency,

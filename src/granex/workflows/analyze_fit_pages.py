@@ -43,11 +43,11 @@ def _unit(text: Any) -> str:
 
 def _d_systematic(r: Mapping[str, Any]) -> str:
     """D's one-sided systematic (a corner too slow to detect), where one is stated."""
-    up, corner = r.get("D_systematic_up"), r.get("D_systematic_corner")
-    if not up or not isinstance(corner, Mapping):
+    up, relaxation = r.get("D_systematic_up"), r.get("D_systematic_relaxation")
+    if not up or relaxation is None:
         return ""
     return (f" +{fmt(up)} one-sided systematic (upward only: a bound probe's corner too slow "
-            f"to detect, relaxation time ≥ {fmt(corner.get('relaxation_time'))} s, would "
+            f"to detect, relaxation time ≥ {fmt(relaxation)} s, would "
             "read D low by up to this)")
 
 

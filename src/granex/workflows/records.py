@@ -206,11 +206,6 @@ def analysis_record(summary: Any, input_units: str | None = None) -> dict[str, A
         "noise_level_units": summary.noise.units, "C_units": summary.C_units,
         "calibration": summary.calibration,
         "diffusion_lag_range": list(summary.diffusion.lag_range),
-        # the corner behind D_systematic_up (None where no systematic is stated)
-        "D_systematic_corner": None if not summary.diffusion.systematic_up > 0 else {
-            "relaxation_time": summary.diffusion.systematic_relaxation, "units": "s",
-            "meaning": "the fastest bound-probe corner the corner test misses; a slower one "
-                       "reads D less low"},
         "jump_kurtosis_source": None if jumps is None else jumps.kurtosis_source,
         # n_jumps is 3 N_eff at k_4's detection limit, not a count (the jumps_unresolved warning)
         "jump_count_is_bound": None if jumps is None else bool(jumps.count_is_bound),
