@@ -26,7 +26,8 @@ where it finds the corner, so the level holds in either case.
 Which corner is too slow to find: :func:`detection_limit` gives, from the spectra's make
 alone, the corner the test finds half the time (for a 600-s record at 250 Hz, a relaxation
 time of 7.8 s, T/77; measured on conftest.make_lab_record's records, tau = 10 s, seeds
-7000-7015: found on 9 of 16 at 8 s, 1 of 16 at 15 s). A slower one is taken for a free
+7000-7015, by tests/analysis/test_unseen_corner.py's detection-rate test: found on 16 of 16
+at 3.9 s, 11 of 16 at 7.8 s, 0 of 16 at 15.7 s). A slower one is taken for a free
 walk, and a free walk's fit of S(t) reads its D low, by about ``t / (2 tau_r)`` at the
 lags t it uses. So :func:`granex.analysis.summarize` ends the lag window of a record with
 no corner by an eighth of the limit's relaxation time
