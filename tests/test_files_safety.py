@@ -159,7 +159,7 @@ _KILL_MID_COMMIT = textwrap.dedent("""
     real, moved = os.replace, []
     def replace(src, dst):
         real(src, dst)
-        if not str(src).endswith(".tmp"):  # a file of the new output (not the journal's)
+        if "granex-commit" not in os.path.basename(src):  # a file of the output, not the journal
             moved.append(dst)
         if len(moved) == 2:  # two of the three files moved in, then killed, like SIGKILL
             os._exit(9)
@@ -191,6 +191,42 @@ def test_a_commit_killed_half_way_is_finished_by_the_next_run(tmp_path, _state_d
     assert (out / "notes.txt").read_text() == "mine"
     assert _listing(tmp_path) == ["out", "s.nc"]
     assert _listing(out) == [io.OUTPUT_MARKER, "a.txt", "b.txt", "c.txt", "notes.txt"]
+
+
+_KILL_WRITING_THE_JOURNAL = textwrap.dedent("""
+    import os, sys
+    from granex.io import write
+    real = os.fsync
+    def fsync(fd):
+        if "granex-commit" in os.readlink(f"/proc/self/fd/{fd}"):  # the journal's data
+            os._exit(9)                                             # killed, like SIGKILL
+        real(fd)
+    with write.output_directory(sys.argv[1]) as stage:
+        for name in ("a.txt", "b.txt"):
+            (stage / name).write_text("new " + name)
+        os.fsync = fsync
+""")
+
+
+@pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="needs /proc/self/fd")
+def test_a_commit_killed_writing_its_journal_leaves_the_old_folder_alone(tmp_path, _state_dir):
+    # the crash-consistency test's kill at 0.865 s (a loaded machine): the journal's
+    # temporary was left in the results folder, beside the old output
+    out = tmp_path / "out"
+    with io.output_directory(out) as stage:
+        for name in ("a.txt", "b.txt"):
+            (stage / name).write_text("old " + name)
+    before = {n: (out / n).read_bytes() for n in _listing(out)}
+    env = {**os.environ, "PYTHONPATH": SRC, "GRANEX_STATE_DIR": str(_state_dir)}
+    done = subprocess.run([sys.executable, "-c", _KILL_WRITING_THE_JOURNAL, str(out)],
+                          env=env, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 9, done.stderr
+    assert {n: (out / n).read_bytes() for n in _listing(out)} == before  # the old, alone
+    # the next granex output cleans the dead writer's staged folder
+    assert _run(["simulate", "-a", "0.6um", "-f", "113Hz", "-d", "2s", "--seed", "1",
+                 "-o", tmp_path / "s.nc"]).exit_code == 0
+    assert _listing(tmp_path) == ["out", "s.nc"]
+    assert {n: (out / n).read_bytes() for n in _listing(out)} == before
 
 
 def test_a_new_folder_appears_whole_or_not_at_all(tmp_path):

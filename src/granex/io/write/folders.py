@@ -275,8 +275,11 @@ def output_directory(path: str | os.PathLike, *, force: bool = False,
         files = sorted(new) + [OUTPUT_MARKER]
         lock = lock_folder(dest)  # one commit into a folder at a time: another one waits
         try:
-            write_bytes(dest / JOURNAL, json.dumps(journal_record(tmp, files)).encode(),
+            # written in the staged folder and renamed in: a kill while it is written leaves
+            # no temporary in ``dest`` (only the staged folder, which the next run cleans)
+            write_bytes(tmp / JOURNAL, json.dumps(journal_record(tmp, files)).encode(),
                         fsync=True)
+            os.replace(tmp / JOURNAL, dest / JOURNAL)
         except BaseException:
             os.close(lock)
             raise
