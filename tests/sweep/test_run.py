@@ -287,6 +287,40 @@ def test_killing_a_worker_mid_sweep_loses_no_point(client, tmp_path):
     assert_same_store(tmp_path / "killed", tmp_path / "calm")
 
 
+def dies_writing_a_chunk(params, seed):
+    """Point mu = 3 kills its worker once (in a batch, once the store's group exists: not
+    while the sweep probes its first points), as SIGKILL would mid-way through Zarr's write
+    of a chunk: it leaves what that write leaves, the chunk's temporary (``<key>.<uuid4
+    hex>.partial``) in the store, then the process dies."""
+    from pathlib import Path
+
+    marker = Path(params["marker"])
+    groups = list(Path(params["store"]).glob("grid-*.zarr"))
+    if params["mu"] == 3.0 and groups and not marker.exists():
+        marker.write_text("died once")
+        chunks = groups[0] / "x" / "c"
+        chunks.mkdir(parents=True, exist_ok=True)
+        (chunks / f"0.{os.urandom(16).hex()}.partial").write_bytes(b"\x28\xb5\x2f")
+        os._exit(1)
+    return {"x": params["mu"]}
+
+
+@pytest.mark.slow  # a worker dies and is restarted
+def test_a_worker_killed_writing_a_chunk_leaves_no_temporary(client, tmp_path):
+    # the kill test's rare failure: a worker killed inside Zarr's atomic chunk write leaves
+    # the write's temporary; the batch is redone elsewhere, and the run must not leave it
+    client.wait_for_workers(2, timeout=60)
+    store = tmp_path / "store"
+    sweep = Sweep(kind=dies_writing_a_chunk, axes={"mu": [0.0, 1.0, 2.0, 3.0]},
+                  fixed={"store": str(store), "marker": str(tmp_path / "died")})
+    summary = run_sweep(sweep, client, out=store, progress=False, batch_size=1)
+    assert (tmp_path / "died").exists()  # the worker did die
+    assert (summary.done, summary.failed, summary.lost) == (4, 0, 0)
+    assert not list(store.rglob("*.partial"))
+    np.testing.assert_array_equal(open_results(store).x.values.ravel(), [0.0, 1.0, 2.0, 3.0])
+    client.wait_for_workers(2, timeout=60)
+
+
 def test_bad_arguments(client, tmp_path):
     sweep = make_sweep()
     with pytest.raises(ValueError, match="no store directory"):

@@ -513,6 +513,8 @@ def run_sweep(sweep: Sweep, scheduler=None, *, out: str | os.PathLike | None = N
             del codes
             summary = run_batches(client, plan, pending, sweep.shape, plan.chunks, present,
                                   total, progress, callback, window, as_completed, KilledWorker)
+            # a worker killed in a chunk's write left its temporary; the batch was redone
+            store.clean_temporaries([group.name])
             if not summary["lost"]:
                 _drop_earlier(store, manifest)
     return SweepSummary(total=total, done=summary["done"], failed=summary["failed"],
