@@ -187,6 +187,31 @@ def test_batch_attributes_each_warning_to_the_points_alone_would_raise_it(method
     assert fluid >= 4 and warned >= fluid
 
 
+def test_a_fluid_corner_does_not_split_the_batch(monkeypatch):
+    # issue 28's cost: a batch whose only warning is the fluid regime's is one vectorised
+    # call (the warning attributed per point), not bisected down to single points; another
+    # warning (method "gumbel"'s) still splits it
+    from granex.sweep import _batch, kinds
+
+    calls = []
+    real = kinds.model_batch
+
+    def counting(columns, seeds):
+        calls.append(len(seeds))
+        return real(columns, seeds)
+
+    monkeypatch.setitem(_batch.__dict__, "_resolve", lambda ref: (kinds.model_point, counting))
+    m = model.default_material()
+    a_s = [0.5 * m.a0, 3e-7, 1e-6, 2.6e-6, 3e-6, 1e-5, 1e-4]
+    f_s = [60.0, 113.0, 300.0]
+    assert sum(m.gamma(a, f) > m.gamma_f for a in a_s for f in f_s) >= 4
+    outcomes = _model_batch_outcomes(a_s, f_s, method="exact")
+    assert calls == [21] and all(o[0] == "done" for o in outcomes)
+    calls.clear()
+    _model_batch_outcomes(a_s, f_s, method="gumbel")
+    assert calls[0] == 21 and len(calls) > 1
+
+
 def test_a_sweep_with_a_fluid_corner_stores_each_point_and_its_own_warnings(client, tmp_path):
     # the batch's per-point warnings (the fluid regime's, attributed by model_batch) are
     # stored as the points' warnings, not taken for a result: every point of such a batch
