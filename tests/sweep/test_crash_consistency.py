@@ -1,7 +1,8 @@
 """Issue 29's crash-consistency test: ``granex analyze`` and ``granex sweep`` killed with
 SIGKILL at random points (20 kills each, seeded delays over 1.3 times the run's measured
-length), real processes. After each kill the folder (or store) holds the old or the new
-complete result -- never a mix -- and a rerun makes the new result byte for byte.
+length, raised when a run outlives it), real processes. After each kill the folder (or
+store) holds the old or the new complete result -- never a mix -- and a rerun makes the new
+result byte for byte.
 
 The runs are forked from one helper process that imported granex once, and the modules the
 commands import lazily (matplotlib, zarr, netCDF4, distributed: a start of Python and granex
@@ -127,13 +128,19 @@ class Delay:
 def killing_delays(seed: int, length: float):
     """Seeded delays over 1.3 times a run's measured ``length``, until :data:`KILLS` runs were
     killed (a delay past a run's end kills nothing: its run counts as finished, not as a
-    kill; a run's length varies by tens of percent on the loaded machine)."""
+    kill). A run's length varies by tens of percent on the loaded machine, and more when
+    another test starts beside it: a run still going when killed past ``length`` raises
+    ``length`` to that delay, so the kills keep reaching the commit at the run's end (with
+    the one measured length only, all 20 kills of one run on a loaded machine landed before
+    it)."""
     rng = np.random.default_rng(seed)
     kills = 0
     for _ in range(3 * KILLS):
         delay = Delay(float(rng.uniform(0.0, 1.3 * length)))
         yield delay
         kills += delay.code == -9
+        if delay.code == -9:
+            length = max(length, delay.seconds)
         if kills == KILLS:
             return
     raise AssertionError(f"only {kills} of {3 * KILLS} runs were killed")
