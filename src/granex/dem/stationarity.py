@@ -57,14 +57,20 @@ def dispersion_index(jumps: ArrayLike | xr.Dataset, block: int = 25) -> float:
     fewer than 3 blocks."""
     j = _flags(jumps)
     block = check_int("block", block, 1)
+    allan = _allan(j, block) if j.any() else None
+    if allan is None or allan[1] == 0:
+        return 1.0
+    return float(max(1.0, allan[0] / allan[1]))
+
+
+def _allan(j: NDArray[np.bool_], block: int) -> tuple[float, float] | None:
+    """Over the whole blocks of ``block`` cycles: the Allan variance of the jump counts,
+    ``<(c_{b+1} - c_b)^2> / 2``, and their mean; None with fewer than 3 blocks."""
     nb = j.size // block
-    if nb < 3 or not j.any():
-        return 1.0
+    if nb < 3:
+        return None
     counts = j[: nb * block].reshape(nb, block).sum(axis=1).astype(float)
-    mean = counts.mean()
-    if mean == 0:
-        return 1.0
-    return float(max(1.0, 0.5 * np.mean(np.diff(counts) ** 2) / mean))
+    return 0.5 * float(np.mean(np.diff(counts) ** 2)), float(counts.mean())
 
 
 @dataclass(frozen=True)
@@ -179,11 +185,8 @@ def _change_point(j: NDArray[np.bool_], block: int) -> tuple[int, float]:
     if total in (0, n):
         return 0, 1.0
     p = total / n
-    nb = n // block
-    d_b = 1.0
-    if nb >= 3:
-        counts = j[: nb * block].reshape(nb, block).sum(axis=1).astype(float)
-        d_b = max(1.0, 0.5 * float(np.mean(np.diff(counts) ** 2)) / (block * p * (1.0 - p)))
+    allan = _allan(j, block)
+    d_b = 1.0 if allan is None else max(1.0, allan[0] / (block * p * (1.0 - p)))
     dev = np.cumsum(j) - np.arange(1, n + 1) * p
     k = int(np.argmax(np.abs(dev)))
     excursion = abs(float(dev[k])) / math.sqrt(n * p * (1.0 - p) * d_b)
