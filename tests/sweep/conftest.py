@@ -47,3 +47,20 @@ def invoke_sweep():
         return CliRunner().invoke(sweep_command, [str(a) for a in args], catch_exceptions=False)
 
     return invoke
+
+
+@pytest.fixture
+def model_batch_calls(monkeypatch):
+    """The number of points of each call the sweep's batch evaluator makes of the model
+    kind's vectorised function (``granex.sweep.kinds.model_batch``), in order."""
+    from granex.sweep import _batch, kinds
+
+    calls = []
+    real = kinds.model_batch
+
+    def counting(columns, seeds):
+        calls.append(len(seeds))
+        return real(columns, seeds)
+
+    monkeypatch.setitem(_batch.__dict__, "_resolve", lambda ref: (kinds.model_point, counting))
+    return calls

@@ -165,14 +165,19 @@ def _alone(**params):
     return out, "\n".join(texts)
 
 
+def _fluid_corner():
+    """The default material and a grid (7 a_s x 3 f_s) with elastic points, extreme ones and
+    a fluid corner (Gamma > gamma_f at the largest a_s)."""
+    m = model.default_material()
+    return m, [0.5 * m.a0, 3e-7, 1e-6, 2.6e-6, 3e-6, 1e-5, 1e-4], [60.0, 113.0, 300.0]
+
+
 @pytest.mark.parametrize("method", ["exact", "gumbel"])
 def test_batch_attributes_each_warning_to_the_points_alone_would_raise_it(method):
     # issue 28: a batch with a fluid corner (and elastic points) gives each point the
     # warnings, and the values, of that point evaluated alone (no bisection for the fluid
     # regime's warning; method "gumbel" adds another warning, which still bisects)
-    m = model.default_material()
-    a_s = [0.5 * m.a0, 3e-7, 1e-6, 2.6e-6, 3e-6, 1e-5, 1e-4]
-    f_s = [60.0, 113.0, 300.0]
+    m, a_s, f_s = _fluid_corner()
     outcomes = _model_batch_outcomes(a_s, f_s, method=method)
     warned = 0
     for k, (status, results, _, _, texts) in enumerate(outcomes):
@@ -187,23 +192,12 @@ def test_batch_attributes_each_warning_to_the_points_alone_would_raise_it(method
     assert fluid >= 4 and warned >= fluid
 
 
-def test_a_fluid_corner_does_not_split_the_batch(monkeypatch):
+def test_a_fluid_corner_does_not_split_the_batch(model_batch_calls):
     # issue 28's cost: a batch whose only warning is the fluid regime's is one vectorised
     # call (the warning attributed per point), not bisected down to single points; another
     # warning (method "gumbel"'s) still splits it
-    from granex.sweep import _batch, kinds
-
-    calls = []
-    real = kinds.model_batch
-
-    def counting(columns, seeds):
-        calls.append(len(seeds))
-        return real(columns, seeds)
-
-    monkeypatch.setitem(_batch.__dict__, "_resolve", lambda ref: (kinds.model_point, counting))
-    m = model.default_material()
-    a_s = [0.5 * m.a0, 3e-7, 1e-6, 2.6e-6, 3e-6, 1e-5, 1e-4]
-    f_s = [60.0, 113.0, 300.0]
+    calls = model_batch_calls
+    m, a_s, f_s = _fluid_corner()
     assert sum(m.gamma(a, f) > m.gamma_f for a in a_s for f in f_s) >= 4
     outcomes = _model_batch_outcomes(a_s, f_s, method="exact")
     assert calls == [21] and all(o[0] == "done" for o in outcomes)
@@ -218,9 +212,7 @@ def test_a_sweep_with_a_fluid_corner_stores_each_point_and_its_own_warnings(clie
     # failed with "results [..., 'warnings'] differ from the sweep's [...]"
     from granex.sweep import open_results, run_sweep
 
-    m = model.default_material()
-    a_s = [0.5 * m.a0, 3e-7, 1e-6, 2.6e-6, 3e-6, 1e-5, 1e-4]
-    f_s = [60.0, 113.0, 300.0]
+    m, a_s, f_s = _fluid_corner()
     sweep = Sweep(kind="model", axes={"a_s": a_s, "f_s": f_s}, fixed={})
     summary = run_sweep(sweep, client, out=tmp_path / "store", progress=False,
                         batch_size=len(a_s) * len(f_s))

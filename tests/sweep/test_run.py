@@ -574,18 +574,10 @@ def test_a_failing_point_in_a_vectorised_batch_keeps_its_neighbours(client, tmp_
                                   m.log_tau(np.array([2e-7, 5e-7, 1e-6]), 113.0))
 
 
-def test_the_model_kind_evaluates_a_batch_in_one_call(monkeypatch):
+def test_the_model_kind_evaluates_a_batch_in_one_call(model_batch_calls):
     from granex.sweep import _batch, kinds
 
-    calls = []
-    real = kinds.model_batch
-
-    def counting(columns, seeds):
-        calls.append(len(columns["a_s"]))
-        return real(columns, seeds)
-
-    monkeypatch.setitem(_batch.__dict__, "_resolve",
-                        lambda ref: (kinds.model_point, counting))
+    calls = model_batch_calls
     sweep = Sweep(kind="model", axes={"a_s": list(np.geomspace(2e-8, 1e-6, 50)),
                                       "parent": ["gaussian", "laplace"]},
                   fixed={"f_s": 113.0})
